@@ -75,6 +75,12 @@ pub enum AttrValue {
     Text(String),
     Float(f64),
     Int(i64),
+    /// Vectors and matrices (2, 3, 9 or 16 values), row-major.
+    Floats(Vec<f64>),
+    /// A rational number (numerator, denominator), e.g. frames per second.
+    Rational(i32, u32),
+    /// A list of strings.
+    TextList(Vec<String>),
 }
 
 /// Attributes of an image, in file order.
@@ -91,6 +97,18 @@ pub struct Image {
     pub space: ColourSpace,
     /// Attributes read from the file, carried through to the output.
     pub attributes: Attributes,
+    /// Where the pixels sit in the file's coordinate space: data-window origin and the
+    /// display window (EXR), so a plate leaves with the windows it came with.
+    pub windows: Option<Windows>,
+}
+
+/// EXR data and display windows, in the file's integer pixel coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Windows {
+    /// Top-left of the data window (the first pixel of this image).
+    pub data_origin: [i32; 2],
+    /// Display window as `[x_min, y_min, width, height]`.
+    pub display: [i32; 4],
 }
 
 impl Image {
@@ -103,6 +121,7 @@ impl Image {
             alpha: None,
             space,
             attributes: Vec::new(),
+            windows: None,
         }
     }
 
@@ -117,7 +136,7 @@ impl Image {
                 width * height
             )));
         }
-        Ok(Image { width, height, rgb, alpha: None, space, attributes: Vec::new() })
+        Ok(Image { width, height, rgb, alpha: None, space, attributes: Vec::new(), windows: None })
     }
 
     /// An image computed from a function of pixel coordinates.
@@ -133,7 +152,7 @@ impl Image {
                 rgb.push(f(x, y));
             }
         }
-        Image { width, height, rgb, alpha: None, space, attributes: Vec::new() }
+        Image { width, height, rgb, alpha: None, space, attributes: Vec::new(), windows: None }
     }
 
     pub fn width(&self) -> usize {

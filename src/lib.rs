@@ -11,7 +11,10 @@
 pub mod colour;
 pub mod error;
 pub mod image;
+pub mod io;
 pub mod landmarks;
+pub mod mesh;
+pub mod warp;
 
 pub use error::{Error, Result};
 pub use image::{Image, Plane};

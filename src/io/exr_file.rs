@@ -1,0 +1,219 @@
+//! OpenEXR through the `exr` crate: half/float/uint channels of any compression the
+//! crate reads, RGB / RGBA / Y layouts, data and display windows and header
+//! attributes kept on the way through, chromaticities used to pick the colour space.
+
+use super::{check_size, ExrCompression, WriteOptions};
+use crate::colour::{Chromaticities, ColourSpace};
+use crate::error::{Error, Result};
+use crate::image::{AttrValue, Attributes, Image, Windows};
+use exr::meta::attribute::{AttributeValue, Text};
+use exr::prelude::{self as x, ReadChannels, ReadLayers, WritableImage};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// Reads the first part that has R, G, B (or Y) channels.
+pub fn read(path: &Path, max_pixels: Option<usize>) -> Result<Image> {
+    // Read only the headers first so that a huge plate fails before any allocation.
+    let meta = x::MetaData::read_from_file(path, false).map_err(|e| decode_error(path, e))?;
+    for header in &meta.headers {
+        check_size(path, header.layer_size.width(), header.layer_size.height(), max_pixels)?;
+    }
+    let image = x::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .all_layers()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| decode_error(path, e))?;
+
+    let find = |layer: &x::Layer<x::AnyChannels<x::FlatSamples>>, name: &str| {
+        layer.channel_data.list.iter().position(|c| c.name.eq_case_insensitive(name))
+    };
+    let mut names_seen = Vec::new();
+    for layer in &image.layer_data {
+        let (w, h) = (layer.size.width(), layer.size.height());
+        let rgb = [find(layer, "R"), find(layer, "G"), find(layer, "B")];
+        let y = find(layer, "Y");
+        let channels: Vec<usize> = match (rgb, y) {
+            ([Some(r), Some(g), Some(b)], _) => vec![r, g, b],
+            (_, Some(y)) => vec![y, y, y],
+            _ => {
+                names_seen.extend(layer.channel_data.list.iter().map(|c| c.name.to_string()));
+                continue;
+            }
+        };
+        let values: Vec<Vec<f32>> = channels
+            .iter()
+            .map(|&c| layer.channel_data.list[c].sample_data.values_as_f32().collect())
+            .collect();
+        let rgb_px: Vec<[f32; 3]> = (0..w * h).map(|i| [values[0][i], values[1][i], values[2][i]]).collect();
+        let space = space_from_chromaticities(path, image.attributes.chromaticities)?;
+        let mut out = Image::from_rgb(w, h, rgb_px, space)?;
+        if let Some(a) = find(layer, "A") {
+            out.set_alpha(Some(layer.channel_data.list[a].sample_data.values_as_f32().collect()))?;
+        }
+        let dw = image.attributes.display_window;
+        out.windows = Some(Windows {
+            data_origin: [layer.attributes.layer_position.x(), layer.attributes.layer_position.y()],
+            display: [dw.position.x(), dw.position.y(), dw.size.width() as i32, dw.size.height() as i32],
+        });
+        out.attributes = collect_attributes(&image.attributes, &layer.attributes);
+        return Ok(out);
+    }
+    Err(Error::unsupported(
+        path,
+        format!(
+            "no part has R, G, B or Y channels (channels found: {}); multi-layer files need a layer \
+             with plain RGB",
+            if names_seen.is_empty() { "none".to_string() } else { names_seen.join(", ") }
+        ),
+    ))
+}
+
+fn decode_error(path: &Path, e: x::Error) -> Error {
+    match e {
+        x::Error::Io(io) if io.kind() == std::io::ErrorKind::NotFound => Error::io(path, io),
+        x::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            Error::decoding(path, "truncated EXR file (ends before its pixel data); re-export or re-copy it")
+        }
+        x::Error::Io(io) => Error::io(path, io),
+        x::Error::NotSupported(m) => Error::unsupported(path, format!("EXR feature not supported: {m}")),
+        x::Error::Invalid(m) => Error::decoding(path, format!("damaged or not an EXR file: {m}")),
+        x::Error::Aborted => Error::decoding(path, "reading was aborted"),
+    }
+}
+
+/// The built-in space an EXR `chromaticities` attribute names (DESIGN.md: AP0 ⇒
+/// `aces2065-1`; no attribute ⇒ `lin_rec709`).
+fn space_from_chromaticities(path: &Path, c: Option<x::attribute::Chromaticities>) -> Result<ColourSpace> {
+    let Some(c) = c else { return Ok(ColourSpace::LinRec709) };
+    let v = |p: x::Vec2<f32>| [p.x() as f64, p.y() as f64];
+    let chroma = Chromaticities { red: v(c.red), green: v(c.green), blue: v(c.blue), white: v(c.white) };
+    for space in [ColourSpace::LinRec709, ColourSpace::AcesCg, ColourSpace::Aces2065_1] {
+        if chroma.approx_eq(&space.chromaticities().expect("linear space"), 2e-4) {
+            return Ok(space);
+        }
+    }
+    Err(Error::unsupported(
+        path,
+        format!(
+            "chromaticities attribute names primaries that are not built in ({chroma:?}); say what the \
+             file is with --input-space, or use --ocio"
+        ),
+    ))
+}
+
+fn attr_from_exr(v: &AttributeValue) -> Option<AttrValue> {
+    use AttributeValue as A;
+    Some(match v {
+        A::Text(t) => AttrValue::Text(t.to_string()),
+        A::TextVector(l) => AttrValue::TextList(l.iter().map(|t| t.to_string()).collect()),
+        A::F32(f) => AttrValue::Float(*f as f64),
+        A::F64(f) => AttrValue::Float(*f),
+        A::I32(i) => AttrValue::Int(*i as i64),
+        A::Rational((n, d)) => AttrValue::Rational(*n, *d),
+        A::Matrix3x3(m) => AttrValue::Floats(m.iter().map(|f| *f as f64).collect()),
+        A::Matrix4x4(m) => AttrValue::Floats(m.iter().map(|f| *f as f64).collect()),
+        A::FloatVec2(p) => AttrValue::Floats(vec![p.x() as f64, p.y() as f64]),
+        A::FloatVec3((a, b, c)) => AttrValue::Floats(vec![*a as f64, *b as f64, *c as f64]),
+        _ => return None,
+    })
+}
+
+fn attr_to_exr(v: &AttrValue) -> Option<AttributeValue> {
+    use AttributeValue as A;
+    Some(match v {
+        AttrValue::Text(t) => A::Text(Text::new_or_none(t)?),
+        AttrValue::TextList(l) => A::TextVector(l.iter().filter_map(|t| Text::new_or_none(t)).collect()),
+        AttrValue::Float(f) => A::F32(*f as f32),
+        AttrValue::Int(i) => A::I32(i32::try_from(*i).ok()?),
+        AttrValue::Rational(n, d) => A::Rational((*n, *d)),
+        AttrValue::Floats(f) => match f.len() {
+            2 => A::FloatVec2(x::Vec2(f[0] as f32, f[1] as f32)),
+            3 => A::FloatVec3((f[0] as f32, f[1] as f32, f[2] as f32)),
+            9 => A::Matrix3x3(std::array::from_fn(|i| f[i] as f32)),
+            16 => A::Matrix4x4(std::array::from_fn(|i| f[i] as f32)),
+            _ => return None,
+        },
+    })
+}
+
+/// Header attributes worth carrying: custom ones plus the common named ones.
+fn collect_attributes(shared: &x::ImageAttributes, own: &x::LayerAttributes) -> Attributes {
+    let mut out: Attributes = Vec::new();
+    let mut push_map = |m: &HashMap<Text, AttributeValue>| {
+        let mut items: Vec<_> =
+            m.iter().filter_map(|(k, v)| Some((k.to_string(), attr_from_exr(v)?))).collect();
+        items.sort_by(|a, b| a.0.cmp(&b.0));
+        out.extend(items);
+    };
+    push_map(&shared.other);
+    push_map(&own.other);
+    let text = |t: &Option<Text>| t.as_ref().map(|t| AttrValue::Text(t.to_string()));
+    let float = |f: &Option<f32>| f.map(|f| AttrValue::Float(f as f64));
+    let named = [
+        ("owner", text(&own.owner)),
+        ("comments", text(&own.comments)),
+        ("capDate", text(&own.capture_date)),
+        ("software", text(&own.software_name)),
+        ("utcOffset", float(&own.utc_offset)),
+        ("expTime", float(&own.exposure)),
+        ("aperture", float(&own.aperture)),
+        ("isoSpeed", float(&own.iso_speed)),
+        ("framesPerSecond", own.frames_per_second.map(|(n, d)| AttrValue::Rational(n, d))),
+    ];
+    out.extend(named.into_iter().filter_map(|(k, v)| Some((k.to_string(), v?))));
+    out
+}
+
+/// Writes RGB(A) as one scan-line part, half or float, with the chosen compression.
+pub fn write(path: &Path, img: &Image, options: &WriteOptions) -> Result<()> {
+    let (w, h) = img.dimensions();
+    let samples = |values: Vec<f32>| {
+        if options.half {
+            x::FlatSamples::F16(values.into_iter().map(half::f16::from_f32).collect())
+        } else {
+            x::FlatSamples::F32(values)
+        }
+    };
+    let mut channels = smallvec::SmallVec::<[x::AnyChannel<x::FlatSamples>; 4]>::new();
+    for (c, name) in ["R", "G", "B"].iter().enumerate() {
+        channels.push(x::AnyChannel::new(*name, samples(img.pixels().iter().map(|p| p[c]).collect())));
+    }
+    if let Some(a) = img.alpha() {
+        channels.push(x::AnyChannel::new("A", samples(a.to_vec())));
+    }
+    let compression = match options.compression {
+        ExrCompression::None => x::Compression::Uncompressed,
+        ExrCompression::Rle => x::Compression::RLE,
+        ExrCompression::Zips => x::Compression::ZIP1,
+        ExrCompression::Zip => x::Compression::ZIP16,
+        ExrCompression::Piz => x::Compression::PIZ,
+        ExrCompression::Pxr24 => x::Compression::PXR24,
+        ExrCompression::B44 => x::Compression::B44,
+    };
+    let encoding =
+        x::Encoding { compression, blocks: x::Blocks::ScanLines, line_order: x::LineOrder::Increasing };
+    let mut layer_attrs = x::LayerAttributes::default();
+    for (k, v) in img.attributes.iter().chain(options.extra_attributes.iter()) {
+        if let (Some(name), Some(value)) = (Text::new_or_none(k), attr_to_exr(v)) {
+            layer_attrs.other.insert(name, value);
+        }
+    }
+    let windows = img.windows.unwrap_or(Windows { data_origin: [0, 0], display: [0, 0, w as i32, h as i32] });
+    layer_attrs.layer_position = x::Vec2(windows.data_origin[0], windows.data_origin[1]);
+    let layer = x::Layer::new((w, h), layer_attrs, encoding, x::AnyChannels::sort(channels));
+    let mut image = x::Image::from_layer(layer);
+    let d = windows.display;
+    image.attributes.display_window =
+        x::IntegerBounds::new((d[0], d[1]), (d[2].max(1) as usize, d[3].max(1) as usize));
+    image.attributes.chromaticities = img.space.chromaticities().filter(|_| img.space.is_linear()).map(|c| {
+        let v = |p: [f64; 2]| x::Vec2(p[0] as f32, p[1] as f32);
+        x::attribute::Chromaticities { red: v(c.red), green: v(c.green), blue: v(c.blue), white: v(c.white) }
+    });
+    image.write().to_file(path).map_err(|e| match e {
+        x::Error::Io(io) => Error::io(path, io),
+        other => Error::encoding(path, other.to_string()),
+    })
+}
