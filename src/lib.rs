@@ -8,12 +8,20 @@
 //! [`poisson`] (appearance correction, texture β) → [`pipeline`] which ties them.
 #![forbid(unsafe_code)]
 
+pub mod blur;
+pub mod cli;
 pub mod colour;
+pub mod compare;
 pub mod error;
 pub mod image;
 pub mod io;
 pub mod landmarks;
+pub mod masks;
 pub mod mesh;
+pub mod pipeline;
+pub mod poisson;
+pub mod synth;
+pub mod transfer;
 pub mod warp;
 
 pub use error::{Error, Result};

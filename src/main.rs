@@ -1,1 +1,6 @@
-fn main() {}
+//! The `cosmetic` command line (see `cosmetic --help` and README.md).
+#![forbid(unsafe_code)]
+
+fn main() {
+    std::process::exit(cosmetic::cli::run(std::env::args_os()));
+}

@@ -171,6 +171,16 @@ fn delaunay(points: &[Vec2]) -> Vec<[usize; 3]> {
     tris
 }
 
+/// Triangles whose corners all lie on the inner lips or on one eye's contour: a closed
+/// mouth or a blink legitimately collapses them, so they are not checked for folds.
+fn collapsible(t: &[usize; 3]) -> bool {
+    let within = |r: std::ops::Range<usize>| t.iter().all(|i| r.contains(i));
+    within(60..68) || within(36..42) || within(42..48) || within(48..68) && t.iter().filter(|&&i| i >= 60).count() >= 2
+}
+
+/// Largest folded share of the mesh area a face may have.
+const FOLD_TOLERANCE: f32 = 0.03;
+
 /// A face's extended mesh, checked against the canonical orientation.
 #[derive(Clone, Debug)]
 pub struct FaceMesh {
@@ -189,26 +199,56 @@ impl FaceMesh {
                 format!("the eyes are {iod:.1} px apart: the face is too small or the points are collapsed"),
             ));
         }
-        // Only the landmark triangles must keep orientation; the extension follows them.
-        let min_area = 1e-4 * iod * iod;
+        // The face must not be mirrored: subject's right eye on the image left of the left
+        // eye as seen along the face's up axis (chin → nose bridge), jaw the same way.
+        let p = landmarks.points();
+        let across = landmarks.centroid(crate::landmarks::groups::EYE_L)
+            - landmarks.centroid(crate::landmarks::groups::EYE_R);
+        let up = p[27] - p[8];
+        if across.perp_dot(up) >= 0.0 || (p[16] - p[0]).dot(across) <= 0.0 {
+            return Err(Error::landmarks(
+                path,
+                "the eyes or jaw are swapped (a mirrored face): points 36-41 are the subject's right eye, \
+                 on the image left, and the jaw runs 0 (image left) to 16",
+            ));
+        }
+        if (p[57] - p[27]).dot(up) >= 0.0 {
+            return Err(Error::landmarks(path, "the mouth (points 48-67) is not below the nose bridge (27)"));
+        }
+        // Thin triangles may flip on real faces (an eye corner close to the jaw line) and
+        // the warp copes with a small fold; a folded mesh beyond a few % of the face's
+        // area, or a degenerate one, means wrong landmarks.
+        let mut total = 0.0f32;
+        let mut folded = 0.0f32;
+        let mut worst: Option<(f32, [usize; 3])> = None;
         for t in triangles() {
             let a = signed_area(points[t[0]], points[t[1]], points[t[2]]);
-            if !(a > min_area) {
-                let what =
-                    if a < 0.0 { "folded (points cross over)" } else { "degenerate (collinear points)" };
-                let names: Vec<String> = t
-                    .iter()
-                    .map(|&i| if i < 68 { format!("{i}") } else { format!("extension {i}") })
-                    .collect();
-                return Err(Error::landmarks(
-                    path,
-                    format!(
-                        "the face mesh is {what} at the triangle of points {}: check the landmark order \
-                         (iBUG 300-W, subject's right eye = points 36-41 on the image left)",
-                        names.join(", ")
-                    ),
-                ));
+            total += a.abs();
+            if collapsible(t) || a > 0.0 {
+                continue;
             }
+            folded += -a;
+            if worst.is_none_or(|(w, _)| -a > w) {
+                worst = Some((-a, *t));
+            }
+        }
+        if !(total > 1e-3 * iod * iod) || folded > FOLD_TOLERANCE * total {
+            let names = worst
+                .map(|(_, t)| {
+                    t.iter()
+                        .map(|&i| if i < 68 { format!("{i}") } else { format!("extension {i}") })
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                })
+                .unwrap_or_default();
+            return Err(Error::landmarks(
+                path,
+                format!(
+                    "the face mesh is folded ({:.1}% of its area; worst at the triangle of points {names}): \
+                     check the landmark order (iBUG 300-W) and that the points belong to this image",
+                    100.0 * folded / total.max(1e-30)
+                ),
+            ));
         }
         Ok(FaceMesh { points })
     }

@@ -197,8 +197,37 @@ pub fn write(path: &Path, img: &Image, options: &WriteOptions) -> Result<()> {
         x::Encoding { compression, blocks: x::Blocks::ScanLines, line_order: x::LineOrder::Increasing };
     let mut layer_attrs = x::LayerAttributes::default();
     for (k, v) in img.attributes.iter().chain(options.extra_attributes.iter()) {
-        if let (Some(name), Some(value)) = (Text::new_or_none(k), attr_to_exr(v)) {
-            layer_attrs.other.insert(name, value);
+        let text = || match v {
+            AttrValue::Text(t) => Text::new_or_none(t),
+            _ => None,
+        };
+        let float = || match v {
+            AttrValue::Float(f) => Some(*f as f32),
+            _ => None,
+        };
+        match k.as_str() {
+            "owner" => layer_attrs.owner = text(),
+            "comments" => layer_attrs.comments = text(),
+            "capDate" => layer_attrs.capture_date = text(),
+            "software" => layer_attrs.software_name = text(),
+            "utcOffset" => layer_attrs.utc_offset = float(),
+            "expTime" => layer_attrs.exposure = float(),
+            "aperture" => layer_attrs.aperture = float(),
+            "isoSpeed" => layer_attrs.iso_speed = float(),
+            "framesPerSecond" => {
+                if let AttrValue::Rational(n, d) = v {
+                    layer_attrs.frames_per_second = Some((*n, *d));
+                }
+            }
+            // Written from the image's own fields.
+            "chromaticities" | "displayWindow" | "dataWindow" | "channels" | "compression" | "lineOrder"
+            | "pixelAspectRatio" | "screenWindowCenter" | "screenWindowWidth" | "name" | "type" | "version"
+            | "chunkCount" | "tiles" => {}
+            _ => {
+                if let (Some(name), Some(value)) = (Text::new_or_none(k), attr_to_exr(v)) {
+                    layer_attrs.other.insert(name, value);
+                }
+            }
         }
     }
     let windows = img.windows.unwrap_or(Windows { data_origin: [0, 0], display: [0, 0, w as i32, h as i32] });

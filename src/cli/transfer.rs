@@ -1,0 +1,306 @@
+//! `cosmetic transfer`: A, A*, B (+ landmarks) → B*.
+
+use super::{check_exists, parse_finite, parse_origin, parse_space};
+use crate::colour::ColourSpace;
+use crate::error::{Error, Result};
+use crate::image::{AttrValue, Image};
+use crate::io::{self, ExrCompression, Format, ReadOptions, WriteOptions};
+use crate::landmarks::{read_landmarks, Landmarks, Origin};
+use crate::pipeline::{self, Appearance, Face, Params};
+use crate::poisson::Solver;
+use crate::transfer::{MapParams, RegionParams};
+use crate::warp::Interpolation;
+use clap::{Args, ValueEnum};
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum SolverArg {
+    /// Screened Poisson by multigrid (the result is defined by λ and β, not by the solver).
+    Multigrid,
+    /// The paper's Gauss–Seidel sweeps from the Eq. 1 image (needs --iterations).
+    GaussSeidel,
+    /// No appearance correction.
+    Off,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum InterpArg {
+    Bilinear,
+    Bicubic,
+}
+
+/// Region-wise and global make-up controls, shared by every command that transfers.
+#[derive(Args, Debug, Clone)]
+pub struct LookArgs {
+    /// Amount γ ∈ [0, 1] for every region (paper Eq. 1).
+    #[arg(long, value_parser = parse_finite)]
+    pub amount: Option<f32>,
+    /// Texture β ≥ 0 for every region: 1 keeps B's texture, 0 takes A*'s (paper Eq. 2).
+    #[arg(long, value_parser = parse_finite)]
+    pub texture: Option<f32>,
+    /// Cover ζ ∈ [0, 1] for every region: 1 paints A*'s colour (paper §5, corrected).
+    #[arg(long, value_parser = parse_finite)]
+    pub cover: Option<f32>,
+    #[arg(long, value_parser = parse_finite)]
+    pub skin_amount: Option<f32>,
+    #[arg(long, value_parser = parse_finite)]
+    pub skin_texture: Option<f32>,
+    #[arg(long, value_parser = parse_finite)]
+    pub skin_cover: Option<f32>,
+    #[arg(long, value_parser = parse_finite)]
+    pub eyes_amount: Option<f32>,
+    #[arg(long, value_parser = parse_finite)]
+    pub eyes_texture: Option<f32>,
+    #[arg(long, value_parser = parse_finite)]
+    pub eyes_cover: Option<f32>,
+    #[arg(long, value_parser = parse_finite)]
+    pub lips_amount: Option<f32>,
+    #[arg(long, value_parser = parse_finite)]
+    pub lips_texture: Option<f32>,
+    #[arg(long, value_parser = parse_finite)]
+    pub lips_cover: Option<f32>,
+    /// Appearance-correction solver.
+    #[arg(long, value_enum, default_value = "multigrid")]
+    pub solver: SolverArg,
+    /// Gauss–Seidel sweeps (with --solver gauss-seidel).
+    #[arg(long)]
+    pub iterations: Option<usize>,
+    /// Detail scale of the screened Poisson correction, in inter-ocular distances
+    /// (λ = 1 / (scale · IOD)²).
+    #[arg(long, value_parser = parse_finite, default_value_t = pipeline::DEFAULT_TEXTURE_SCALE)]
+    pub texture_scale: f32,
+    /// Relative residual the multigrid solver stops at.
+    #[arg(long, value_parser = parse_finite, default_value_t = 1e-5)]
+    pub tolerance: f32,
+    /// ε of the cosmetic map, as a fraction of the face's median luminance.
+    #[arg(long, value_parser = parse_finite, default_value_t = MapParams::default().epsilon)]
+    pub epsilon: f32,
+    /// The cosmetic map is clamped to [1/R, R].
+    #[arg(long, value_parser = parse_finite, default_value_t = MapParams::default().range)]
+    pub map_range: f32,
+    /// Resampling of the warped examples.
+    #[arg(long, value_enum, default_value = "bicubic")]
+    pub interpolation: InterpArg,
+    /// Working space (linear) all arithmetic happens in.
+    #[arg(long, value_parser = parse_space, default_value = "lin_rec709")]
+    pub working_space: ColourSpace,
+}
+
+impl LookArgs {
+    /// The pipeline parameters these flags describe (validated).
+    pub fn params(&self) -> Result<Params> {
+        let region = |a: Option<f32>, t: Option<f32>, c: Option<f32>| {
+            let d = RegionParams::default();
+            RegionParams {
+                amount: a.or(self.amount).unwrap_or(d.amount),
+                texture: t.or(self.texture).unwrap_or(d.texture),
+                cover: c.or(self.cover).unwrap_or(d.cover),
+            }
+        };
+        let appearance = match self.solver {
+            SolverArg::Multigrid => Appearance::Screened {
+                scale: self.texture_scale,
+                solver: Solver::Multigrid { tolerance: self.tolerance, max_cycles: 100 },
+            },
+            SolverArg::GaussSeidel => Appearance::PaperGaussSeidel {
+                iterations: self.iterations.ok_or_else(|| {
+                    Error::parameter("--solver gauss-seidel needs --iterations N (the paper's sweep count)")
+                })?,
+            },
+            SolverArg::Off => Appearance::Off,
+        };
+        if self.iterations.is_some() && !matches!(self.solver, SolverArg::GaussSeidel) {
+            return Err(Error::parameter("--iterations only applies to --solver gauss-seidel"));
+        }
+        let params = Params {
+            skin: region(self.skin_amount, self.skin_texture, self.skin_cover),
+            eyes: region(self.eyes_amount, self.eyes_texture, self.eyes_cover),
+            lips: region(self.lips_amount, self.lips_texture, self.lips_cover),
+            map: MapParams { epsilon: self.epsilon, range: self.map_range },
+            appearance,
+            interpolation: match self.interpolation {
+                InterpArg::Bilinear => Interpolation::Bilinear,
+                InterpArg::Bicubic => Interpolation::Bicubic,
+            },
+            working_space: self.working_space,
+            ..Params::default()
+        };
+        params.validate()?;
+        Ok(params)
+    }
+}
+
+/// How inputs are read and outputs written.
+#[derive(Args, Debug, Clone)]
+pub struct IoArgs {
+    /// Colour space of every input (default: from the file; PNG/JPEG/TIFF srgb, EXR lin_rec709
+    /// or aces2065-1 by its chromaticities).
+    #[arg(long, value_parser = parse_space)]
+    pub input_space: Option<ColourSpace>,
+    /// Colour space of the output (default: the target's space for EXR, srgb otherwise).
+    #[arg(long, value_parser = parse_space)]
+    pub output_space: Option<ColourSpace>,
+    /// Write EXR as half floats (default 32-bit float).
+    #[arg(long)]
+    pub half: bool,
+    /// EXR compression: none, rle, zips, zip, piz, pxr24, b44.
+    #[arg(long, default_value = "zip", value_parser = |s: &str| ExrCompression::from_name(s).map_err(|e| e.to_string()))]
+    pub compression: ExrCompression,
+    /// Bits per channel of PNG/TIFF output (8 or 16; JPEG is 8).
+    #[arg(long, default_value_t = 16, value_parser = parse_depth)]
+    pub depth: u8,
+    /// Landmark files are 0-based pixel centres (0, default) or classic 1-based iBUG (1).
+    #[arg(long, default_value = "0", value_parser = parse_origin)]
+    pub landmark_origin: Origin,
+    /// Replace NaN/Inf input pixels by 0 instead of refusing the file.
+    #[arg(long)]
+    pub fix_nonfinite: bool,
+    /// Refuse images with more pixels than this.
+    #[arg(long, default_value_t = 268_435_456)]
+    pub max_pixels: usize,
+}
+
+fn parse_depth(s: &str) -> std::result::Result<u8, String> {
+    match s {
+        "8" => Ok(8),
+        "16" => Ok(16),
+        _ => Err(format!("depth must be 8 or 16, not '{s}'")),
+    }
+}
+
+impl IoArgs {
+    pub fn read(&self, path: &Path, what: &str) -> Result<Image> {
+        check_exists(path, what)?;
+        let mut img =
+            io::read_image(path, &ReadOptions { space: self.input_space, max_pixels: Some(self.max_pixels) })?;
+        if self.fix_nonfinite {
+            let n = img.fix_nonfinite();
+            if n > 0 {
+                eprintln!("cosmetic: {}: replaced {n} NaN/Inf values by 0", path.display());
+            }
+        } else if let Some((x, y, c)) = img.find_nonfinite() {
+            return Err(Error::pixels(
+                path,
+                format!(
+                    "pixel ({x}, {y}) channel {} is {} (NaN/Inf): repair the file or pass --fix-nonfinite",
+                    ["R", "G", "B"][c],
+                    img.get(x, y)[c]
+                ),
+            ));
+        }
+        Ok(img)
+    }
+
+    pub fn read_landmarks(&self, path: &Path, image: &Image) -> Result<Landmarks> {
+        check_exists(path, "landmark file")?;
+        read_landmarks(path, self.landmark_origin, Some(image.dimensions()))
+    }
+
+    /// Converts to the output space and writes atomically, refusing to overwrite inputs.
+    pub fn write(&self, path: &Path, image: &Image, inputs: &[&Path], provenance: Vec<(String, AttrValue)>) -> Result<()> {
+        io::check_not_input(path, inputs)?;
+        let format = Format::from_path(path)?;
+        let space = self.output_space.unwrap_or(match format {
+            Format::Exr if image.space.is_linear() => image.space,
+            Format::Exr => ColourSpace::LinRec709,
+            _ => ColourSpace::Srgb,
+        });
+        let out = crate::colour::converted(image, space);
+        let options = WriteOptions {
+            half: self.half,
+            compression: self.compression,
+            eight_bit: self.depth == 8,
+            extra_attributes: provenance,
+        };
+        io::write_image(path, &out, &options)
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct TransferArgs {
+    /// A: the example face before make-up.
+    #[arg(long)]
+    pub before: PathBuf,
+    /// A*: the same face after make-up.
+    #[arg(long)]
+    pub after: PathBuf,
+    /// B: the face to put the make-up on.
+    #[arg(long)]
+    pub target: PathBuf,
+    /// Landmarks of A (iBUG .pts or JSON, 68 points).
+    #[arg(long)]
+    pub before_landmarks: PathBuf,
+    /// Landmarks of A* (default: A's).
+    #[arg(long)]
+    pub after_landmarks: Option<PathBuf>,
+    /// Landmarks of B.
+    #[arg(long)]
+    pub target_landmarks: PathBuf,
+    /// Output image (.exr, .png, .tif, .jpg).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub look: LookArgs,
+    #[command(flatten)]
+    pub io: IoArgs,
+}
+
+/// Provenance attributes written into outputs.
+pub fn provenance(params: &Params, sources: &[(&str, &Path)]) -> Vec<(String, AttrValue)> {
+    let mut v = vec![
+        ("software".to_string(), AttrValue::Text(format!("cosmetic {}", env!("CARGO_PKG_VERSION")))),
+        ("cosmetic/version".to_string(), AttrValue::Text(env!("CARGO_PKG_VERSION").to_string())),
+        ("cosmetic/parameters".to_string(), AttrValue::Text(format!("{params:?}"))),
+    ];
+    for (k, p) in sources {
+        v.push((format!("cosmetic/{k}"), AttrValue::Text(p.display().to_string())));
+    }
+    v
+}
+
+pub fn run(args: &TransferArgs) -> Result<()> {
+    let params = args.look.params()?;
+    // Refuse to overwrite inputs before any work.
+    let after_lm = args.after_landmarks.clone().unwrap_or_else(|| args.before_landmarks.clone());
+    let inputs: Vec<&Path> = vec![
+        &args.before,
+        &args.after,
+        &args.target,
+        &args.before_landmarks,
+        &after_lm,
+        &args.target_landmarks,
+    ];
+    io::check_not_input(&args.output, &inputs)?;
+    Format::from_path(&args.output)?;
+    let a = args.io.read(&args.before, "before image (A)")?;
+    let a_star = args.io.read(&args.after, "after image (A*)")?;
+    let b = args.io.read(&args.target, "target image (B)")?;
+    if a.dimensions() != a_star.dimensions() {
+        return Err(Error::pixels(
+            &args.after,
+            format!(
+                "is {}x{} but the before image {} is {}x{}: A and A* must be the same photo size",
+                a_star.width(),
+                a_star.height(),
+                args.before.display(),
+                a.width(),
+                a.height()
+            ),
+        ));
+    }
+    let la = args.io.read_landmarks(&args.before_landmarks, &a)?;
+    let las = args.io.read_landmarks(&after_lm, &a_star)?;
+    let lb = args.io.read_landmarks(&args.target_landmarks, &b)?;
+    // Check each mesh here so that an error names the landmark file.
+    crate::mesh::FaceMesh::new(&la, &args.before_landmarks)?;
+    crate::mesh::FaceMesh::new(&las, &after_lm)?;
+    crate::mesh::FaceMesh::new(&lb, &args.target_landmarks)?;
+    let result = pipeline::transfer(
+        &Face { image: a, landmarks: la },
+        &Face { image: a_star, landmarks: las },
+        &Face { image: b, landmarks: lb },
+        &params,
+    )?;
+    let prov = provenance(&params, &[("before", &args.before), ("after", &args.after), ("target", &args.target)]);
+    args.io.write(&args.output, &result, &inputs, prov)
+}

@@ -1,0 +1,318 @@
+//! The whole transfer, A + A* + B → B* (paper §3; DESIGN.md "Mapping and appearance").
+//!
+//! 1. every input converted to the working space (scene-linear);
+//! 2. A and A* warped into B's frame over the fixed triangulation (B never resampled);
+//! 3. region masks from B's landmarks give per-pixel γ, β, ζ fields;
+//! 4. cosmetic map C and the illumination ratio S; amount and cover → b*₁, texture g;
+//! 5. appearance correction: the screened Poisson solve (or the paper's Gauss–Seidel);
+//! 6. back to B's colour space; every pixel where γ = 0 (outside the mesh, eyeballs,
+//!    the mouth's inside, or everywhere when all amounts are 0) is B's original value.
+
+use crate::colour::{converted, ColourSpace};
+use crate::error::{Error, Result};
+use crate::image::{Image, Plane};
+use crate::landmarks::Landmarks;
+use crate::masks::{region_masks, RegionMasks};
+use crate::mesh::FaceMesh;
+use crate::poisson::{solve_screened, Solver};
+use crate::transfer::{apply, cosmetic_map, illumination_ratio, Fields, MapParams, RegionParams};
+use crate::warp::{Interpolation, Warp};
+use std::path::Path;
+
+/// An image with the landmarks of the face in it.
+#[derive(Clone, Debug)]
+pub struct Face {
+    pub image: Image,
+    pub landmarks: Landmarks,
+}
+
+/// How the appearance correction (paper Eq. 2) is solved.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Appearance {
+    /// `argmin λ‖x − b*₁‖² + ‖∇x − ∇g‖²` with λ = 1 / (scale · IOD)²: detail finer than
+    /// `scale` inter-ocular distances comes from g, coarser from b*₁ (DESIGN.md).
+    Screened { scale: f32, solver: Solver },
+    /// The paper: N Gauss–Seidel sweeps of Δx = Δg from b*₁ (λ = 0).
+    PaperGaussSeidel { iterations: usize },
+    /// No correction: b*₁ is the result.
+    Off,
+}
+
+impl Default for Appearance {
+    fn default() -> Self {
+        Appearance::Screened { scale: DEFAULT_TEXTURE_SCALE, solver: Solver::default() }
+    }
+}
+
+/// Default detail scale of the appearance correction, in inter-ocular distances.
+pub const DEFAULT_TEXTURE_SCALE: f32 = 0.02;
+
+/// Everything that controls a transfer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Params {
+    pub skin: RegionParams,
+    pub eyes: RegionParams,
+    pub lips: RegionParams,
+    pub map: MapParams,
+    pub appearance: Appearance,
+    pub interpolation: Interpolation,
+    /// The space all arithmetic happens in (must be linear).
+    pub working_space: ColourSpace,
+    /// σ of the illumination ratio S, in inter-ocular distances.
+    pub illumination_sigma: f32,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            skin: RegionParams::default(),
+            eyes: RegionParams::default(),
+            lips: RegionParams::default(),
+            map: MapParams::default(),
+            appearance: Appearance::default(),
+            interpolation: Interpolation::default(),
+            working_space: ColourSpace::LinRec709,
+            illumination_sigma: 0.3,
+        }
+    }
+}
+
+impl Params {
+    /// Sets amount, texture and cover of every region.
+    pub fn all_regions(mut self, r: RegionParams) -> Self {
+        self.skin = r;
+        self.eyes = r;
+        self.lips = r;
+        self
+    }
+
+    /// The three regions in mask order (skin, eyes, lips).
+    pub fn regions(&self) -> [RegionParams; 3] {
+        [self.skin, self.eyes, self.lips]
+    }
+
+    /// Checks every value once, at the edge.
+    pub fn validate(&self) -> Result<()> {
+        self.skin.validate("skin")?;
+        self.eyes.validate("eyes")?;
+        self.lips.validate("lips")?;
+        self.map.validate()?;
+        if !self.working_space.is_linear() || self.working_space == ColourSpace::Raw {
+            return Err(Error::parameter(format!(
+                "working space {} is not a linear colour space: use lin_rec709, acescg or aces2065-1",
+                self.working_space
+            )));
+        }
+        if !(self.illumination_sigma.is_finite() && self.illumination_sigma > 0.0) {
+            return Err(Error::parameter("illumination sigma must be a positive number"));
+        }
+        match self.appearance {
+            Appearance::Screened { scale, .. } if !(scale.is_finite() && scale > 0.0 && scale <= 10.0) => {
+                Err(Error::parameter(format!("texture scale {scale} must be in (0, 10] inter-ocular distances")))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Whether the transfer leaves B unchanged (every amount 0).
+    pub fn is_identity(&self) -> bool {
+        self.regions().iter().all(|r| r.amount == 0.0)
+    }
+}
+
+/// A result with the intermediate images worth inspecting.
+#[derive(Clone, Debug)]
+pub struct Detailed {
+    /// B*, in B's colour space.
+    pub image: Image,
+    /// The cosmetic map C in B's frame (working space; 1 outside the face).
+    pub map: Image,
+    /// Region masks in B's frame.
+    pub masks: RegionMasks,
+    /// A and A* warped into B's frame (working space).
+    pub before_warped: Image,
+    pub after_warped: Image,
+    /// The per-pixel amount γ.
+    pub amount: Plane,
+}
+
+/// B* from A, A* and B with their landmarks.
+pub fn transfer(before: &Face, after: &Face, target: &Face, params: &Params) -> Result<Image> {
+    transfer_detailed(before, after, target, params).map(|d| d.image)
+}
+
+/// Labels used in errors for images that have no file name at this level.
+const A_NAME: &str = "before image (A)";
+const ASTAR_NAME: &str = "after image (A*)";
+const B_NAME: &str = "target image (B)";
+
+fn check_pixels(img: &Image, name: &str) -> Result<()> {
+    if let Some((x, y, c)) = img.find_nonfinite() {
+        return Err(Error::pixels(
+            name,
+            format!(
+                "pixel ({x}, {y}) channel {} is {} (NaN/Inf): repair the file or pass --fix-nonfinite",
+                ["R", "G", "B"][c],
+                img.get(x, y)[c]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Like [`transfer`], also returning the cosmetic map, masks and warped examples.
+pub fn transfer_detailed(before: &Face, after: &Face, target: &Face, params: &Params) -> Result<Detailed> {
+    params.validate()?;
+    if before.image.dimensions() != after.image.dimensions() {
+        return Err(Error::pixels(
+            ASTAR_NAME,
+            format!(
+                "is {}x{} but the before image (A) is {}x{}: A and A* must be the same photo size",
+                after.image.width(),
+                after.image.height(),
+                before.image.width(),
+                before.image.height()
+            ),
+        ));
+    }
+    check_pixels(&before.image, A_NAME)?;
+    check_pixels(&after.image, ASTAR_NAME)?;
+    check_pixels(&target.image, B_NAME)?;
+    let ws = params.working_space;
+    let a = converted(&before.image, ws);
+    let a_star = converted(&after.image, ws);
+    let b = converted(&target.image, ws);
+    let (w, h) = b.dimensions();
+
+    let mesh_a = FaceMesh::new(&before.landmarks, Path::new("before landmarks (A)"))?;
+    let mesh_as = FaceMesh::new(&after.landmarks, Path::new("after landmarks (A*)"))?;
+    let mesh_b = FaceMesh::new(&target.landmarks, Path::new("target landmarks (B)"))?;
+    let warp_a = Warp::new(&mesh_b.points, &mesh_a.points, w, h);
+    let warp_as = Warp::new(&mesh_b.points, &mesh_as.points, w, h);
+    let a_w = warp_a.apply(&a, params.interpolation);
+    let as_w = warp_as.apply(&a_star, params.interpolation);
+    let coverage = warp_a.coverage();
+    let iod = target.landmarks.iod();
+    let masks = region_masks(&mesh_b.points, &coverage, iod);
+    correct_and_finish(&b, &a_w, &as_w, masks, &target.image, iod, params)
+}
+
+/// B* when A and A* are already in B's geometry (no warp). Region masks come from
+/// `target_landmarks` when given; without them the whole frame is skin.
+pub fn transfer_aligned(
+    before: &Image,
+    after: &Image,
+    target: &Image,
+    target_landmarks: Option<&Landmarks>,
+    params: &Params,
+) -> Result<Image> {
+    params.validate()?;
+    for (img, name) in [(before, A_NAME), (after, ASTAR_NAME)] {
+        if img.dimensions() != target.dimensions() {
+            return Err(Error::pixels(
+                name,
+                format!(
+                    "is {}x{} but the target is {}x{}: pre-aligned examples must match the target's size",
+                    img.width(),
+                    img.height(),
+                    target.width(),
+                    target.height()
+                ),
+            ));
+        }
+        check_pixels(img, name)?;
+    }
+    check_pixels(target, B_NAME)?;
+    let ws = params.working_space;
+    let (a, a_star, b) = (converted(before, ws), converted(after, ws), converted(target, ws));
+    let (w, h) = b.dimensions();
+    let (masks, iod) = match target_landmarks {
+        Some(lm) => {
+            let mesh = FaceMesh::new(lm, Path::new("target landmarks (B)"))?;
+            let coverage = Warp::new(&mesh.points, &mesh.points, w, h).coverage();
+            (region_masks(&mesh.points, &coverage, lm.iod()), lm.iod())
+        }
+        None => {
+            let ones = Plane::filled(w, h, 1.0);
+            let zeros = Plane::zeros(w, h);
+            let masks = RegionMasks {
+                face: ones.clone(),
+                skin: ones,
+                eyes: zeros.clone(),
+                lips: zeros.clone(),
+                brows: zeros.clone(),
+                excluded: zeros,
+            };
+            // Without landmarks, take a face about a third of the frame wide.
+            (masks, (w.min(h) as f32) / 6.0)
+        }
+    };
+    correct_and_finish(&b, &a, &a_star, masks, target, iod, params).map(|d| d.image)
+}
+
+fn correct_and_finish(
+    b: &Image,
+    a_w: &Image,
+    as_w: &Image,
+    masks: RegionMasks,
+    original: &Image,
+    iod: f32,
+    params: &Params,
+) -> Result<Detailed> {
+    let (w, h) = b.dimensions();
+    let fields = Fields::blend(&masks.weights(), &params.regions());
+    let map = cosmetic_map(a_w, as_w, &masks.face, &params.map);
+    let s = illumination_ratio(b, a_w, &masks.face, params.illumination_sigma * iod);
+    let t = apply(b, &map, as_w, &s, &fields);
+    let unknown = Plane::from_vec(w, h, fields.amount.data().iter().map(|g| (*g > 0.0) as u8 as f32).collect())
+        .expect("size");
+    let any = unknown.data().iter().any(|v| *v > 0.0);
+    let mut result = match params.appearance {
+        _ if !any => t.colour.clone(),
+        Appearance::Off => t.colour.clone(),
+        Appearance::Screened { scale, solver } => {
+            let lambda = 1.0 / (scale * iod).powi(2);
+            solve_rgb(&t.colour, &t.texture, &unknown, lambda, solver)?
+        }
+        Appearance::PaperGaussSeidel { iterations } => {
+            solve_rgb(&t.colour, &t.texture, &unknown, 0.0, Solver::GaussSeidel { iterations })?
+        }
+    };
+    result.space = b.space;
+    let mut out = converted(&result, original.space);
+    // Every pixel without make-up is B's own value, bit for bit.
+    for (i, px) in out.pixels_mut().iter_mut().enumerate() {
+        if fields.amount.data()[i] <= 0.0 {
+            *px = original.pixels()[i];
+        }
+    }
+    out.set_alpha(original.alpha().map(|a| a.to_vec()))?;
+    out.attributes = original.attributes.clone();
+    out.windows = original.windows;
+    Ok(Detailed {
+        image: out,
+        map,
+        masks,
+        before_warped: a_w.clone(),
+        after_warped: as_w.clone(),
+        amount: fields.amount,
+    })
+}
+
+/// Solves the three channels of the appearance correction (in parallel).
+fn solve_rgb(colour: &Image, texture: &Image, unknown: &Plane, lambda: f32, solver: Solver) -> Result<Image> {
+    use rayon::prelude::*;
+    let solved: Vec<Result<Plane>> = (0..3usize)
+        .into_par_iter()
+        .map(|c| {
+            let b1 = colour.channel(c);
+            let g = texture.channel(c);
+            solve_screened(&b1, &g, unknown, lambda, solver, Some(&b1)).map(|(x, _)| x)
+        })
+        .collect();
+    let mut out = colour.clone();
+    for (c, plane) in solved.into_iter().enumerate() {
+        out.set_channel(c, &plane?);
+    }
+    Ok(out)
+}

@@ -1,0 +1,184 @@
+//! Cosmetic mapping and appearance (paper §3.2–3.3, §5; DESIGN.md "Mapping and
+//! appearance"): the cosmetic map C, amount γ (Eq. 1), cover ζ (our corrected Eq. 3),
+//! and the texture target g of the appearance correction (Eq. 2).
+
+use crate::blur::masked_gaussian;
+use crate::error::{Error, Result};
+use crate::image::{Image, Plane};
+use rayon::prelude::*;
+
+/// Amount, texture and cover of one region, validated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RegionParams {
+    /// γ ∈ [0, 1]: how much make-up (paper Eq. 1).
+    pub amount: f32,
+    /// β ≥ 0: 1 keeps B's texture, 0 takes A*'s, > 1 extrapolates (paper Eq. 2, Table 1).
+    pub texture: f32,
+    /// ζ ∈ [0, 1]: 0 is pure ratio transfer, 1 paints A*'s colour (paper §5, corrected).
+    pub cover: f32,
+}
+
+impl Default for RegionParams {
+    fn default() -> Self {
+        RegionParams { amount: 1.0, texture: 1.0, cover: 0.0 }
+    }
+}
+
+/// Largest texture β accepted (the paper's Table 1 goes to 1.36).
+pub const MAX_TEXTURE: f32 = 4.0;
+
+impl RegionParams {
+    /// Checks ranges; `region` names the region in the message.
+    pub fn validate(&self, region: &str) -> Result<()> {
+        let check = |name: &str, v: f32, lo: f32, hi: f32| {
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(Error::parameter(format!("{region} {name} is {v}; it must be a number in [{lo}, {hi}]")))
+            }
+        };
+        check("amount (γ)", self.amount, 0.0, 1.0)?;
+        check("texture (β)", self.texture, 0.0, MAX_TEXTURE)?;
+        check("cover (ζ)", self.cover, 0.0, 1.0)
+    }
+}
+
+/// How the cosmetic map is formed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapParams {
+    /// ε as a fraction of the face's median luminance in A (DESIGN.md "Cosmetic map").
+    pub epsilon: f32,
+    /// C is clamped to `[1/range, range]` per channel.
+    pub range: f32,
+}
+
+impl Default for MapParams {
+    fn default() -> Self {
+        MapParams { epsilon: 0.03, range: 16.0 }
+    }
+}
+
+impl MapParams {
+    pub fn validate(&self) -> Result<()> {
+        if !(self.epsilon.is_finite() && self.epsilon > 0.0 && self.epsilon <= 10.0) {
+            return Err(Error::parameter(format!("map epsilon {} must be in (0, 10]", self.epsilon)));
+        }
+        if !(self.range.is_finite() && self.range > 1.0) {
+            return Err(Error::parameter(format!("map range {} must be a number > 1", self.range)));
+        }
+        Ok(())
+    }
+}
+
+/// Weighted median of the luminance of `img` where `mask` > 0.5.
+pub fn median_luminance(img: &Image, mask: &Plane) -> Option<f32> {
+    let mut v: Vec<f32> = img
+        .pixels()
+        .iter()
+        .zip(mask.data())
+        .filter(|(_, m)| **m > 0.5)
+        .map(|(p, _)| crate::colour::luminance(*p))
+        .filter(|l| l.is_finite())
+        .collect();
+    if v.is_empty() {
+        return None;
+    }
+    let mid = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    Some(*m)
+}
+
+/// The cosmetic map `C = (a* + ε) / (a + ε)` per channel, clamped to
+/// `[1/range, range]` (DESIGN.md "Mapping and appearance"); 1 where `face` is 0.
+pub fn cosmetic_map(a: &Image, a_star: &Image, face: &Plane, params: &MapParams) -> Image {
+    let median = median_luminance(a, face).unwrap_or(0.0).max(1e-12);
+    let eps = params.epsilon * median;
+    let (lo, hi) = (1.0 / params.range, params.range);
+    let mut c = Image::new(a.width(), a.height(), a.space);
+    c.pixels_mut().par_iter_mut().enumerate().for_each(|(i, out)| {
+        if face.data()[i] > 0.0 {
+            let (p, q) = (a.pixels()[i], a_star.pixels()[i]);
+            // DESIGN.md "Cosmetic map": C = (a* + ε) / (a + ε), clamped.
+            *out = std::array::from_fn(|k| ((q[k] + eps) / (p[k] + eps).max(1e-30)).clamp(lo, hi));
+        } else {
+            *out = [1.0; 3];
+        }
+    });
+    c
+}
+
+/// The scalar illumination ratio S = low-pass lum(b) / low-pass lum(a) over the face
+/// (DESIGN.md "Cover"): lights A*'s paint as B is lit; exposure invariant.
+pub fn illumination_ratio(b: &Image, a: &Image, face: &Plane, sigma: f32) -> Plane {
+    let lb = masked_gaussian(&b.luminance(), face, sigma, 0.0);
+    let la = masked_gaussian(&a.luminance(), face, sigma, 0.0);
+    let data =
+        lb.data().iter().zip(la.data()).map(|(x, y)| if *y > 0.0 && *x > 0.0 { x / y } else { 1.0 }).collect();
+    Plane::from_vec(b.width(), b.height(), data).expect("size")
+}
+
+/// Per-pixel parameter fields (γ, β, ζ), blended from the region weights.
+#[derive(Clone, Debug)]
+pub struct Fields {
+    pub amount: Plane,
+    pub texture: Plane,
+    pub cover: Plane,
+}
+
+impl Fields {
+    /// Blends region parameters with region weights `[skin, eyes, lips]` (which sum to
+    /// the face mask); γ is weighted by the face mask, β and ζ are normalised means.
+    pub fn blend(weights: &[Plane; 3], params: &[RegionParams; 3]) -> Fields {
+        let (w, h) = (weights[0].width(), weights[0].height());
+        let n = w * h;
+        let (mut g, mut t, mut c) = (vec![0.0; n], vec![1.0; n], vec![0.0; n]);
+        for i in 0..n {
+            let ws = [weights[0].data()[i], weights[1].data()[i], weights[2].data()[i]];
+            let sum: f32 = ws.iter().sum();
+            if sum <= 0.0 {
+                continue;
+            }
+            g[i] = (0..3).map(|r| ws[r] * params[r].amount).sum::<f32>();
+            t[i] = (0..3).map(|r| ws[r] * params[r].texture).sum::<f32>() / sum;
+            c[i] = (0..3).map(|r| ws[r] * params[r].cover).sum::<f32>() / sum;
+        }
+        let p = |d| Plane::from_vec(w, h, d).expect("size");
+        Fields { amount: p(g), texture: p(t), cover: p(c) }
+    }
+}
+
+/// The colour transfer before appearance correction, and the texture target.
+pub struct Transferred {
+    /// b*₁: Eq. 1 with the corrected Eq. 3 folded in.
+    pub colour: Image,
+    /// g: the image whose Laplacian the appearance correction matches (Eq. 2).
+    pub texture: Image,
+}
+
+/// Applies amount, cover and forms the texture target, per pixel:
+/// `b*₁ = b + γ[(1 − ζ) b (C − 1) + ζ (a*·S − b)]` (Eq. 1 at ζ = 0; corrected Eq. 3 at
+/// γ = 1) and `g = β' b + (1 − β') a*·S` with `β' = 1 − γ(1 − β)` (Eq. 2; a*·S so that
+/// g scales with B's exposure, β' so that γ = 0 leaves B's texture).
+pub fn apply(b: &Image, c: &Image, a_star: &Image, s: &Plane, fields: &Fields) -> Transferred {
+    let mut colour = b.clone();
+    let mut texture = b.clone();
+    colour.pixels_mut().par_iter_mut().zip(texture.pixels_mut().par_iter_mut()).enumerate().for_each(
+        |(i, (out, tex))| {
+            let gamma = fields.amount.data()[i];
+            if gamma <= 0.0 {
+                return;
+            }
+            let zeta = fields.cover.data()[i];
+            let beta = 1.0 - gamma * (1.0 - fields.texture.data()[i]);
+            let (bp, cp, ap, sp) = (b.pixels()[i], c.pixels()[i], a_star.pixels()[i], s.data()[i]);
+            for k in 0..3 {
+                let paint = ap[k] * sp;
+                // Paper Eq. 1 (ζ = 0) and DESIGN.md corrected Eq. 3 (γ = 1).
+                out[k] = bp[k] + gamma * ((1.0 - zeta) * bp[k] * (cp[k] - 1.0) + zeta * (paint - bp[k]));
+                // Paper Eq. 2 target: β b + (1 − β) a*.
+                tex[k] = beta * bp[k] + (1.0 - beta) * paint;
+            }
+        },
+    );
+    Transferred { colour, texture }
+}
