@@ -12,6 +12,7 @@ pub mod colour;
 pub mod error;
 pub mod image;
 pub mod landmarks;
+pub mod poisson;
 
 pub use error::{Error, Result};
 pub use image::{Image, Plane};
