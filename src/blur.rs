@@ -31,7 +31,8 @@ pub fn masked_gaussian(values: &Plane, weights: &Plane, sigma: f32, fallback: f3
     .expect("size");
     let num = gaussian(&vw, sigma);
     let den = gaussian(weights, sigma);
-    let data = num.data().iter().zip(den.data()).map(|(n, d)| if *d > 1e-6 { n / d } else { fallback }).collect();
+    let data =
+        num.data().iter().zip(den.data()).map(|(n, d)| if *d > 1e-6 { n / d } else { fallback }).collect();
     Plane::from_vec(values.width(), values.height(), data).expect("size")
 }
 
@@ -55,7 +56,8 @@ fn blur_rows(src: &[f32], w: usize, h: usize, sigma: f32) -> Vec<f32> {
     let mut out = vec![0.0; w * h];
     if sigma < 3.0 {
         let r = (3.0 * sigma).ceil() as usize;
-        let k: Vec<f32> = (0..=2 * r).map(|i| (-((i as f32 - r as f32).powi(2)) / (2.0 * sigma * sigma)).exp()).collect();
+        let k: Vec<f32> =
+            (0..=2 * r).map(|i| (-((i as f32 - r as f32).powi(2)) / (2.0 * sigma * sigma)).exp()).collect();
         let s: f32 = k.iter().sum();
         let k: Vec<f32> = k.iter().map(|v| v / s).collect();
         out.par_chunks_mut(w).zip(src.par_chunks(w)).for_each(|(o, row)| {
@@ -92,7 +94,8 @@ fn box_widths(sigma: f32) -> [usize; 3] {
         wl -= 1;
     }
     let wu = wl + 2;
-    let m = ((12.0 * sigma * sigma - n * (wl * wl) as f32 - 4.0 * n * wl as f32 - 3.0 * n) / (-4.0 * wl as f32 - 4.0))
+    let m = ((12.0 * sigma * sigma - n * (wl * wl) as f32 - 4.0 * n * wl as f32 - 3.0 * n)
+        / (-4.0 * wl as f32 - 4.0))
         .round() as i64;
     std::array::from_fn(|i| (if (i as i64) < m { wl } else { wu } as usize - 1) / 2)
 }

@@ -80,9 +80,13 @@ pub fn score(
     }
     let white = 4.0 * median(face_px.iter().map(|&i| luminance(truth.pixels()[i]) as f64).collect());
     let de = |img: &Image, i: usize| {
-        delta_e_2000(linear_rec709_to_lab(img.pixels()[i], white), linear_rec709_to_lab(truth.pixels()[i], white))
+        delta_e_2000(
+            linear_rec709_to_lab(img.pixels()[i], white),
+            linear_rec709_to_lab(truth.pixels()[i], white),
+        )
     };
-    let de_all: Vec<f64> = (0..w * h).map(|i| if face.data()[i] > 0.0 { de(result, i) } else { 0.0 }).collect();
+    let de_all: Vec<f64> =
+        (0..w * h).map(|i| if face.data()[i] > 0.0 { de(result, i) } else { 0.0 }).collect();
     let mut out: Stats = Vec::new();
     let mut stats = |name: &str, sel: &dyn Fn(usize) -> bool| {
         let mut v: Vec<f64> = face_px.iter().filter(|&&i| sel(i)).map(|&i| de_all[i]).collect();
@@ -107,9 +111,12 @@ pub fn score(
                 .unwrap_or_default()
         };
         let r = case.get("mole_radius_b").and_then(|v| v.as_f64()).unwrap_or(3.0);
-        for (key, name, radius) in
-            [("a_moles", "leak", r), ("b_moles", "bmole", r), ("a_spec", "aspec", 0.0), ("b_spec", "bspec", 0.0)]
-        {
+        for (key, name, radius) in [
+            ("a_moles", "leak", r),
+            ("b_moles", "bmole", r),
+            ("a_spec", "aspec", 0.0),
+            ("b_spec", "bspec", 0.0),
+        ] {
             let s = spots(key);
             if !s.is_empty() {
                 let m = disks(w, h, &s, radius);
@@ -153,4 +160,3 @@ pub fn to_json(name: Option<&str>, stats: &Stats) -> String {
     parts.extend(stats.iter().map(|(k, v)| format!("\"{k}\": {v}")));
     format!("{{{}}}", parts.join(", "))
 }
-

@@ -119,12 +119,16 @@ pub fn region_masks(points: &[Vec2], coverage: &Plane, iod: f32) -> RegionMasks 
 
     let outline = pick(points, outline_indices());
     let face_hard = fill(&outline);
-    let face = combine(&gaussian(&face_hard, FACE_FEATHER_IOD * iod), coverage, |a, c| (a * c).clamp(0.0, 1.0));
+    let face =
+        combine(&gaussian(&face_hard, FACE_FEATHER_IOD * iod), coverage, |a, c| (a * c).clamp(0.0, 1.0));
 
     let lips_hard =
-        combine(&fill(&pick(points, groups::LIP_OUT)), &fill(&pick(points, groups::LIP_IN)), |o, i| (o - i).max(0.0));
+        combine(&fill(&pick(points, groups::LIP_OUT)), &fill(&pick(points, groups::LIP_IN)), |o, i| {
+            (o - i).max(0.0)
+        });
     let mouth = fill(&pick(points, groups::LIP_IN));
-    let eyeballs = combine(&fill(&pick(points, groups::EYE_R)), &fill(&pick(points, groups::EYE_L)), f32::max);
+    let eyeballs =
+        combine(&fill(&pick(points, groups::EYE_R)), &fill(&pick(points, groups::EYE_L)), f32::max);
     let eyes_hard = combine(
         &fill(&eye_area(points, [17, 18, 19, 20, 21], [39, 40, 41, 36], up, iod)),
         &fill(&eye_area(points, [22, 23, 24, 25, 26], [45, 46, 47, 42], up, iod)),
@@ -141,7 +145,8 @@ pub fn region_masks(points: &[Vec2], coverage: &Plane, iod: f32) -> RegionMasks 
     let brows = combine(&gaussian(&brows_hard, feather), &face, |a, f| a.min(f));
     let excluded = gaussian(&combine(&mouth, &eyeballs, f32::max), 0.4 * feather);
     let skin = {
-        let other = combine(&combine(&lips, &eyes, f32::max), &combine(&brows, &excluded, f32::max), f32::max);
+        let other =
+            combine(&combine(&lips, &eyes, f32::max), &combine(&brows, &excluded, f32::max), f32::max);
         combine(&face, &other, |f, o| (f - o).max(0.0))
     };
     RegionMasks { face, skin, eyes, lips, brows, excluded }

@@ -175,7 +175,10 @@ fn delaunay(points: &[Vec2]) -> Vec<[usize; 3]> {
 /// mouth or a blink legitimately collapses them, so they are not checked for folds.
 fn collapsible(t: &[usize; 3]) -> bool {
     let within = |r: std::ops::Range<usize>| t.iter().all(|i| r.contains(i));
-    within(60..68) || within(36..42) || within(42..48) || within(48..68) && t.iter().filter(|&&i| i >= 60).count() >= 2
+    within(60..68)
+        || within(36..42)
+        || within(42..48)
+        || within(48..68) && t.iter().filter(|&&i| i >= 60).count() >= 2
 }
 
 /// Largest folded share of the mesh area a face may have.

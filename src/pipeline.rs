@@ -108,7 +108,9 @@ impl Params {
         }
         match self.appearance {
             Appearance::Screened { scale, .. } if !(scale.is_finite() && scale > 0.0 && scale <= 10.0) => {
-                Err(Error::parameter(format!("texture scale {scale} must be in (0, 10] inter-ocular distances")))
+                Err(Error::parameter(format!(
+                    "texture scale {scale} must be in (0, 10] inter-ocular distances"
+                )))
             }
             _ => Ok(()),
         }
@@ -264,8 +266,9 @@ fn correct_and_finish(
     let map = cosmetic_map(a_w, as_w, &masks.face, &params.map);
     let s = illumination_ratio(b, a_w, &masks.face, params.illumination_sigma * iod);
     let t = apply(b, &map, as_w, &s, &fields);
-    let unknown = Plane::from_vec(w, h, fields.amount.data().iter().map(|g| (*g > 0.0) as u8 as f32).collect())
-        .expect("size");
+    let unknown =
+        Plane::from_vec(w, h, fields.amount.data().iter().map(|g| (*g > 0.0) as u8 as f32).collect())
+            .expect("size");
     let any = unknown.data().iter().any(|v| *v > 0.0);
     let mut result = match params.appearance {
         _ if !any => t.colour.clone(),

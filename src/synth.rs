@@ -26,11 +26,19 @@ pub struct Look {
 
 impl Look {
     /// Red lips, mauve eye shadow, light warm foundation, rose blush.
-    pub const EVENING: Look =
-        Look { lips: [0.78, 0.28, 0.32], eyes: [0.62, 0.50, 0.70], skin: [1.04, 1.0, 0.97], blush: [1.08, 0.86, 0.88] };
+    pub const EVENING: Look = Look {
+        lips: [0.78, 0.28, 0.32],
+        eyes: [0.62, 0.50, 0.70],
+        skin: [1.04, 1.0, 0.97],
+        blush: [1.08, 0.86, 0.88],
+    };
     /// Subtle: pink lips, brown shadow.
-    pub const NATURAL: Look =
-        Look { lips: [0.95, 0.70, 0.74], eyes: [0.85, 0.78, 0.74], skin: [1.02, 1.0, 0.99], blush: [1.04, 0.95, 0.95] };
+    pub const NATURAL: Look = Look {
+        lips: [0.95, 0.70, 0.74],
+        eyes: [0.85, 0.78, 0.74],
+        skin: [1.02, 1.0, 0.99],
+        blush: [1.04, 0.95, 0.95],
+    };
 }
 
 /// Paints `look` onto `face` (any colour space; the result is in the same space).
@@ -43,11 +51,13 @@ pub fn paint(face: &Image, landmarks: &Landmarks, look: &Look) -> Result<Image> 
     let m = region_masks(&mesh.points, &coverage, iod);
     // Blush: two soft disks on the cheeks, between the eye's outer corner and the mouth corner.
     let p = landmarks.points();
-    let cheek = |a: usize, b: usize| (p[a] * 0.45 + p[b] * 0.55) + (p[a] - p[b]).normalize_or_zero().perp() * 0.0;
+    let cheek =
+        |a: usize, b: usize| (p[a] * 0.45 + p[b] * 0.55) + (p[a] - p[b]).normalize_or_zero().perp() * 0.0;
     let blush_r = 0.28 * iod;
     let disk = |c: Vec2| {
-        let poly: Vec<Vec2> =
-            (0..32).map(|k| c + Vec2::from_angle(k as f32 * std::f32::consts::TAU / 32.0) * blush_r).collect();
+        let poly: Vec<Vec2> = (0..32)
+            .map(|k| c + Vec2::from_angle(k as f32 * std::f32::consts::TAU / 32.0) * blush_r)
+            .collect();
         crate::blur::gaussian(&fill_polygon(w, h, &poly), 0.12 * iod)
     };
     let (b1, b2) = (disk(cheek(36, 48)), disk(cheek(45, 54)));

@@ -112,8 +112,12 @@ pub fn cosmetic_map(a: &Image, a_star: &Image, face: &Plane, params: &MapParams)
 pub fn illumination_ratio(b: &Image, a: &Image, face: &Plane, sigma: f32) -> Plane {
     let lb = masked_gaussian(&b.luminance(), face, sigma, 0.0);
     let la = masked_gaussian(&a.luminance(), face, sigma, 0.0);
-    let data =
-        lb.data().iter().zip(la.data()).map(|(x, y)| if *y > 0.0 && *x > 0.0 { x / y } else { 1.0 }).collect();
+    let data = lb
+        .data()
+        .iter()
+        .zip(la.data())
+        .map(|(x, y)| if *y > 0.0 && *x > 0.0 { x / y } else { 1.0 })
+        .collect();
     Plane::from_vec(b.width(), b.height(), data).expect("size")
 }
 

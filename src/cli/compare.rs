@@ -54,7 +54,9 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         }
         None => (
             args.reference.clone().ok_or_else(|| Error::parameter("give a REFERENCE image or --case DIR"))?,
-            args.landmarks.clone().ok_or_else(|| Error::parameter("give --landmarks of the face (or --case DIR)"))?,
+            args.landmarks
+                .clone()
+                .ok_or_else(|| Error::parameter("give --landmarks of the face (or --case DIR)"))?,
             None,
             None,
             None,

@@ -72,7 +72,9 @@ pub(crate) fn parse_origin(s: &str) -> std::result::Result<crate::landmarks::Ori
     match s {
         "0" => Ok(crate::landmarks::Origin::ZeroBased),
         "1" => Ok(crate::landmarks::Origin::OneBased),
-        _ => Err(format!("landmark origin must be 0 (pixel centres, default) or 1 (classic iBUG), not '{s}'")),
+        _ => {
+            Err(format!("landmark origin must be 0 (pixel centres, default) or 1 (classic iBUG), not '{s}'"))
+        }
     }
 }
 

@@ -171,8 +171,10 @@ fn parse_depth(s: &str) -> std::result::Result<u8, String> {
 impl IoArgs {
     pub fn read(&self, path: &Path, what: &str) -> Result<Image> {
         check_exists(path, what)?;
-        let mut img =
-            io::read_image(path, &ReadOptions { space: self.input_space, max_pixels: Some(self.max_pixels) })?;
+        let mut img = io::read_image(
+            path,
+            &ReadOptions { space: self.input_space, max_pixels: Some(self.max_pixels) },
+        )?;
         if self.fix_nonfinite {
             let n = img.fix_nonfinite();
             if n > 0 {
@@ -197,7 +199,13 @@ impl IoArgs {
     }
 
     /// Converts to the output space and writes atomically, refusing to overwrite inputs.
-    pub fn write(&self, path: &Path, image: &Image, inputs: &[&Path], provenance: Vec<(String, AttrValue)>) -> Result<()> {
+    pub fn write(
+        &self,
+        path: &Path,
+        image: &Image,
+        inputs: &[&Path],
+        provenance: Vec<(String, AttrValue)>,
+    ) -> Result<()> {
         io::check_not_input(path, inputs)?;
         let format = Format::from_path(path)?;
         let space = self.output_space.unwrap_or(match format {
@@ -301,6 +309,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         &Face { image: b, landmarks: lb },
         &params,
     )?;
-    let prov = provenance(&params, &[("before", &args.before), ("after", &args.after), ("target", &args.target)]);
+    let prov =
+        provenance(&params, &[("before", &args.before), ("after", &args.after), ("target", &args.target)]);
     args.io.write(&args.output, &result, &inputs, prov)
 }

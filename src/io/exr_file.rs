@@ -221,8 +221,8 @@ pub fn write(path: &Path, img: &Image, options: &WriteOptions) -> Result<()> {
             }
             // Written from the image's own fields.
             "chromaticities" | "displayWindow" | "dataWindow" | "channels" | "compression" | "lineOrder"
-            | "pixelAspectRatio" | "screenWindowCenter" | "screenWindowWidth" | "name" | "type" | "version"
-            | "chunkCount" | "tiles" => {}
+            | "pixelAspectRatio" | "screenWindowCenter" | "screenWindowWidth" | "name" | "type"
+            | "version" | "chunkCount" | "tiles" => {}
             _ => {
                 if let (Some(name), Some(value)) = (Text::new_or_none(k), attr_to_exr(v)) {
                     layer_attrs.other.insert(name, value);
