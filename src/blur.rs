@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 /// Gaussian blur of `src` with standard deviation `sigma` pixels.
 pub fn gaussian(src: &Plane, sigma: f32) -> Plane {
-    if !(sigma > 0.0) {
+    if sigma.is_nan() || sigma <= 0.0 {
         return src.clone();
     }
     let (w, h) = (src.width(), src.height());

@@ -7,6 +7,9 @@
 //! resampled) → [`masks`] → [`transfer`] (cosmetic map, amount γ, cover ζ) →
 //! [`poisson`] (appearance correction, texture β) → [`pipeline`] which ties them.
 #![forbid(unsafe_code)]
+// Pixel loops index several parallel buffers by the same index; iterator chains
+// over four zipped slices read worse than the index.
+#![allow(clippy::needless_range_loop)]
 
 pub mod blur;
 pub mod cli;

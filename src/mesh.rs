@@ -235,7 +235,7 @@ impl FaceMesh {
                 worst = Some((-a, *t));
             }
         }
-        if !(total > 1e-3 * iod * iod) || folded > FOLD_TOLERANCE * total {
+        if total.is_nan() || total <= 1e-3 * iod * iod || folded > FOLD_TOLERANCE * total {
             let names = worst
                 .map(|(_, t)| {
                     t.iter()

@@ -45,7 +45,7 @@ impl Default for Appearance {
 }
 
 /// Default detail scale of the appearance correction, in inter-ocular distances.
-pub const DEFAULT_TEXTURE_SCALE: f32 = 0.02;
+pub const DEFAULT_TEXTURE_SCALE: f32 = 0.05;
 
 /// Everything that controls a transfer.
 #[derive(Clone, Debug, PartialEq)]
@@ -270,8 +270,12 @@ fn correct_and_finish(
         Plane::from_vec(w, h, fields.amount.data().iter().map(|g| (*g > 0.0) as u8 as f32).collect())
             .expect("size");
     let any = unknown.data().iter().any(|v| *v > 0.0);
+    // With β = 1 wherever there is make-up, g = b*₁ and the solve would return b*₁.
+    let texture_swap =
+        fields.texture.data().iter().zip(fields.amount.data()).any(|(b, g)| *g > 0.0 && *b != 1.0);
     let mut result = match params.appearance {
         _ if !any => t.colour.clone(),
+        Appearance::Screened { .. } if !texture_swap => t.colour.clone(),
         Appearance::Off => t.colour.clone(),
         Appearance::Screened { scale, solver } => {
             let lambda = 1.0 / (scale * iod).powi(2);

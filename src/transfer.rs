@@ -161,8 +161,10 @@ pub struct Transferred {
 
 /// Applies amount, cover and forms the texture target, per pixel:
 /// `b*₁ = b + γ[(1 − ζ) b (C − 1) + ζ (a*·S − b)]` (Eq. 1 at ζ = 0; corrected Eq. 3 at
-/// γ = 1) and `g = β' b + (1 − β') a*·S` with `β' = 1 − γ(1 − β)` (Eq. 2; a*·S so that
-/// g scales with B's exposure, β' so that γ = 0 leaves B's texture).
+/// γ = 1) and `g = b*₁ + γ (1 − β)(a*·S − b)` (Eq. 2, see DESIGN departures in the
+/// README: the texture of B is traded for A*'s by (1 − β) on top of the transferred
+/// colour, so β = 1 is exactly Eq. 1 and the make-up's own edges survive; a*·S so that g
+/// scales with B's exposure; γ = 0 leaves B's texture).
 pub fn apply(b: &Image, c: &Image, a_star: &Image, s: &Plane, fields: &Fields) -> Transferred {
     let mut colour = b.clone();
     let mut texture = b.clone();
@@ -173,14 +175,14 @@ pub fn apply(b: &Image, c: &Image, a_star: &Image, s: &Plane, fields: &Fields) -
                 return;
             }
             let zeta = fields.cover.data()[i];
-            let beta = 1.0 - gamma * (1.0 - fields.texture.data()[i]);
+            let swap = gamma * (1.0 - fields.texture.data()[i]);
             let (bp, cp, ap, sp) = (b.pixels()[i], c.pixels()[i], a_star.pixels()[i], s.data()[i]);
             for k in 0..3 {
                 let paint = ap[k] * sp;
                 // Paper Eq. 1 (ζ = 0) and DESIGN.md corrected Eq. 3 (γ = 1).
                 out[k] = bp[k] + gamma * ((1.0 - zeta) * bp[k] * (cp[k] - 1.0) + zeta * (paint - bp[k]));
-                // Paper Eq. 2 target: β b + (1 − β) a*.
-                tex[k] = beta * bp[k] + (1.0 - beta) * paint;
+                // Paper Eq. 2 target Δ(β b + (1 − β) a*), taken relative to b*₁.
+                tex[k] = out[k] + swap * (paint - bp[k]);
             }
         },
     );

@@ -225,6 +225,7 @@ impl IoArgs {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct TransferArgs {
     /// A: the example face before make-up.
     #[arg(long)]

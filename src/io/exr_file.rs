@@ -125,7 +125,7 @@ fn attr_to_exr(v: &AttrValue) -> Option<AttributeValue> {
     use AttributeValue as A;
     Some(match v {
         AttrValue::Text(t) => A::Text(Text::new_or_none(t)?),
-        AttrValue::TextList(l) => A::TextVector(l.iter().filter_map(|t| Text::new_or_none(t)).collect()),
+        AttrValue::TextList(l) => A::TextVector(l.iter().filter_map(Text::new_or_none).collect()),
         AttrValue::Float(f) => A::F32(*f as f32),
         AttrValue::Int(i) => A::I32(i32::try_from(*i).ok()?),
         AttrValue::Rational(n, d) => A::Rational((*n, *d)),

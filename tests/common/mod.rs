@@ -1,0 +1,55 @@
+//! Shared helpers of the integration tests: the public-domain faces shipped in
+//! `tests/data/`, the project's procedural looks, and `../shared` when present.
+#![allow(dead_code)]
+
+use cosmetic::colour::{converted, ColourSpace};
+use cosmetic::io::{read_image, ReadOptions};
+use cosmetic::landmarks::{read_landmarks, Landmarks, Origin};
+use cosmetic::pipeline::Face;
+use cosmetic::synth::{paint, Look};
+use cosmetic::Image;
+use std::path::{Path, PathBuf};
+
+pub fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+/// A public-domain face from `tests/data/`, in linear Rec.709.
+pub fn face(stem: &str) -> Face {
+    let img = read_image(&data(&format!("{stem}.png")), &ReadOptions::default()).expect("test face");
+    let img = converted(&img, ColourSpace::LinRec709);
+    let lm =
+        read_landmarks(&data(&format!("{stem}.pts")), Origin::ZeroBased, Some(img.dimensions())).unwrap();
+    Face { image: img, landmarks: lm }
+}
+
+/// The face with a procedural look painted on (the project's own A*).
+pub fn painted(f: &Face, look: &Look) -> Face {
+    Face { image: paint(&f.image, &f.landmarks, look).unwrap(), landmarks: f.landmarks.clone() }
+}
+
+/// `../shared/data/synthetic`, or `None` with a printed reason when absent.
+pub fn shared_synthetic() -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/synthetic");
+    if p.is_dir() {
+        Some(p)
+    } else {
+        eprintln!("skipped: {} is absent (the shared data sits beside the checkout in CI)", p.display());
+        None
+    }
+}
+
+pub fn load_case_face(dir: &Path, stem: &str, pts: &str) -> Face {
+    let img = read_image(&dir.join(format!("{stem}.exr")), &ReadOptions::default()).unwrap();
+    let lm: Landmarks = read_landmarks(&dir.join(pts), Origin::ZeroBased, Some(img.dimensions())).unwrap();
+    Face { image: img, landmarks: lm }
+}
+
+/// Largest relative difference |a − b| / max(|b|, floor) over all channels where `sel`.
+pub fn max_rel_diff(a: &Image, b: &Image, floor: f32) -> f32 {
+    a.pixels()
+        .iter()
+        .zip(b.pixels())
+        .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs() / q[k].abs().max(floor)))
+        .fold(0.0, f32::max)
+}
