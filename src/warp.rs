@@ -136,6 +136,21 @@ impl Warp {
     }
 }
 
+/// Resamples `src` to `width`×`height` (pixel centres aligned, bilinear); for
+/// previews, benchmarks and scaled renders. Warps never use it on B.
+pub fn resize(src: &Image, width: usize, height: usize) -> Image {
+    let sx = src.width() as f32 / width as f32;
+    let sy = src.height() as f32 / height as f32;
+    let mut out = Image::new(width, height, src.space);
+    out.pixels_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+        for (x, px) in row.iter_mut().enumerate() {
+            let p = Vec2::new((x as f32 + 0.5) * sx - 0.5, (y as f32 + 0.5) * sy - 0.5);
+            *px = bilinear(src, p);
+        }
+    });
+    out
+}
+
 /// The affine map taking triangle `from` onto triangle `to` (solves the 6 unknowns
 /// from the 3 vertex correspondences).
 fn affine_between(from: [Vec2; 3], to: [Vec2; 3]) -> [f32; 6] {
