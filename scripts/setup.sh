@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# Installs the system libraries that the studio crates (`ocio/`, `oiio/`) build
+# against, on Debian 12 (OpenImageIO 2.4, OpenColorIO 2.1). Idempotent: it does
+# nothing when every package is already installed, and says what it did.
+#
+#   bash scripts/setup.sh          # install if missing (needs root)
+#   bash scripts/setup.sh --check  # only report; exit 1 if something is missing
+set -euo pipefail
+
+PACKAGES=(
+  libopenimageio-dev   # OpenImageIO headers + libOpenImageIO (pkg-config: OpenImageIO)
+  libopencolorio-dev   # OpenColorIO headers + libOpenColorIO (pkg-config: OpenColorIO)
+  openimageio-tools    # oiiotool / iinfo, used by tests to make reference files
+  libclang-dev         # libclang, needed only by the `regen-bindings` feature (bindgen)
+  pkg-config           # the build scripts probe the libraries with pkg-config
+  g++                  # the C++17 shims
+)
+
+check_only=0
+[[ "${1:-}" == "--check" ]] && check_only=1
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    echo "setup: $p already installed"
+  else
+    missing+=("$p")
+  fi
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "setup: nothing to do"
+else
+  echo "setup: missing: ${missing[*]}"
+  if [[ $check_only -eq 1 ]]; then
+    exit 1
+  fi
+  if [[ $(id -u) -ne 0 ]]; then
+    echo "setup: not root; run as root: apt-get install -y --no-install-recommends ${missing[*]}" >&2
+    exit 1
+  fi
+  echo "setup: apt-get update"
+  apt-get update
+  echo "setup: apt-get install -y --no-install-recommends ${missing[*]}"
+  DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "${missing[@]}"
+  echo "setup: installed ${missing[*]}"
+fi
+
+if command -v pkg-config >/dev/null; then
+  for m in OpenImageIO OpenColorIO; do
+    if v=$(pkg-config --modversion "$m" 2>/dev/null); then
+      echo "setup: pkg-config $m $v"
+    else
+      echo "setup: pkg-config does not find $m" >&2
+    fi
+  done
+fi
