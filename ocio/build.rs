@@ -47,7 +47,8 @@ fn main() {
     let mut build = cc::Build::new();
     build.cpp(true).std("c++17").file("shim/cosmetic_ocio.cpp").include("shim").warnings(true);
     build.flag_if_supported("-Wextra");
-    for dir in &lib.include_paths {
+    // `-I/usr/include` would break libstdc++'s `#include_next <stdlib.h>`: skip it.
+    for dir in lib.include_paths.iter().filter(|d| d.as_path() != std::path::Path::new("/usr/include")) {
         build.include(dir);
     }
     for (name, value) in &lib.defines {
