@@ -548,3 +548,18 @@ mod tests {
         assert!(unsafe { raw::cosmetic_ocio_last_error() }.is_null());
     }
 }
+
+/// With `--features regen-bindings`, the freshly generated bindings must equal the
+/// committed `src/sys.rs`; `scripts/regen-bindings.sh ocio` updates it.
+#[cfg(all(test, feature = "regen-bindings"))]
+mod bindings_fresh {
+    #[test]
+    fn committed_bindings_match_the_header() {
+        let generated = include_str!(concat!(env!("OUT_DIR"), "/sys.rs"));
+        let committed = include_str!("sys.rs");
+        assert!(
+            generated == committed,
+            "src/sys.rs is stale: run scripts/regen-bindings.sh ocio and commit it"
+        );
+    }
+}

@@ -375,3 +375,26 @@ fn rgba_keeps_alpha_and_matches_rgb() {
     assert_eq!(flat, want.to_vec());
     assert!(cpu.apply_rgb_interleaved(&mut [0.0; 4]).is_err());
 }
+
+#[test]
+fn one_config_serves_many_threads() {
+    // `Config` is Sync (calls serialised by its mutex): threads make their own
+    // processors from one config and get the same numbers.
+    let config = Config::cosmetic().unwrap();
+    let want = config
+        .cpu_processor("acescg", "srgb", Optimization::Lossless)
+        .unwrap()
+        .apply_pixel([0.3, 0.6, 2.0])
+        .unwrap();
+    std::thread::scope(|s| {
+        for _ in 0..4 {
+            s.spawn(|| {
+                for _ in 0..50 {
+                    let cpu = config.cpu_processor("acescg", "srgb", Optimization::Lossless).unwrap();
+                    assert_eq!(cpu.apply_pixel([0.3, 0.6, 2.0]).unwrap(), want);
+                    assert!(config.processor("acescg", "nope").is_err());
+                }
+            });
+        }
+    });
+}

@@ -714,3 +714,18 @@ mod tests {
         assert_sync::<Spec>();
     }
 }
+
+/// With `--features regen-bindings`, the freshly generated bindings must equal the
+/// committed `src/sys.rs`; `scripts/regen-bindings.sh oiio` updates it.
+#[cfg(all(test, feature = "regen-bindings"))]
+mod bindings_fresh {
+    #[test]
+    fn committed_bindings_match_the_header() {
+        let generated = include_str!(concat!(env!("OUT_DIR"), "/sys.rs"));
+        let committed = include_str!("sys.rs");
+        assert!(
+            generated == committed,
+            "src/sys.rs is stale: run scripts/regen-bindings.sh oiio and commit it"
+        );
+    }
+}

@@ -177,3 +177,27 @@ fn invalid_image_data_is_an_error() {
         .unwrap_err();
     assert!(matches!(e, Error::Unsupported { .. }), "{e:?}");
 }
+
+#[test]
+fn reads_and_writes_run_in_parallel_threads() {
+    // Every call opens its own ImageInput/ImageOutput, and errors are kept per thread:
+    // threads never see each other's files or messages.
+    let dir = tempfile::tempdir().unwrap();
+    std::thread::scope(|s| {
+        for t in 0..4u64 {
+            let dir = dir.path();
+            s.spawn(move || {
+                for k in 0..5u64 {
+                    let img = hdr_image(&["R", "G", "B"], 20, 10, t * 100 + k);
+                    let path = dir.join(format!("t{t}_{k}.exr"));
+                    write_image(&path, &img, &WriteOptions::default()).unwrap();
+                    assert_eq!(read_image(&path, None).unwrap().data, img.data);
+                    let bad = dir.join(format!("bad{t}_{k}.exr"));
+                    std::fs::write(&bad, b"x").unwrap();
+                    let e = read_image(&bad, None).unwrap_err().to_string();
+                    assert!(e.contains(&format!("bad{t}_{k}.exr")), "{e}");
+                }
+            });
+        }
+    });
+}
