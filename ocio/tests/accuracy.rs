@@ -304,24 +304,37 @@ fn srgb_negative_values_are_mirrored_like_the_core() {
     }
 }
 
+/// OCIO derives the linear toe of ExponentWithLinear from gamma and offset (break at
+/// encoded 0.0392857 = offset / (gamma - 1), linear 0.0030399, slope 12.9232); the sRGB
+/// standard and the core round it (0.04045, 0.0031308, 12.92). Measured finely around
+/// the break, where the difference is largest. In exact arithmetic: decode 7.55e-7 at
+/// encoded 0.0393, encode 9.76e-6 at linear 0.00304 (the slope difference 0.0032 times
+/// the toe's top).
 #[test]
-fn srgb_toe_difference_is_below_1e6() {
-    // OCIO derives the linear toe of ExponentWithLinear from gamma and offset; the sRGB
-    // standard rounds it (0.04045, 12.92). Measure the difference finely around the
-    // break, where it is largest.
+fn srgb_toe_difference() {
     let config = Config::cosmetic().unwrap();
-    let dec = config.cpu_processor("srgb", "lin_rec709", Optimization::None).unwrap();
     let n = 20001;
+    let dec = config.cpu_processor("srgb", "lin_rec709", Optimization::None).unwrap();
     let mut px: Vec<[f32; 3]> = (0..n).map(|i| [0.1 * i as f32 / (n - 1) as f32; 3]).collect();
     let input = px.clone();
     dec.apply_rgb(&mut px).unwrap();
-    let worst = input
+    let worst_dec = input
         .iter()
         .zip(&px)
         .map(|(i, o)| (f64::from(o[0]) - srgb_decode(f64::from(i[0]))).abs())
         .fold(0.0, f64::max);
-    eprintln!("sRGB toe: max |OCIO - IEC 61966-2-1| on encoded 0..0.1 = {worst:.3e}");
-    assert!(worst < 1e-6, "{worst:e}");
+    let enc = config.cpu_processor("lin_rec709", "srgb", Optimization::None).unwrap();
+    let mut px: Vec<[f32; 3]> = (0..n).map(|i| [0.01 * i as f32 / (n - 1) as f32; 3]).collect();
+    let input = px.clone();
+    enc.apply_rgb(&mut px).unwrap();
+    let worst_enc = input
+        .iter()
+        .zip(&px)
+        .map(|(i, o)| (f64::from(o[0]) - srgb_encode(f64::from(i[0]))).abs())
+        .fold(0.0, f64::max);
+    eprintln!("sRGB toe: max |OCIO - IEC 61966-2-1|: decode (encoded 0..0.1) {worst_dec:.3e}, encode (linear 0..0.01) {worst_enc:.3e}");
+    assert!(worst_dec < 1e-6, "{worst_dec:e}");
+    assert!(worst_enc <= TOL, "{worst_enc:e}");
 }
 
 #[test]
