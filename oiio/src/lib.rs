@@ -482,11 +482,22 @@ fn read_sub(
         return Err(Error::Unsupported { path: path.to_path_buf(), message: "deep image".into() });
     }
     let n = info.channels.len();
-    let count = (info.data_window.width as usize)
-        .checked_mul(info.data_window.height as usize)
+    let (w, h) = (info.data_window.width, info.data_window.height);
+    let too_large = || Error::Unsupported {
+        path: path.to_path_buf(),
+        message: format!(
+            "{w}x{h} pixels x {n} channels is more than this reader allocates ({MAX_SAMPLES} samples)"
+        ),
+    };
+    let count = (w as usize)
+        .checked_mul(h as usize)
         .and_then(|p| p.checked_mul(n))
-        .ok_or_else(|| Error::Unsupported { path: path.to_path_buf(), message: "image too large".into() })?;
-    let mut all = vec![0.0f32; count];
+        .filter(|&c| c <= MAX_SAMPLES)
+        .ok_or_else(too_large)?;
+    // Fallible allocation: a damaged header must give an error, not abort the process.
+    let mut all: Vec<f32> = Vec::new();
+    all.try_reserve_exact(count).map_err(|_| too_large())?;
+    all.resize(count, 0.0);
     input.read(info.index, &mut all).map_err(e)?;
     let attributes =
         sub.spec.attrs().map_err(e)?.into_iter().map(|a| (a.name.clone(), AttrValue::from_raw(a))).collect();
@@ -592,6 +603,12 @@ pub fn read_subimage(path: impl AsRef<Path>, index: usize) -> Result<ImageData> 
     })?;
     read_sub(&mut input, path, sub, None, None)
 }
+
+/// The most samples (pixels x channels) one read allocates: 2^32 f32 = 16 GiB, far
+/// above a 16K RGBA plate (1.1e9), far below what a damaged header can claim. The core's
+/// `--max-pixels` guard (via [`list_subimages`], which decodes no pixels) is the
+/// user-facing limit.
+pub const MAX_SAMPLES: usize = 1 << 32;
 
 /// Attributes that describe the file's structure rather than the image: OIIO derives
 /// them, so they are never copied from an [`ImageData`].

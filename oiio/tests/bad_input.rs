@@ -114,3 +114,24 @@ fn errors_do_not_leak_between_calls() {
     let e = read_image(&other, None).unwrap_err();
     assert!(!e.to_string().contains("bad.exr"), "{e}");
 }
+
+#[test]
+fn absurd_data_window_is_an_error_not_an_abort() {
+    // Patch the header's dataWindow (box2i: xmin, ymin, xmax, ymax) to claim ~2^31 x 2^31
+    // pixels: OpenEXR or this crate must refuse it before allocating.
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full.exr");
+    write_exr(&full, "zip");
+    let mut bytes = std::fs::read(&full).unwrap();
+    let key = b"dataWindow\0box2i\0";
+    let at = bytes.windows(key.len()).position(|w| w == key).expect("dataWindow attribute") + key.len() + 4;
+    for (k, v) in [(0usize, -1_000_000_000i32), (4, -1_000_000_000), (8, 1_000_000_000), (12, 1_000_000_000)]
+    {
+        bytes[at + k..at + k + 4].copy_from_slice(&v.to_le_bytes());
+    }
+    let path = dir.path().join("huge.exr");
+    std::fs::write(&path, &bytes).unwrap();
+    let e = read_image(&path, None).unwrap_err();
+    eprintln!("huge: {e}");
+    assert_names_file(&e, &path);
+}
