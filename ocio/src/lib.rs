@@ -5,7 +5,7 @@
 //! 1. `shim/cosmetic_ocio.{h,cpp}`: an `extern "C"` shim over the OCIO C++ API. Every
 //!    function catches every exception (OCIO throws from almost any `Config` call, and
 //!    an exception crossing into Rust is undefined behaviour), returns a status code,
-//!    and keeps the message in a thread-local that [`last_error`] reads and clears.
+//!    and keeps the message in a thread-local that `last_error()` reads and clears.
 //! 2. `raw` (private): bindgen output for that header only, committed as `src/sys.rs`
 //!    (README.md "Bindings" explains why it is committed rather than generated).
 //! 3. This module: safe types. [`Config`] (a loaded config, `Send + Sync`),
