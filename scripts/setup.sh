@@ -10,7 +10,7 @@ set -euo pipefail
 PACKAGES=(
   libopenimageio-dev   # OpenImageIO headers + libOpenImageIO (pkg-config: OpenImageIO)
   libopencolorio-dev   # OpenColorIO headers + libOpenColorIO (pkg-config: OpenColorIO)
-  openimageio-tools    # oiiotool / iinfo, used by tests to make reference files
+  openimageio-tools    # oiiotool / iinfo, to inspect files by hand (not needed to build)
   libclang-dev         # libclang, needed only by the `regen-bindings` feature (bindgen)
   pkg-config           # the build scripts probe the libraries with pkg-config
   g++                  # the C++17 shims
