@@ -1,19 +1,57 @@
 #!/usr/bin/env bash
-# One-time machine set-up for the tests: the system libraries the studio crates
-# (OpenImageIO, OpenColorIO through bindgen) build against. Idempotent; needs root
-# (or sudo) only when something is missing. The default build needs only cargo.
+# Installs the system libraries that the studio crates (`ocio/`, `oiio/`) build
+# against, on Debian 12 (OpenImageIO 2.4, OpenColorIO 2.1). Idempotent: it does
+# nothing when every package is already installed, and says what it did.
+#
+#   bash scripts/setup.sh          # install if missing (needs root)
+#   bash scripts/setup.sh --check  # only report; exit 1 if something is missing
 set -euo pipefail
-packages=(pkg-config libclang-dev libopenimageio-dev libopencolorio-dev openimageio-tools)
+
+PACKAGES=(
+  libopenimageio-dev   # OpenImageIO headers + libOpenImageIO (pkg-config: OpenImageIO)
+  libopencolorio-dev   # OpenColorIO headers + libOpenColorIO (pkg-config: OpenColorIO)
+  openimageio-tools    # oiiotool / iinfo, to inspect files by hand (not needed to build)
+  libclang-dev         # libclang, needed only by the `regen-bindings` feature (bindgen)
+  pkg-config           # the build scripts probe the libraries with pkg-config
+  g++                  # the C++17 shims
+)
+
+check_only=0
+[[ "${1:-}" == "--check" ]] && check_only=1
+
 missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+for p in "${PACKAGES[@]}"; do
+  if dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    echo "setup: $p already installed"
+  else
+    missing+=("$p")
+  fi
 done
-if [ ${#missing[@]} -eq 0 ]; then
-  echo "setup: system packages present (${packages[*]})"
-  exit 0
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "setup: nothing to do"
+else
+  echo "setup: missing: ${missing[*]}"
+  if [[ $check_only -eq 1 ]]; then
+    exit 1
+  fi
+  if [[ $(id -u) -ne 0 ]]; then
+    echo "setup: not root; run as root: apt-get install -y --no-install-recommends ${missing[*]}" >&2
+    exit 1
+  fi
+  echo "setup: apt-get update"
+  apt-get update
+  echo "setup: apt-get install -y --no-install-recommends ${missing[*]}"
+  DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "${missing[@]}"
+  echo "setup: installed ${missing[*]}"
 fi
-sudo=""
-[ "$(id -u)" -eq 0 ] || sudo="sudo"
-echo "setup: installing ${missing[*]}"
-$sudo apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+
+if command -v pkg-config >/dev/null; then
+  for m in OpenImageIO OpenColorIO; do
+    if v=$(pkg-config --modversion "$m" 2>/dev/null); then
+      echo "setup: pkg-config $m $v"
+    else
+      echo "setup: pkg-config does not find $m" >&2
+    fi
+  done
+fi
