@@ -1,0 +1,304 @@
+//! Shared linear filters on [`Plane`] and [`Image`]: separable Gaussian blur, box
+//! filter and their *normalised* (masked) forms, parallel over rows with rayon.
+//!
+//! Borders: every filter renormalises by the kernel weight that falls inside the
+//! image (normalised convolution, Knutsson & Westin 1993), so a constant stays
+//! constant up to the border and nothing is invented outside. The masked forms
+//! ([`masked_gaussian_plane`], [`masked_gaussian_image`]) compute
+//! `blur(w·v) / blur(w)`, the low-pass of `v` over the pixels that carry weight `w`
+//! (used by `specular`'s local diffuse estimate and `skin`'s feature low-pass).
+//!
+//! All filters are linear in the data, so scaling the input by k scales the output
+//! by k (DESIGN.md "exposure invariance").
+//!
+//! Large radii: an exact sampled Gaussian costs O(σ) per pixel; above
+//! [`EXACT_SIGMA_MAX`] the blur is three successive box filters of widths chosen
+//! to match σ (Kovesi 2010, "Fast almost-Gaussian filtering"), O(1) per pixel.
+
+use crate::image::{Image, Plane};
+use rayon::prelude::*;
+
+/// Above this σ (pixels) [`gaussian_plane`] uses three box passes instead of an
+/// exact sampled kernel.
+pub const EXACT_SIGMA_MAX: f32 = 12.0;
+
+/// Normalised sampled Gaussian kernel of radius ⌈3σ⌉ (weights sum to 1).
+fn gaussian_kernel(sigma: f32) -> Vec<f32> {
+    let r = (3.0 * sigma).ceil().max(1.0) as usize;
+    // g(i) = exp(−i²/2σ²), the sampled Gaussian.
+    let k: Vec<f32> = (0..=2 * r)
+        .map(|i| {
+            let d = i as f32 - r as f32;
+            (-d * d / (2.0 * sigma * sigma)).exp()
+        })
+        .collect();
+    let s: f32 = k.iter().sum();
+    k.into_iter().map(|v| v / s).collect()
+}
+
+/// Box widths (odd) for three passes approximating a Gaussian of `sigma`
+/// (Kovesi 2010, eq. for w_l, w_u and m).
+fn box_radii_for_gaussian(sigma: f32) -> [usize; 3] {
+    let n = 3.0f32;
+    // w_ideal = sqrt(12σ²/n + 1) (Kovesi 2010, eq. 3).
+    let w_ideal = (12.0 * sigma * sigma / n + 1.0).sqrt();
+    let mut wl = w_ideal.floor() as i64;
+    if wl % 2 == 0 {
+        wl -= 1;
+    }
+    let wl = wl.max(1);
+    let wu = wl + 2;
+    // m = (12σ² − n·wl² − 4n·wl − 3n) / (−4wl − 4) (Kovesi 2010, eq. 5).
+    let wlf = wl as f32;
+    let m = ((12.0 * sigma * sigma - n * wlf * wlf - 4.0 * n * wlf - 3.0 * n) / (-4.0 * wlf - 4.0)).round();
+    let m = m.clamp(0.0, 3.0) as usize;
+    let mut r = [0usize; 3];
+    for (i, ri) in r.iter_mut().enumerate() {
+        let w = if i < m { wl } else { wu };
+        *ri = ((w - 1) / 2) as usize;
+    }
+    r
+}
+
+/// Correlates each row of `src` (width `w`) with `kernel` (centred), renormalising
+/// by the in-image weight at the borders.
+fn conv_rows(src: &[f32], w: usize, kernel: &[f32], dst: &mut [f32]) {
+    let r = kernel.len() / 2;
+    dst.par_chunks_mut(w).zip(src.par_chunks(w)).for_each(|(out, row)| {
+        for (x, o) in out.iter_mut().enumerate() {
+            let lo = x.saturating_sub(r);
+            let hi = (x + r).min(w - 1);
+            let mut acc = 0.0f32;
+            let mut ws = 0.0f32;
+            for (xx, v) in row.iter().enumerate().take(hi + 1).skip(lo) {
+                let k = kernel[xx + r - x];
+                acc += k * v;
+                ws += k;
+            }
+            *o = acc / ws;
+        }
+    });
+}
+
+/// Column pass of [`conv_rows`]: one output row at a time (cache-friendly).
+fn conv_cols(src: &[f32], w: usize, h: usize, kernel: &[f32], dst: &mut [f32]) {
+    let r = kernel.len() / 2;
+    dst.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+        let lo = y.saturating_sub(r);
+        let hi = (y + r).min(h - 1);
+        out.iter_mut().for_each(|o| *o = 0.0);
+        let mut ws = 0.0f32;
+        for yy in lo..=hi {
+            let k = kernel[yy + r - y];
+            ws += k;
+            for (o, v) in out.iter_mut().zip(&src[yy * w..(yy + 1) * w]) {
+                *o += k * v;
+            }
+        }
+        let inv = 1.0 / ws;
+        out.iter_mut().for_each(|o| *o *= inv);
+    });
+}
+
+/// Running-sum box mean of radius `r` along rows (count-normalised at borders).
+fn box_rows(src: &[f32], w: usize, r: usize, dst: &mut [f32]) {
+    dst.par_chunks_mut(w).zip(src.par_chunks(w)).for_each(|(out, row)| {
+        // Prefix sums in f64 so long rows do not drift.
+        let mut pre = vec![0.0f64; w + 1];
+        for (i, v) in row.iter().enumerate() {
+            pre[i + 1] = pre[i] + *v as f64;
+        }
+        for (x, o) in out.iter_mut().enumerate() {
+            let lo = x.saturating_sub(r);
+            let hi = (x + r).min(w - 1);
+            *o = ((pre[hi + 1] - pre[lo]) / (hi + 1 - lo) as f64) as f32;
+        }
+    });
+}
+
+/// Running-sum box mean of radius `r` along columns.
+fn box_cols(src: &[f32], w: usize, h: usize, r: usize, dst: &mut [f32]) {
+    // Column prefix sums, row by row (f64).
+    let mut pre = vec![0.0f64; (h + 1) * w];
+    for y in 0..h {
+        for x in 0..w {
+            pre[(y + 1) * w + x] = pre[y * w + x] + src[y * w + x] as f64;
+        }
+    }
+    dst.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+        let lo = y.saturating_sub(r);
+        let hi = (y + r).min(h - 1);
+        let inv = 1.0 / (hi + 1 - lo) as f64;
+        for (x, o) in out.iter_mut().enumerate() {
+            *o = ((pre[(hi + 1) * w + x] - pre[lo * w + x]) * inv) as f32;
+        }
+    });
+}
+
+/// Box mean over the `(2r+1)²` window, count-normalised at the image border.
+pub fn box_plane(p: &Plane, radius: usize) -> Plane {
+    let (w, h) = (p.width(), p.height());
+    if w == 0 || h == 0 || radius == 0 {
+        return p.clone();
+    }
+    let mut tmp = vec![0.0; w * h];
+    let mut out = vec![0.0; w * h];
+    box_rows(p.data(), w, radius, &mut tmp);
+    box_cols(&tmp, w, h, radius, &mut out);
+    Plane::from_vec(w, h, out).expect("size preserved")
+}
+
+/// Gaussian blur of standard deviation `sigma` pixels (σ ≤ 0 or non-finite: copy).
+pub fn gaussian_plane(p: &Plane, sigma: f32) -> Plane {
+    let (w, h) = (p.width(), p.height());
+    if w == 0 || h == 0 || !sigma.is_finite() || sigma <= 0.0 {
+        return p.clone();
+    }
+    if sigma > EXACT_SIGMA_MAX {
+        let mut cur = p.clone();
+        for r in box_radii_for_gaussian(sigma) {
+            cur = box_plane(&cur, r);
+        }
+        return cur;
+    }
+    let k = gaussian_kernel(sigma);
+    let mut tmp = vec![0.0; w * h];
+    let mut out = vec![0.0; w * h];
+    conv_rows(p.data(), w, &k, &mut tmp);
+    conv_cols(&tmp, w, h, &k, &mut out);
+    Plane::from_vec(w, h, out).expect("size preserved")
+}
+
+/// Gaussian blur of every channel of an image (alpha and metadata kept).
+pub fn gaussian_image(img: &Image, sigma: f32) -> Image {
+    let mut out = img.clone();
+    for c in 0..3 {
+        out.set_channel(c, &gaussian_plane(&img.channel(c), sigma));
+    }
+    out
+}
+
+/// Normalised (masked) Gaussian: `blur(w·v) / blur(w)`, and `blur(w)` itself
+/// (Knutsson & Westin 1993). Where `blur(w)` is below `1e-6` the result is 0.
+pub fn masked_gaussian_plane(v: &Plane, weight: &Plane, sigma: f32) -> (Plane, Plane) {
+    let wv = Plane::from_vec(
+        v.width(),
+        v.height(),
+        v.data().iter().zip(weight.data()).map(|(a, b)| a * b).collect(),
+    )
+    .expect("same size");
+    let num = gaussian_plane(&wv, sigma);
+    let den = gaussian_plane(weight, sigma);
+    let out = num.data().iter().zip(den.data()).map(|(n, d)| if *d > 1e-6 { n / d } else { 0.0 }).collect();
+    (Plane::from_vec(v.width(), v.height(), out).expect("same size"), den)
+}
+
+/// [`masked_gaussian_plane`] on every channel; also returns `blur(w)`.
+pub fn masked_gaussian_image(img: &Image, weight: &Plane, sigma: f32) -> (Image, Plane) {
+    let den = gaussian_plane(weight, sigma);
+    let mut out = img.clone();
+    for c in 0..3 {
+        let ch = img.channel(c);
+        let wv = Plane::from_vec(
+            ch.width(),
+            ch.height(),
+            ch.data().iter().zip(weight.data()).map(|(a, b)| a * b).collect(),
+        )
+        .expect("same size");
+        let num = gaussian_plane(&wv, sigma);
+        let q = Plane::from_vec(
+            ch.width(),
+            ch.height(),
+            num.data().iter().zip(den.data()).map(|(n, d)| if *d > 1e-6 { n / d } else { 0.0 }).collect(),
+        )
+        .expect("same size");
+        out.set_channel(c, &q);
+    }
+    (out, den)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn noise(w: usize, h: usize, seed: u32) -> Plane {
+        Plane::from_fn(w, h, |x, y| {
+            // Integer hash (Wang-style mix) of the coordinates: deterministic noise.
+            let mut s = (x as u32).wrapping_mul(0x9e37_79b9) ^ (y as u32).wrapping_mul(0x85eb_ca6b) ^ seed;
+            s ^= s >> 16;
+            s = s.wrapping_mul(0x7feb_352d);
+            s ^= s >> 15;
+            (s as f32) / (u32::MAX as f32)
+        })
+    }
+
+    #[test]
+    fn constant_stays_constant_including_borders() {
+        let p = Plane::filled(37, 23, 0.7);
+        for s in [0.8, 3.0, 20.0] {
+            let b = gaussian_plane(&p, s);
+            assert!(b.data().iter().all(|v| (v - 0.7).abs() < 1e-5), "sigma {s}");
+        }
+        let b = box_plane(&p, 5);
+        assert!(b.data().iter().all(|v| (v - 0.7).abs() < 1e-5));
+    }
+
+    #[test]
+    fn impulse_response_has_the_requested_variance() {
+        // An impulse far from the border: the blurred plane's second moment is σ².
+        for sigma in [2.0f32, 5.0, 16.0, 30.0] {
+            let n = 301;
+            let mut p = Plane::zeros(n, 1);
+            p.set(n / 2, 0, 1.0);
+            let b = gaussian_plane(&p, sigma);
+            let mass: f32 = b.data().iter().sum();
+            let var: f32 =
+                b.data().iter().enumerate().map(|(i, v)| v * (i as f32 - (n / 2) as f32).powi(2)).sum();
+            assert!((mass - 1.0).abs() < 1e-4);
+            assert!((var.sqrt() - sigma).abs() / sigma < 0.03, "sigma {sigma}: got {}", var.sqrt());
+        }
+    }
+
+    #[test]
+    fn linear_in_the_data() {
+        let p = noise(40, 30, 7);
+        let k = 3.7;
+        let a = gaussian_plane(&p, 2.5);
+        let mut q = p.clone();
+        q.data_mut().iter_mut().for_each(|v| *v *= k);
+        let b = gaussian_plane(&q, 2.5);
+        for (x, y) in a.data().iter().zip(b.data()) {
+            assert!((x * k - y).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn masked_blur_ignores_unweighted_pixels() {
+        // Left half 1 with weight 1, right half 100 with weight 0: result ≈ 1 everywhere.
+        let v = Plane::from_fn(32, 8, |x, _| if x < 16 { 1.0 } else { 100.0 });
+        let w = Plane::from_fn(32, 8, |x, _| if x < 16 { 1.0 } else { 0.0 });
+        let (m, _) = masked_gaussian_plane(&v, &w, 3.0);
+        for x in 0..24 {
+            assert!((m.get(x, 4) - 1.0).abs() < 1e-5, "x {x}: {}", m.get(x, 4));
+        }
+    }
+
+    #[test]
+    fn box_matches_brute_force() {
+        let p = noise(19, 13, 3);
+        let r = 2usize;
+        let b = box_plane(&p, r);
+        for y in 0..13usize {
+            for x in 0..19usize {
+                let (mut s, mut n) = (0.0, 0.0);
+                for yy in y.saturating_sub(r)..=(y + r).min(12) {
+                    for xx in x.saturating_sub(r)..=(x + r).min(18) {
+                        s += p.get(xx, yy);
+                        n += 1.0;
+                    }
+                }
+                assert!((b.get(x, y) - s / n).abs() < 1e-5);
+            }
+        }
+    }
+}
