@@ -10,8 +10,10 @@
 
 pub mod colour;
 pub mod error;
+pub mod filter;
 pub mod image;
 pub mod landmarks;
+pub mod specular;
 
 pub use error::{Error, Result};
 pub use image::{Image, Plane};

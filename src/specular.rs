@@ -1,0 +1,519 @@
+//! Specular masking (DESIGN.md "Pre-processing" 1; not in the paper, which names
+//! highlights as a limitation): a soft mask of highlights and the split
+//! `image = diffuse + specular`, plus [`membrane_fill`], the smooth fill used to
+//! replace the cosmetic map inside A/A*'s highlights.
+//!
+//! # Model
+//! The dichromatic reflection model (Shafer 1985) writes a pixel as
+//! `I = m_d·D + m_s·L`: a body (diffuse) term of the skin's own colour `D` and an
+//! interface (specular) term of the illuminant's colour `L`. In a white-balanced
+//! scene-linear image `L` is neutral. Skin colour varies slowly over the face, so a
+//! *local robust* estimate `D̂` of the diffuse colour is a spatial low-pass of the
+//! skin that ignores highlight candidates (iteratively reweighted normalised
+//! Gaussian, an M-estimator of the local mean; Huber 1981, IRLS). Per pixel we then
+//! solve `I ≈ a·D̂ + s·n` for `a, s ≥ 0` (least squares, `n = L/ΣL`). The neutral
+//! excess relative to the local diffuse brightness, `E = s / ΣD̂`, is the
+//! highlight evidence; the mask is a smoothstep of `E` between thresholds scaled by
+//! `1/sensitivity`. The specular layer is `mask · s · n`, capped so that no diffuse
+//! channel goes negative (the minimum-channel bound of the dichromatic model).
+//!
+//! Exposure: `D̂`, `a` and `s` are all linear in the image and `E` is a ratio, so
+//! scaling the image by k leaves the mask unchanged and scales both layers by k.
+//!
+//! Known ambiguity: a diffuse patch that is both brighter and more neutral than the
+//! skin around it (pale skin, white make-up) looks like a weak highlight. The
+//! default thresholds only flag excesses of several percent of the local diffuse
+//! brightness.
+
+use crate::filter::masked_gaussian_image;
+use crate::image::{Image, Plane};
+
+/// Parameters of [`specular_split`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpecularOptions {
+    /// Scales the detection thresholds by `1/sensitivity`: 1 is the default, 2 flags
+    /// weaker highlights, ≤ 0 (or non-finite) flags nothing.
+    pub sensitivity: f32,
+    /// σ (pixels) of the local diffuse estimate; `None`: `0.12·√(region area)`.
+    pub sigma_px: Option<f32>,
+    /// Illuminant colour in the working space (only its direction matters).
+    pub illuminant: [f32; 3],
+    /// Reweighting iterations of the robust diffuse estimate.
+    pub iterations: usize,
+}
+
+impl Default for SpecularOptions {
+    fn default() -> Self {
+        SpecularOptions { sensitivity: 1.0, sigma_px: None, illuminant: [1.0, 1.0, 1.0], iterations: 3 }
+    }
+}
+
+/// Result of [`specular_split`]: `diffuse + specular == image` (to rounding).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpecularSplit {
+    /// Soft highlight mask in [0, 1] (0 outside the region).
+    pub mask: Plane,
+    /// The image without its highlights.
+    pub diffuse: Image,
+    /// The removed highlight layer, illuminant-coloured.
+    pub specular: Image,
+    /// The local robust diffuse colour estimate `D̂` (an inspection output).
+    pub local_diffuse: Image,
+}
+
+/// Relative neutral excess `E` below which nothing is flagged (at sensitivity 1).
+const E_LOW: f32 = 0.03;
+/// Relative neutral excess at which the mask reaches 1 (at sensitivity 1).
+const E_HIGH: f32 = 0.15;
+
+#[inline]
+fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
+    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    // Hermite smoothstep 3t² − 2t³.
+    t * t * (3.0 - 2.0 * t)
+}
+
+#[inline]
+fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Per pixel: `(s, E)` of `I ≈ a·D + s·n` with `a, s ≥ 0` (dichromatic model,
+/// Shafer 1985), `s` capped by `min_c I_c / n_c`.
+#[inline]
+fn neutral_excess(i: [f32; 3], d: [f32; 3], n: [f32; 3]) -> (f32, f32) {
+    let dsum = d[0] + d[1] + d[2];
+    if dsum.is_nan() || dsum <= 0.0 || !i.iter().all(|v| v.is_finite()) {
+        return (0.0, 0.0);
+    }
+    let (dd, dn, nn) = (dot(d, d), dot(d, n), dot(n, n));
+    let (di, ni) = (dot(d, i), dot(n, i));
+    // Normal equations of min ‖I − aD − sn‖² (2×2, Cramer's rule).
+    let det = dd * nn - dn * dn;
+    // D (nearly) parallel to n: a neutral diffuse colour cannot be told from a highlight.
+    if det <= 1e-6 * dd * nn {
+        return (0.0, 0.0);
+    }
+    let a = (di * nn - dn * ni) / det;
+    let mut s = (dd * ni - dn * di) / det;
+    if a < 0.0 {
+        // Constrained optimum on a = 0: s = n·I / n·n.
+        s = ni / nn;
+    }
+    // Dichromatic bound: the diffuse part I − s·n stays non-negative.
+    let cap = (0..3).filter(|&c| n[c] > 0.0).map(|c| i[c] / n[c]).fold(f32::INFINITY, f32::min);
+    let s = s.clamp(0.0, cap.max(0.0));
+    // E = s·Σn / ΣD̂ with Σn = 1: neutral excess relative to the local diffuse brightness.
+    (s, s / dsum)
+}
+
+/// Soft specular mask and diffuse/specular split with default options except
+/// `sensitivity` (see [`SpecularOptions`]). `region` is the soft face/skin mask in
+/// [0, 1]; pixels outside it are never flagged.
+pub fn specular_mask(img: &Image, region: &Plane, sensitivity: f32) -> SpecularSplit {
+    specular_split(img, region, &SpecularOptions { sensitivity, ..SpecularOptions::default() })
+}
+
+/// Soft specular mask and diffuse/specular split (module docs give the model).
+///
+/// # Panics
+/// When `region` does not have the image's size.
+pub fn specular_split(img: &Image, region: &Plane, opts: &SpecularOptions) -> SpecularSplit {
+    let (w, h) = img.dimensions();
+    assert_eq!((region.width(), region.height()), (w, h), "region size must match the image");
+    let lsum: f32 = opts.illuminant.iter().sum();
+    let n = if lsum > 0.0 && opts.illuminant.iter().all(|v| v.is_finite() && *v >= 0.0) {
+        opts.illuminant.map(|v| v / lsum)
+    } else {
+        [1.0 / 3.0; 3]
+    };
+    let region_w: Vec<f32> =
+        region.data().iter().map(|r| if r.is_finite() { r.clamp(0.0, 1.0) } else { 0.0 }).collect();
+    let valid = |p: &[f32; 3]| p.iter().all(|v| v.is_finite()) && p[0] + p[1] + p[2] > 0.0;
+    let base_w: Vec<f32> =
+        region_w.iter().zip(img.pixels()).map(|(r, p)| if valid(p) { *r } else { 0.0 }).collect();
+    let area: f32 = base_w.iter().sum();
+    let sigma = opts.sigma_px.filter(|s| s.is_finite() && *s > 0.0).unwrap_or((0.12 * area.sqrt()).max(2.0));
+    let sens = if opts.sensitivity.is_finite() && opts.sensitivity > 0.0 { opts.sensitivity } else { 0.0 };
+    let (e_low, e_high) = (E_LOW / sens.max(1e-6), E_HIGH / sens.max(1e-6));
+
+    // Non-finite pixels must not poison the blur: zero them in the working copy.
+    let mut work = img.clone();
+    for p in work.pixels_mut() {
+        if !p.iter().all(|v| v.is_finite()) {
+            *p = [0.0; 3];
+        }
+    }
+    let wplane = |v: Vec<f32>| Plane::from_vec(w, h, v).expect("size");
+    // Robust local diffuse estimate: IRLS over the weights (Huber 1981), each pass
+    // dropping the highlight candidates of the previous one.
+    let (mut local, _) = masked_gaussian_image(&work, &wplane(base_w.clone()), sigma);
+    for _ in 0..opts.iterations {
+        let wts: Vec<f32> = work
+            .pixels()
+            .iter()
+            .zip(local.pixels())
+            .zip(&base_w)
+            .map(|((i, d), b)| {
+                let (_, e) = neutral_excess(*i, *d, n);
+                // Weight 1 below the lower threshold (sensitivity 1), 0 above the upper.
+                b * (1.0 - smoothstep(E_LOW, E_HIGH, e))
+            })
+            .collect();
+        local = masked_gaussian_image(&work, &wplane(wts), sigma).0;
+    }
+
+    let mut mask = Plane::zeros(w, h);
+    let mut specular = Image::new(w, h, img.space);
+    let mut diffuse = img.clone();
+    for (idx, &r) in region_w.iter().enumerate() {
+        if r <= 0.0 || sens == 0.0 {
+            continue;
+        }
+        let i = img.pixels()[idx];
+        let (s, e) = neutral_excess(i, local.pixels()[idx], n);
+        let m = r * smoothstep(e_low, e_high, e);
+        if m <= 0.0 {
+            continue;
+        }
+        mask.data_mut()[idx] = m;
+        // Specular layer = mask · s · n (illuminant-coloured); diffuse = I − specular.
+        let sp = [m * s * n[0], m * s * n[1], m * s * n[2]];
+        specular.pixels_mut()[idx] = sp;
+        diffuse.pixels_mut()[idx] = [i[0] - sp[0], i[1] - sp[1], i[2] - sp[2]];
+    }
+    SpecularSplit { mask, diffuse, specular, local_diffuse: local }
+}
+
+/// Harmonic (membrane) fill of a plane inside a soft hole (DESIGN.md
+/// "Pre-processing" 1: the cosmetic map inside A/A*'s highlights).
+///
+/// Pixels with `hole > 0` are unknowns of Laplace's equation `Δu = 0` with
+/// Dirichlet data from `field` on the other pixels (Neumann at the image border);
+/// the result blends `field + hole·(u − field)`, so a soft mask fades the fill in.
+/// Pixels with `hole ≤ 0` are returned bit-for-bit. When the hole covers the whole
+/// image there is no boundary data and `field` is returned unchanged.
+///
+/// Solver: cascadic multigrid (Bornemann & Deuflhard 1996) on the hole's bounding
+/// box: the problem is coarsened by 2×2 cells, solved coarse first, and each finer
+/// level starts from the prolongated coarse answer and relaxes with red-black SOR
+/// until the largest update is below 1e-6 of the data range.
+///
+/// # Panics
+/// When `hole` does not have the field's size.
+pub fn membrane_fill_plane(field: &Plane, hole: &Plane) -> Plane {
+    let (w, h) = (field.width(), field.height());
+    assert_eq!((hole.width(), hole.height()), (w, h), "hole size must match the field");
+    let unknown = |x: usize, y: usize| {
+        let v = hole.get(x, y);
+        v > 0.0 || v.is_nan()
+    };
+    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0usize, 0usize);
+    for y in 0..h {
+        for x in 0..w {
+            if unknown(x, y) {
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x);
+                y1 = y1.max(y);
+            }
+        }
+    }
+    if x0 == usize::MAX {
+        return field.clone();
+    }
+    // Bounding box grown by one pixel so that it holds the Dirichlet ring.
+    let (bx0, by0) = (x0.saturating_sub(1), y0.saturating_sub(1));
+    let (bx1, by1) = ((x1 + 1).min(w - 1), (y1 + 1).min(h - 1));
+    let (bw, bh) = (bx1 - bx0 + 1, by1 - by0 + 1);
+    let mut vals = vec![0.0f32; bw * bh];
+    let mut fixed = vec![false; bw * bh];
+    let mut any_fixed = false;
+    for y in 0..bh {
+        for x in 0..bw {
+            let (gx, gy) = (bx0 + x, by0 + y);
+            let f = !unknown(gx, gy);
+            let v = field.get(gx, gy);
+            fixed[y * bw + x] = f && v.is_finite();
+            vals[y * bw + x] = if fixed[y * bw + x] { v } else { 0.0 };
+            any_fixed |= fixed[y * bw + x];
+        }
+    }
+    if !any_fixed {
+        return field.clone();
+    }
+    let scale = vals.iter().zip(&fixed).filter(|(_, f)| **f).map(|(v, _)| v.abs()).fold(0.0f32, f32::max);
+    solve_laplace(&mut vals, &fixed, bw, bh, (1e-6 * scale).max(f32::MIN_POSITIVE));
+    let mut out = field.clone();
+    for y in 0..bh {
+        for x in 0..bw {
+            let (gx, gy) = (bx0 + x, by0 + y);
+            let m = hole.get(gx, gy);
+            if m > 0.0 || m.is_nan() {
+                let m = if m.is_nan() { 1.0 } else { m.min(1.0) };
+                let f = field.get(gx, gy);
+                let u = vals[y * bw + x];
+                // Soft blend field + m·(u − field); a non-finite field value takes u.
+                out.set(gx, gy, if f.is_finite() { f + m * (u - f) } else { u });
+            }
+        }
+    }
+    out
+}
+
+/// [`membrane_fill_plane`] on each channel of an image.
+pub fn membrane_fill(field: &Image, hole: &Plane) -> Image {
+    let mut out = field.clone();
+    for c in 0..3 {
+        out.set_channel(c, &membrane_fill_plane(&field.channel(c), hole));
+    }
+    out
+}
+
+/// Cascadic multigrid for Δu = 0 on the non-fixed cells (5-point Laplacian, Neumann
+/// at the box border; shared/peers/README.md "Discretisation").
+fn solve_laplace(vals: &mut [f32], fixed: &[bool], w: usize, h: usize, tol: f32) {
+    if !fixed.iter().any(|f| !f) {
+        return;
+    }
+    if w > 4 && h > 4 {
+        // Coarse level: a coarse cell is fixed when any child is; its value is the
+        // mean of its fixed children (only an initial guess for the fine level).
+        let (cw, ch) = (w.div_ceil(2), h.div_ceil(2));
+        let mut cv = vec![0.0f32; cw * ch];
+        let mut cf = vec![false; cw * ch];
+        for cy in 0..ch {
+            for cx in 0..cw {
+                let (mut s, mut n) = (0.0f32, 0u32);
+                for y in 2 * cy..(2 * cy + 2).min(h) {
+                    for x in 2 * cx..(2 * cx + 2).min(w) {
+                        if fixed[y * w + x] {
+                            s += vals[y * w + x];
+                            n += 1;
+                        }
+                    }
+                }
+                if n > 0 {
+                    cv[cy * cw + cx] = s / n as f32;
+                    cf[cy * cw + cx] = true;
+                }
+            }
+        }
+        if cf.iter().any(|f| *f) {
+            solve_laplace(&mut cv, &cf, cw, ch, tol);
+            // Prolongation: piecewise-constant initial guess for the unknowns.
+            for y in 0..h {
+                for x in 0..w {
+                    if !fixed[y * w + x] {
+                        vals[y * w + x] = cv[(y / 2) * cw + x / 2];
+                    }
+                }
+            }
+        }
+    } else {
+        let (s, n) =
+            vals.iter().zip(fixed).filter(|(_, f)| **f).fold((0.0f32, 0u32), |(s, n), (v, _)| (s + v, n + 1));
+        let mean = if n > 0 { s / n as f32 } else { 0.0 };
+        for (v, f) in vals.iter_mut().zip(fixed) {
+            if !f {
+                *v = mean;
+            }
+        }
+    }
+    // Red-black SOR on the 5-point stencil: u_p ← u_p + ω (mean of neighbours − u_p).
+    let omega = 1.7f32;
+    let max_sweeps = 20 * (w.max(h)) + 100;
+    for _ in 0..max_sweeps {
+        let mut max_d = 0.0f32;
+        for colour in 0..2 {
+            for y in 0..h {
+                for x in ((y + colour) % 2..w).step_by(2) {
+                    let i = y * w + x;
+                    if fixed[i] {
+                        continue;
+                    }
+                    let (mut s, mut n) = (0.0f32, 0.0f32);
+                    if x > 0 {
+                        s += vals[i - 1];
+                        n += 1.0;
+                    }
+                    if x + 1 < w {
+                        s += vals[i + 1];
+                        n += 1.0;
+                    }
+                    if y > 0 {
+                        s += vals[i - w];
+                        n += 1.0;
+                    }
+                    if y + 1 < h {
+                        s += vals[i + w];
+                        n += 1.0;
+                    }
+                    let d = omega * (s / n - vals[i]);
+                    vals[i] += d;
+                    max_d = max_d.max(d.abs());
+                }
+            }
+        }
+        if max_d <= tol {
+            break;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::colour::ColourSpace;
+
+    const SKIN: [f32; 3] = [0.62, 0.40, 0.30];
+
+    /// Skin with smooth shading and ±1 % chroma noise, an optional neutral highlight
+    /// of peak `spec` at (40, 30) with σ 4 px; returns (image, true specular layer).
+    fn face(spec: f32) -> (Image, Image) {
+        let (w, h) = (96, 80);
+        let rnd = |x: usize, y: usize, c: usize| {
+            let mut s =
+                (x as u32).wrapping_mul(0x9e37_79b9) ^ (y as u32).wrapping_mul(0x85eb_ca6b) ^ (c as u32 + 1);
+            s ^= s >> 16;
+            s = s.wrapping_mul(0x7feb_352d);
+            s ^= s >> 15;
+            (s as f32 / u32::MAX as f32) - 0.5
+        };
+        let mut truth = Image::new(w, h, ColourSpace::LinRec709);
+        let img = Image::from_fn(w, h, ColourSpace::LinRec709, |x, y| {
+            let shade = 0.8 + 0.3 * (x as f32 / w as f32) - 0.1 * (y as f32 / h as f32);
+            let (dx, dy) = (x as f32 - 40.0, y as f32 - 30.0);
+            let hl = spec * (-(dx * dx + dy * dy) / (2.0 * 16.0)).exp();
+            let mut p = [0.0; 3];
+            for c in 0..3 {
+                p[c] = SKIN[c] * shade * (1.0 + 0.02 * rnd(x, y, c)) + hl;
+            }
+            p
+        });
+        for y in 0..h {
+            for x in 0..w {
+                let (dx, dy) = (x as f32 - 40.0, y as f32 - 30.0);
+                let hl = spec * (-(dx * dx + dy * dy) / (2.0 * 16.0)).exp();
+                truth.set(x, y, [hl; 3]);
+            }
+        }
+        (img, truth)
+    }
+
+    fn region() -> Plane {
+        Plane::from_fn(96, 80, |x, y| if (8..88).contains(&x) && (6..74).contains(&y) { 1.0 } else { 0.0 })
+    }
+
+    #[test]
+    fn finds_a_neutral_highlight_and_splits_it() {
+        let (img, truth) = face(0.25);
+        let s = specular_mask(&img, &region(), 1.0);
+        assert!(s.mask.get(40, 30) > 0.9, "centre mask {}", s.mask.get(40, 30));
+        // Far from the highlight (> 5σ) nothing is flagged.
+        for (x, y) in [(70, 60), (15, 65), (80, 15), (20, 12)] {
+            assert!(s.mask.get(x, y) < 0.02, "mask at ({x},{y}) = {}", s.mask.get(x, y));
+        }
+        // The removed layer is the true highlight at its centre (within 15 %), neutral.
+        let sp = s.specular.get(40, 30);
+        assert!((sp[1] - truth.get(40, 30)[1]).abs() < 0.15 * 0.25, "specular {sp:?}");
+        assert!((sp[0] - sp[2]).abs() < 1e-6);
+        // Diffuse at the centre has the skin's chromaticity again.
+        let d = s.diffuse.get(40, 30);
+        let sum = d[0] + d[1] + d[2];
+        let skin_sum: f32 = SKIN.iter().sum();
+        for c in 0..3 {
+            assert!((d[c] / sum - SKIN[c] / skin_sum).abs() < 0.02, "diffuse chroma {d:?}");
+        }
+        // image = diffuse + specular.
+        for ((i, d), p) in img.pixels().iter().zip(s.diffuse.pixels()).zip(s.specular.pixels()) {
+            for c in 0..3 {
+                assert!((i[c] - d[c] - p[c]).abs() < 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn a_bright_skin_coloured_patch_is_not_a_highlight() {
+        // Extra diffuse light of the skin's own colour (e.g. a lit cheek) is not flagged.
+        let (mut img, _) = face(0.0);
+        for y in 0..80 {
+            for x in 0..96 {
+                let (dx, dy) = (x as f32 - 40.0, y as f32 - 30.0);
+                let g = 0.6 * (-(dx * dx + dy * dy) / 32.0).exp();
+                let p = img.get(x, y);
+                img.set(x, y, [p[0] * (1.0 + g), p[1] * (1.0 + g), p[2] * (1.0 + g)]);
+            }
+        }
+        let s = specular_mask(&img, &region(), 1.0);
+        let max = s.mask.data().iter().fold(0.0f32, |a, b| a.max(*b));
+        assert!(max < 0.05, "max mask {max}");
+    }
+
+    #[test]
+    fn exposure_invariant() {
+        let (img, _) = face(0.25);
+        let a = specular_mask(&img, &region(), 1.0);
+        let k = 6.0;
+        let b = specular_mask(&img.scaled(k), &region(), 1.0);
+        for (x, y) in a.mask.data().iter().zip(b.mask.data()) {
+            assert!((x - y).abs() < 1e-4);
+        }
+        for (p, q) in a.specular.pixels().iter().zip(b.specular.pixels()) {
+            for c in 0..3 {
+                assert!((p[c] * k - q[c]).abs() < 1e-4 * k);
+            }
+        }
+    }
+
+    #[test]
+    fn nothing_outside_the_region_and_sensitivity_zero_is_off() {
+        let (img, _) = face(0.25);
+        let s = specular_mask(&img, &Plane::zeros(96, 80), 1.0);
+        assert!(s.mask.data().iter().all(|v| *v == 0.0));
+        assert_eq!(s.diffuse.pixels(), img.pixels());
+        let s = specular_mask(&img, &region(), 0.0);
+        assert!(s.mask.data().iter().all(|v| *v == 0.0));
+    }
+
+    #[test]
+    fn membrane_reproduces_a_harmonic_function_and_keeps_the_rest() {
+        // A linear ramp is harmonic: the fill of a disk hole must give it back.
+        let (w, h) = (70, 50);
+        let ramp = |x: usize, y: usize| 0.3 + 0.01 * x as f32 - 0.004 * y as f32;
+        let hole = Plane::from_fn(w, h, |x, y| {
+            let (dx, dy) = (x as f32 - 30.0, y as f32 - 25.0);
+            if dx * dx + dy * dy < 15.0 * 15.0 {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        let field = Plane::from_fn(w, h, |x, y| if hole.get(x, y) > 0.0 { 50.0 } else { ramp(x, y) });
+        let out = membrane_fill_plane(&field, &hole);
+        for y in 0..h {
+            for x in 0..w {
+                if hole.get(x, y) > 0.0 {
+                    assert!((out.get(x, y) - ramp(x, y)).abs() < 1e-3, "({x},{y})");
+                } else {
+                    assert_eq!(out.get(x, y).to_bits(), field.get(x, y).to_bits());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn membrane_soft_mask_blends_and_touches_the_border() {
+        // Hole against the image border (Neumann there) with a soft fringe.
+        let (w, h) = (40, 30);
+        let hole = Plane::from_fn(w, h, |x, _| ((12.0 - x as f32) / 4.0).clamp(0.0, 1.0));
+        let field = Plane::from_fn(w, h, |x, _| if x < 12 { 9.0 } else { 1.0 });
+        let out = membrane_fill_plane(&field, &hole);
+        // The only boundary data is 1, so the membrane is 1 and full-hole pixels give 1.
+        for y in 0..h {
+            assert!((out.get(0, y) - 1.0).abs() < 1e-4);
+            // At x = 10 the mask is 0.5: halfway between field (9) and membrane (1).
+            assert!((out.get(10, y) - 5.0).abs() < 1e-3);
+        }
+    }
+}
