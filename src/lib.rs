@@ -10,6 +10,7 @@
 
 pub mod colour;
 pub mod error;
+pub mod exposure;
 pub mod filter;
 pub mod image;
 pub mod landmarks;
