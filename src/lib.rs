@@ -14,6 +14,7 @@ pub mod exposure;
 pub mod filter;
 pub mod image;
 pub mod landmarks;
+pub mod matting;
 pub mod specular;
 
 pub use error::{Error, Result};

@@ -1,0 +1,825 @@
+//! Brow and lash matting (DESIGN.md "Pre-processing" 2): **Bayesian matting**
+//! (Chuang, Curless, Salesin, Szeliski, CVPR 2001) from an image and a trimap, and
+//! [`auto_trimap`], trimaps made from the 68 landmarks.
+//!
+//! # Method (Chuang et al. 2001, §2)
+//! Each unknown pixel `C = αF + (1−α)B` is solved for the MAP `(F, B, α)`:
+//! * **Samples.** Foreground samples are the known-foreground and already-solved
+//!   pixels of a window around it, weighted `α²·g` (`(1−α)²·g` for background),
+//!   `g` a spatial Gaussian falloff (σ = 8 px in the paper); the window grows until
+//!   it holds enough samples of each kind.
+//! * **Clusters.** The weighted samples are split into a few Gaussian clusters by
+//!   Orchard–Bouman splitting (Orchard & Bouman 1991, as Chuang §2): repeatedly
+//!   split the cluster of largest covariance eigenvalue through its mean,
+//!   perpendicular to that eigenvector.
+//! * **Solve.** For each pair of F and B clusters, alternate the 6×6 linear solve
+//!   for F, B at fixed α (Chuang eq. 9) and the projection for α at fixed F, B
+//!   (eq. 10) until α settles; keep the pair of largest log-likelihood
+//!   `L(C|F,B,α) + L(F) + L(B)` (eqs. 2–7).
+//! * **Order.** Unknown pixels are processed from the known region inward
+//!   ("onion peel", §2): in rings of equal chessboard distance to the known pixels.
+//!   A ring is solved in parallel from the rings before it only, so the result does
+//!   not depend on the thread count.
+//!
+//! Colours are divided by the mean of the known pixels before solving and F, B are
+//! scaled back, so α is exposure invariant and F, B scale with the image.
+
+use crate::error::{Error, Result};
+use crate::image::{Image, Plane};
+use crate::landmarks::{groups, Landmarks};
+use glam::{DMat3, DVec3, Vec2};
+use rayon::prelude::*;
+
+/// Parameters of [`bayesian_matte`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct MattingOptions {
+    /// Camera noise σ_C (Chuang eq. 3), as a fraction of the mean known colour;
+    /// `None`: estimated from the known pixels ([`noise_sigma`]).
+    pub sigma_c: Option<f32>,
+    /// Initial half-size of the sample window (pixels).
+    pub window_radius: usize,
+    /// Largest half-size the window grows to when samples are scarce.
+    pub max_window_radius: usize,
+    /// σ of the spatial falloff of sample weights (pixels; 8 in Chuang §2).
+    pub falloff_sigma: f32,
+    /// Most clusters per side (foreground, background).
+    pub max_clusters: usize,
+    /// Fewest samples of each side before the window stops growing.
+    pub min_samples: usize,
+    /// Largest number of F,B / α alternations per cluster pair.
+    pub max_iterations: usize,
+}
+
+impl Default for MattingOptions {
+    fn default() -> Self {
+        MattingOptions {
+            sigma_c: None,
+            window_radius: 12,
+            max_window_radius: 64,
+            falloff_sigma: 8.0,
+            max_clusters: 3,
+            min_samples: 20,
+            max_iterations: 30,
+        }
+    }
+}
+
+/// Result of [`bayesian_matte`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Matte {
+    /// Opacity of the foreground (hair) in [0, 1].
+    pub alpha: Plane,
+    /// Foreground (hair) colour; the pixel's own colour where α is known.
+    pub foreground: Image,
+    /// Background (skin) colour; the pixel's own colour where α is known.
+    pub background: Image,
+}
+
+/// Trimap value of known background, unknown, known foreground.
+pub const TRIMAP_BG: f32 = 0.0;
+pub const TRIMAP_UNKNOWN: f32 = 0.5;
+pub const TRIMAP_FG: f32 = 1.0;
+
+/// Which hair an automatic trimap covers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HairRegion {
+    Brows,
+    Lashes,
+    Both,
+}
+
+/// A weighted Gaussian cluster of colour samples.
+#[derive(Clone, Debug)]
+struct Cluster {
+    mean: DVec3,
+    inv_cov: DMat3,
+}
+
+/// One weighted colour sample.
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    c: DVec3,
+    w: f64,
+}
+
+/// Weighted mean and covariance (Chuang eqs. 5–6) of samples.
+fn mean_cov(s: &[Sample]) -> (DVec3, DMat3, f64) {
+    let wsum: f64 = s.iter().map(|x| x.w).sum();
+    let mean = s.iter().fold(DVec3::ZERO, |a, x| a + x.c * x.w) / wsum;
+    let mut cov = DMat3::ZERO;
+    for x in s {
+        let d = x.c - mean;
+        cov += DMat3::from_cols(d * d.x, d * d.y, d * d.z) * x.w;
+    }
+    (mean, cov * (1.0 / wsum), wsum)
+}
+
+/// Largest eigenpair of a symmetric positive semi-definite 3×3 matrix (power
+/// iteration, started from the column of largest norm).
+fn principal(m: DMat3) -> (f64, DVec3) {
+    let mut v = [m.x_axis, m.y_axis, m.z_axis]
+        .into_iter()
+        .max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))
+        .unwrap_or(DVec3::X);
+    if v.length_squared() < 1e-300 {
+        return (0.0, DVec3::X);
+    }
+    v = v.normalize();
+    for _ in 0..40 {
+        let n = m * v;
+        let l = n.length();
+        if l < 1e-300 {
+            return (0.0, v);
+        }
+        v = n / l;
+    }
+    (v.dot(m * v), v)
+}
+
+/// Orchard–Bouman clustering (Orchard & Bouman 1991; Chuang §2): split the cluster
+/// with the largest eigenvalue through its mean until `k` clusters or the largest
+/// eigenvalue is below `min_var`. Each covariance gets `reg·I` added.
+fn orchard_bouman(samples: Vec<Sample>, k: usize, min_var: f64, reg: f64) -> Vec<Cluster> {
+    let mut groups = vec![samples];
+    loop {
+        let stats: Vec<(f64, DVec3, DVec3)> = groups
+            .iter()
+            .map(|g| {
+                let (mean, cov, _) = mean_cov(g);
+                let (l, e) = principal(cov);
+                (l, e, mean)
+            })
+            .collect();
+        let (imax, &(lmax, e, mean)) =
+            stats.iter().enumerate().max_by(|a, b| a.1 .0.total_cmp(&b.1 .0)).expect("at least one group");
+        if groups.len() >= k || lmax < min_var {
+            break;
+        }
+        let g = groups.swap_remove(imax);
+        let (left, right): (Vec<Sample>, Vec<Sample>) =
+            g.into_iter().partition(|s| (s.c - mean).dot(e) <= 0.0);
+        if left.is_empty() || right.is_empty() {
+            groups.push(if left.is_empty() { right } else { left });
+            break;
+        }
+        groups.push(left);
+        groups.push(right);
+    }
+    groups
+        .iter()
+        .map(|g| {
+            let (mean, cov, _) = mean_cov(g);
+            let cov = cov + DMat3::IDENTITY * reg;
+            Cluster { mean, inv_cov: cov.inverse() }
+        })
+        .collect()
+}
+
+/// Solves the 6×6 system `m x = b` by Gaussian elimination with partial pivoting.
+fn solve6(mut m: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
+    for col in 0..6 {
+        let piv = (col..6).max_by(|&i, &j| m[i][col].abs().total_cmp(&m[j][col].abs()))?;
+        if m[piv][col].abs() < 1e-300 {
+            return None;
+        }
+        m.swap(col, piv);
+        b.swap(col, piv);
+        for row in col + 1..6 {
+            let f = m[row][col] / m[col][col];
+            if f != 0.0 {
+                let pivot_row = m[col];
+                for (v, p) in m[row].iter_mut().zip(pivot_row).skip(col) {
+                    *v -= f * p;
+                }
+                b[row] -= f * b[col];
+            }
+        }
+    }
+    let mut x = [0.0; 6];
+    for row in (0..6).rev() {
+        let mut s = b[row];
+        for k in row + 1..6 {
+            s -= m[row][k] * x[k];
+        }
+        x[row] = s / m[row][row];
+    }
+    Some(x)
+}
+
+/// MAP `(F, B, α, L)` for one cluster pair (Chuang eqs. 9–10, alternated).
+fn solve_pair(
+    c: DVec3,
+    f: &Cluster,
+    b: &Cluster,
+    alpha0: f64,
+    sc2: f64,
+    iters: usize,
+) -> (DVec3, DVec3, f64, f64) {
+    let mut alpha = alpha0;
+    let (mut fv, mut bv) = (f.mean, b.mean);
+    let fm = f.inv_cov * f.mean;
+    let bm = b.inv_cov * b.mean;
+    for _ in 0..iters {
+        // Chuang eq. 9: [Σ_F⁻¹ + Iα²/σ_C², Iα(1−α)/σ_C²; Iα(1−α)/σ_C², Σ_B⁻¹ + I(1−α)²/σ_C²]·[F; B]
+        //             = [Σ_F⁻¹F̄ + Cα/σ_C²; Σ_B⁻¹B̄ + C(1−α)/σ_C²].
+        let mut m = [[0.0; 6]; 6];
+        let (fi, bi) = (f.inv_cov.to_cols_array_2d(), b.inv_cov.to_cols_array_2d());
+        for r in 0..3 {
+            for k in 0..3 {
+                m[r][k] = fi[k][r];
+                m[r + 3][k + 3] = bi[k][r];
+            }
+            m[r][r] += alpha * alpha / sc2;
+            m[r][r + 3] = alpha * (1.0 - alpha) / sc2;
+            m[r + 3][r] = alpha * (1.0 - alpha) / sc2;
+            m[r + 3][r + 3] += (1.0 - alpha) * (1.0 - alpha) / sc2;
+        }
+        let rhs_f = fm + c * (alpha / sc2);
+        let rhs_b = bm + c * ((1.0 - alpha) / sc2);
+        let Some(x) = solve6(m, [rhs_f.x, rhs_f.y, rhs_f.z, rhs_b.x, rhs_b.y, rhs_b.z]) else {
+            break;
+        };
+        fv = DVec3::new(x[0], x[1], x[2]);
+        bv = DVec3::new(x[3], x[4], x[5]);
+        // Chuang eq. 10: α = (C − B)·(F − B) / ‖F − B‖².
+        let d = fv - bv;
+        let dd = d.length_squared();
+        let new_alpha = if dd > 1e-12 { ((c - bv).dot(d) / dd).clamp(0.0, 1.0) } else { alpha };
+        let change = (new_alpha - alpha).abs();
+        alpha = new_alpha;
+        if change < 1e-5 {
+            break;
+        }
+    }
+    // Chuang eqs. 3–4: L(C|F,B,α) = −‖C − αF − (1−α)B‖²/σ_C², L(F) = −½(F−F̄)ᵀΣ_F⁻¹(F−F̄).
+    let r = c - fv * alpha - bv * (1.0 - alpha);
+    let (df, db) = (fv - f.mean, bv - b.mean);
+    let l = -r.length_squared() / sc2 - 0.5 * df.dot(f.inv_cov * df) - 0.5 * db.dot(b.inv_cov * db);
+    (fv, bv, alpha, l)
+}
+
+/// Bayesian matting (module docs) of `img` with a trimap (`≤ 0.01` background,
+/// `≥ 0.99` foreground, anything between unknown).
+///
+/// Errors: size mismatch, a trimap with unknown pixels but no known foreground or
+/// no known background, or non-finite options.
+pub fn bayesian_matte(img: &Image, trimap: &Plane, opts: &MattingOptions) -> Result<Matte> {
+    let (w, h) = img.dimensions();
+    if (trimap.width(), trimap.height()) != (w, h) {
+        return Err(Error::parameter("trimap size does not match the image"));
+    }
+    let sigma_ok = match opts.sigma_c {
+        Some(s) => s.is_finite() && s > 0.0,
+        None => true,
+    };
+    if !(sigma_ok && opts.falloff_sigma.is_finite() && opts.falloff_sigma > 0.0) {
+        return Err(Error::parameter("matting: sigma_c and falloff_sigma must be finite and > 0"));
+    }
+    let n = w * h;
+    // state: 0 = unknown unsolved, 1 = known/solved.
+    let mut alpha = vec![0.0f32; n];
+    let mut solved = vec![false; n];
+    let mut fg = img.pixels().to_vec();
+    let mut bg = img.pixels().to_vec();
+    let (mut has_fg, mut has_bg, mut any_unknown) = (false, false, false);
+    let mut sum = DVec3::ZERO;
+    let mut cnt = 0usize;
+    for i in 0..n {
+        let t = trimap.data()[i];
+        let p = img.pixels()[i];
+        let finite = p.iter().all(|v| v.is_finite());
+        if t >= 0.99 && finite {
+            alpha[i] = 1.0;
+            solved[i] = true;
+            has_fg = true;
+        } else if t <= 0.01 && finite {
+            solved[i] = true;
+            has_bg = true;
+        } else {
+            any_unknown = true;
+            continue;
+        }
+        sum += DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+        cnt += 1;
+    }
+    let unit = |a: Vec<f32>| Plane::from_vec(w, h, a).expect("size");
+    if !any_unknown {
+        let fgi = Image::from_rgb(w, h, fg, img.space)?;
+        let bgi = Image::from_rgb(w, h, bg, img.space)?;
+        return Ok(Matte { alpha: unit(alpha), foreground: fgi, background: bgi });
+    }
+    if !has_fg || !has_bg {
+        return Err(Error::parameter("trimap needs both known foreground and known background pixels"));
+    }
+    // Normalisation: mean known colour (exposure invariance, module docs).
+    let scale = {
+        let m = sum / cnt as f64;
+        let s = (m.x + m.y + m.z) / 3.0;
+        if s > 0.0 && s.is_finite() {
+            s
+        } else {
+            1.0
+        }
+    };
+    let sigma_c = match opts.sigma_c {
+        Some(s) => s as f64,
+        // Estimated noise relative to the normalisation scale, floored at 0.5 %.
+        None => (noise_sigma(img, &solved) / scale).max(0.005),
+    };
+    let sc2 = sigma_c * sigma_c;
+    let px = |p: [f32; 3]| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64) / scale;
+
+    // Onion-peel rings: chessboard distance to the known pixels (multi-source BFS).
+    let mut ring = vec![u32::MAX; n];
+    let mut queue = std::collections::VecDeque::new();
+    for i in 0..n {
+        if solved[i] {
+            ring[i] = 0;
+            queue.push_back(i);
+        }
+    }
+    while let Some(i) = queue.pop_front() {
+        let (x, y) = ((i % w) as isize, (i / w) as isize);
+        for dy in -1..=1isize {
+            for dx in -1..=1isize {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= w as isize || ny >= h as isize {
+                    continue;
+                }
+                let j = ny as usize * w + nx as usize;
+                if ring[j] == u32::MAX {
+                    ring[j] = ring[i] + 1;
+                    queue.push_back(j);
+                }
+            }
+        }
+    }
+    let max_ring = ring.iter().copied().max().unwrap_or(0);
+    let mut by_ring: Vec<Vec<usize>> = vec![Vec::new(); max_ring as usize + 1];
+    for (i, r) in ring.iter().enumerate() {
+        if *r > 0 {
+            by_ring[*r as usize].push(i);
+        }
+    }
+    let g2 = 2.0 * (opts.falloff_sigma as f64).powi(2);
+    let reg = (0.25 * sigma_c).powi(2);
+    let min_var = sc2;
+    for layer in by_ring.iter().skip(1) {
+        let results: Vec<(usize, [f32; 3], [f32; 3], f32)> = layer
+            .par_iter()
+            .map(|&i| {
+                let (x, y) = (i % w, i / w);
+                let c = px(img.pixels()[i]);
+                let c = if c.is_finite() { c } else { DVec3::ZERO };
+                let mut radius = opts.window_radius.max(1);
+                loop {
+                    let (x0, x1) = (x.saturating_sub(radius), (x + radius).min(w - 1));
+                    let (y0, y1) = (y.saturating_sub(radius), (y + radius).min(h - 1));
+                    let (mut fs, mut bs) = (Vec::new(), Vec::new());
+                    let (mut asum, mut gsum) = (0.0f64, 0.0f64);
+                    for yy in y0..=y1 {
+                        for xx in x0..=x1 {
+                            let j = yy * w + xx;
+                            if !solved[j] {
+                                continue;
+                            }
+                            let d2 = ((xx as f64 - x as f64).powi(2) + (yy as f64 - y as f64).powi(2)) / g2;
+                            // Spatial falloff g = exp(−d²/2σ²) (Chuang §2).
+                            let g = (-d2).exp();
+                            let a = alpha[j] as f64;
+                            asum += a * g;
+                            gsum += g;
+                            // Sample weights α²g and (1−α)²g (Chuang §2).
+                            if a > 0.0 {
+                                fs.push(Sample { c: px(fg[j]), w: a * a * g });
+                            }
+                            if a < 1.0 {
+                                bs.push(Sample { c: px(bg[j]), w: (1.0 - a) * (1.0 - a) * g });
+                            }
+                        }
+                    }
+                    let enough = fs.len() >= opts.min_samples && bs.len() >= opts.min_samples;
+                    if !enough && radius < opts.max_window_radius {
+                        radius = (radius * 2).min(opts.max_window_radius);
+                        continue;
+                    }
+                    let a0 = if gsum > 0.0 { asum / gsum } else { 0.5 };
+                    if fs.is_empty() || bs.is_empty() {
+                        // No samples of one side within reach: keep the neighbourhood's α.
+                        let p = img.pixels()[i];
+                        return (i, p, p, a0 as f32);
+                    }
+                    let fcl = orchard_bouman(fs, opts.max_clusters, min_var, reg);
+                    let bcl = orchard_bouman(bs, opts.max_clusters, min_var, reg);
+                    let mut best = (DVec3::ZERO, DVec3::ZERO, a0, f64::NEG_INFINITY);
+                    for f in &fcl {
+                        for b in &bcl {
+                            let r = solve_pair(c, f, b, a0, sc2, opts.max_iterations);
+                            if r.3 > best.3 {
+                                best = r;
+                            }
+                        }
+                    }
+                    let to = |v: DVec3| [(v.x * scale) as f32, (v.y * scale) as f32, (v.z * scale) as f32];
+                    return (i, to(best.0), to(best.1), best.2 as f32);
+                }
+            })
+            .collect();
+        for (i, f, b, a) in results {
+            fg[i] = f;
+            bg[i] = b;
+            alpha[i] = a;
+            solved[i] = true;
+        }
+    }
+    Ok(Matte {
+        alpha: unit(alpha),
+        foreground: Image::from_rgb(w, h, fg, img.space)?,
+        background: Image::from_rgb(w, h, bg, img.space)?,
+    })
+}
+
+/// Image noise σ (mean over channels) by Immerkær's method (Immerkær 1996, "Fast
+/// noise variance estimation"): `σ = √(π/2) · mean |I ∗ N|`, with N the 3×3
+/// difference-of-Laplacians mask `[1 −2 1; −2 4 −2; 1 −2 1]` normalised by 6, over the
+/// pixels whose 3×3 neighbourhood is all in `over`. Texture counts as noise here,
+/// which is what the colour-fit term of Bayesian matting has to absorb.
+pub fn noise_sigma(img: &Image, over: &[bool]) -> f64 {
+    let (w, h) = img.dimensions();
+    if w < 3 || h < 3 {
+        return 0.0;
+    }
+    let rows: Vec<(f64, usize)> = (1..h - 1)
+        .into_par_iter()
+        .map(|y| {
+            let (mut s, mut n) = (0.0f64, 0usize);
+            'px: for x in 1..w - 1 {
+                for dy in 0..3 {
+                    for dx in 0..3 {
+                        if !over[(y + dy - 1) * w + x + dx - 1] {
+                            continue 'px;
+                        }
+                    }
+                }
+                for c in 0..3 {
+                    let mut acc = 0.0f64;
+                    for (dy, row) in
+                        [[1.0, -2.0, 1.0], [-2.0, 4.0, -2.0], [1.0, -2.0, 1.0]].iter().enumerate()
+                    {
+                        for (dx, k) in row.iter().enumerate() {
+                            acc += k * img.get(x + dx - 1, y + dy - 1)[c] as f64;
+                        }
+                    }
+                    if acc.is_finite() {
+                        s += acc.abs();
+                        n += 1;
+                    }
+                }
+            }
+            (s, n)
+        })
+        .collect();
+    let (s, n) = rows.iter().fold((0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    if n == 0 {
+        return 0.0;
+    }
+    // Immerkær 1996, eq. 4: σ = √(π/2) · Σ|I∗N| / (6·count).
+    (std::f64::consts::PI / 2.0).sqrt() * s / (6.0 * n as f64)
+}
+
+/// Distance from `p` to the polyline through `pts`.
+fn polyline_distance(p: Vec2, pts: &[Vec2]) -> f32 {
+    let mut best = f32::INFINITY;
+    for s in pts.windows(2) {
+        let (a, b) = (s[0], s[1]);
+        let ab = b - a;
+        let t = if ab.length_squared() > 0.0 {
+            ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        best = best.min(p.distance(a + ab * t));
+    }
+    if pts.len() == 1 {
+        best = p.distance(pts[0]);
+    }
+    best
+}
+
+/// Paints a band around a polyline into `out`: unknown within `half_band`, foreground
+/// within `core` (0 = no core); a stronger label never gets overwritten.
+fn paint_band(out: &mut Plane, pts: &[Vec2], half_band: f32, core: f32) {
+    let (w, h) = (out.width(), out.height());
+    let lo = pts.iter().fold(Vec2::splat(f32::INFINITY), |a, p| a.min(*p)) - half_band - 1.0;
+    let hi = pts.iter().fold(Vec2::splat(f32::NEG_INFINITY), |a, p| a.max(*p)) + half_band + 1.0;
+    let (x0, y0) = (lo.x.max(0.0) as usize, lo.y.max(0.0) as usize);
+    let (x1, y1) = (
+        (hi.x.max(0.0) as usize).min(w.saturating_sub(1)),
+        (hi.y.max(0.0) as usize).min(h.saturating_sub(1)),
+    );
+    if w == 0 || h == 0 || x0 > x1 || y0 > y1 {
+        return;
+    }
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            let d = polyline_distance(Vec2::new(x as f32, y as f32), pts);
+            let v = if d <= core {
+                TRIMAP_FG
+            } else if d <= half_band {
+                TRIMAP_UNKNOWN
+            } else {
+                continue;
+            };
+            if v > out.get(x, y) {
+                out.set(x, y, v);
+            }
+        }
+    }
+}
+
+/// A trimap for brows and/or lashes from the 68 landmarks (DESIGN.md
+/// "Pre-processing" 2), values [`TRIMAP_BG`], [`TRIMAP_UNKNOWN`], [`TRIMAP_FG`].
+/// Sizes are fractions of the inter-ocular distance `iod` (eye-centre distance):
+///
+/// * **Brows** (points 17–21, 22–26): in 300-W annotations the brow points follow
+///   the brow's upper edge, so the brow's centre line is that polyline moved 0.05·iod
+///   towards its eye. Unknown: within 0.12·iod of the centre line; foreground core:
+///   within max(1 px, 0.02·iod).
+/// * **Lashes** (eye points 36–47): the upper lid contour (36–39, 42–45), raised
+///   0.015·iod because lashes grow upwards, gets an unknown band of 0.07·iod with a
+///   foreground core (the lash line) of max(1 px, 0.01·iod); the lower lid
+///   (39–41, 36 and 45–47, 42) an unknown band of 0.035·iod without a core.
+pub fn auto_trimap(landmarks: &Landmarks, width: usize, height: usize, which: HairRegion) -> Plane {
+    let mut out = Plane::filled(width, height, TRIMAP_BG);
+    let iod = landmarks.iod().max(1.0);
+    let p = landmarks.points();
+    if matches!(which, HairRegion::Brows | HairRegion::Both) {
+        for (brow, eye) in [(groups::BROW_R, groups::EYE_R), (groups::BROW_L, groups::EYE_L)] {
+            let towards = landmarks.centroid(eye) - landmarks.centroid(brow.clone());
+            let shift = towards.normalize_or_zero() * 0.05 * iod;
+            let line: Vec<Vec2> = p[brow].iter().map(|q| *q + shift).collect();
+            paint_band(&mut out, &line, 0.12 * iod, (0.02 * iod).max(1.0));
+        }
+    }
+    if matches!(which, HairRegion::Lashes | HairRegion::Both) {
+        for eye in [groups::EYE_R, groups::EYE_L] {
+            let e = &p[eye];
+            // Upwards = away from the lower lid: from the lower-lid mean to the upper-lid mean.
+            let up = ((e[1] + e[2]) - (e[4] + e[5])).normalize_or_zero();
+            let upper: Vec<Vec2> = e[0..4].iter().map(|q| *q + up * 0.015 * iod).collect();
+            let lower = [e[3], e[4], e[5], e[0]];
+            paint_band(&mut out, &lower, 0.035 * iod, 0.0);
+            paint_band(&mut out, &upper, 0.07 * iod, (0.01 * iod).max(1.0));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::colour::ColourSpace;
+
+    fn hash(x: i64, y: i64, s: u32) -> f32 {
+        let mut v = (x as u32).wrapping_mul(0x9e37_79b9) ^ (y as u32).wrapping_mul(0x85eb_ca6b) ^ s;
+        v ^= v >> 16;
+        v = v.wrapping_mul(0x7feb_352d);
+        v ^= v >> 15;
+        v = v.wrapping_mul(0x846c_a68b);
+        v ^= v >> 16;
+        v as f32 / u32::MAX as f32
+    }
+
+    /// Value noise with `k` cells across `n` px, smooth (bicubic-like Hermite blend).
+    fn value_noise(x: usize, y: usize, n: usize, k: usize, s: u32) -> f32 {
+        let (fx, fy) = (x as f32 * k as f32 / n as f32, y as f32 * k as f32 / n as f32);
+        let (ix, iy) = (fx.floor() as i64, fy.floor() as i64);
+        let (tx, ty) = (fx - ix as f32, fy - iy as f32);
+        let (sx, sy) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty));
+        let v = |a, b| hash(a, b, s) - 0.5;
+        let top = v(ix, iy) * (1.0 - sx) + v(ix + 1, iy) * sx;
+        let bot = v(ix, iy + 1) * (1.0 - sx) + v(ix + 1, iy + 1) * sx;
+        top * (1.0 - sy) + bot * sy
+    }
+
+    /// The peers' matting case (shared/peers/gen_data.py): a wobbly soft-edged
+    /// skin-coloured disk over bluish noise, exact α, trimap = α's soft edge plus
+    /// an erosion of 2·(n/64)+1 px. Our own noise, same recipe.
+    pub(crate) fn soft_disk(n: usize) -> (Image, Plane, Plane) {
+        let alpha = Plane::from_fn(n, n, |x, y| {
+            let (dx, dy) = (x as f32 - n as f32 / 2.0, y as f32 - n as f32 / 2.0);
+            let (th, rr) = (dy.atan2(dx), dx.hypot(dy));
+            let r = 0.3 * n as f32 * (1.0 + 0.08 * (5.0 * th).sin() + 0.04 * (13.0 * th).sin());
+            let e = ((r - rr) / (0.04 * n as f32) + 0.5).clamp(0.0, 1.0);
+            e * e * (3.0 - 2.0 * e)
+        });
+        let img = Image::from_fn(n, n, ColourSpace::LinRec709, |x, y| {
+            let f =
+                0.8 + 0.25 * (0.5 + 0.7 * value_noise(x, y, n, 4, 1) + 0.35 * value_noise(x, y, n, 16, 2));
+            let b = 0.5 + 0.7 * value_noise(x, y, n, 8, 3) + 0.35 * value_noise(x, y, n, 64, 4);
+            let a = alpha.get(x, y);
+            let fgc = [0.85, 0.62, 0.5];
+            let bgc = [0.5, 0.6, 0.8];
+            [0, 1, 2].map(|c| {
+                let bn = b + 0.05 * 3.46 * (hash(x as i64, y as i64, 10 + c as u32) - 0.5);
+                let fnn = f + 0.01 * 3.46 * (hash(x as i64, y as i64, 20 + c as u32) - 0.5);
+                (a * fnn * fgc[c] + (1.0 - a) * bn * bgc[c]).clamp(0.0, 1.0)
+            })
+        });
+        let e = (n / 64) as isize;
+        let trimap = Plane::from_fn(n, n, |x, y| {
+            let (mut all_fg, mut all_bg) = (true, true);
+            for dy in -e..=e {
+                for dx in -e..=e {
+                    let (xx, yy) = (
+                        (x as isize + dx).clamp(0, n as isize - 1),
+                        (y as isize + dy).clamp(0, n as isize - 1),
+                    );
+                    let a = alpha.get(xx as usize, yy as usize);
+                    all_fg &= a >= 0.999;
+                    all_bg &= a <= 0.001;
+                }
+            }
+            if all_fg {
+                1.0
+            } else if all_bg {
+                0.0
+            } else {
+                0.5
+            }
+        });
+        (img, trimap, alpha)
+    }
+
+    pub(crate) fn errors(alpha: &Plane, truth: &Plane, trimap: &Plane) -> (f64, f64, usize) {
+        let (mut sad, mut se, mut n) = (0.0f64, 0.0f64, 0usize);
+        for ((a, t), m) in alpha.data().iter().zip(truth.data()).zip(trimap.data()) {
+            let d = (*a - *t) as f64;
+            sad += d.abs();
+            if *m > 0.0 && *m < 1.0 {
+                se += d * d;
+                n += 1;
+            }
+        }
+        (sad, se / n.max(1) as f64, n)
+    }
+
+    #[test]
+    fn soft_disk_alpha_matches_truth() {
+        let (img, trimap, truth) = soft_disk(128);
+        let m = bayesian_matte(&img, &trimap, &MattingOptions::default()).unwrap();
+        let (sad, mse, n) = errors(&m.alpha, &truth, &trimap);
+        eprintln!("128²: {n} unknown px, SAD {sad:.1} (SAD/1000 {:.3}), MSE unknown {mse:.2e}", sad / 1000.0);
+        assert!(mse < 2e-3, "MSE {mse}");
+        // Known pixels keep their labels.
+        for (a, t) in m.alpha.data().iter().zip(trimap.data()) {
+            if *t == 1.0 || *t == 0.0 {
+                assert_eq!(*a, *t);
+            }
+        }
+        // Where α is well defined the recovered F has the foreground's hue (R > G > B).
+        let (mut ok, mut tot) = (0, 0);
+        for (i, a) in m.alpha.data().iter().enumerate() {
+            if trimap.data()[i] == 0.5 && *a > 0.3 && *a < 0.7 {
+                let f = m.foreground.pixels()[i];
+                tot += 1;
+                ok += (f[0] > f[1] && f[1] > f[2]) as usize;
+            }
+        }
+        assert!(ok as f64 > 0.9 * tot as f64, "{ok}/{tot}");
+    }
+
+    #[test]
+    #[ignore = "slow comparison run: cargo test --release -- --ignored matting_512 --nocapture"]
+    fn matting_512_against_peer_figures() {
+        let (img, trimap, truth) = soft_disk(512);
+        let t = std::time::Instant::now();
+        let m = bayesian_matte(&img, &trimap, &MattingOptions::default()).unwrap();
+        let s = t.elapsed().as_secs_f64();
+        let (sad, mse, n) = errors(&m.alpha, &truth, &trimap);
+        eprintln!("512²: {n} unknown px, {s:.2} s, SAD/1000 {:.3}, MSE unknown {mse:.2e}", sad / 1000.0);
+    }
+
+    #[test]
+    fn exposure_invariant_alpha() {
+        let (img, trimap, _) = soft_disk(64);
+        let a = bayesian_matte(&img, &trimap, &MattingOptions::default()).unwrap();
+        let b = bayesian_matte(&img.scaled(8.0), &trimap, &MattingOptions::default()).unwrap();
+        let maxd =
+            a.alpha.data().iter().zip(b.alpha.data()).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+        assert!(maxd < 1e-3, "max α difference {maxd}");
+        for (p, q) in a.foreground.pixels().iter().zip(b.foreground.pixels()).take(4000) {
+            for c in 0..3 {
+                assert!((p[c] * 8.0 - q[c]).abs() < 1e-2 * 8.0);
+            }
+        }
+    }
+
+    #[test]
+    fn bad_trimaps_are_errors() {
+        let (img, _, _) = soft_disk(32);
+        assert!(bayesian_matte(&img, &Plane::filled(32, 32, 0.5), &MattingOptions::default()).is_err());
+        let only_bg = Plane::from_fn(32, 32, |x, _| if x < 16 { 0.0 } else { 0.5 });
+        assert!(bayesian_matte(&img, &only_bg, &MattingOptions::default()).is_err());
+        assert!(bayesian_matte(&img, &Plane::zeros(8, 8), &MattingOptions::default()).is_err());
+        let m = bayesian_matte(&img, &Plane::zeros(32, 32), &MattingOptions::default()).unwrap();
+        assert!(m.alpha.data().iter().all(|a| *a == 0.0));
+    }
+
+    /// A plausible 68-point layout (shared/peers/gen_data.py `template68`) placed in
+    /// a `size`² image.
+    pub(crate) fn template_landmarks(size: f32) -> Landmarks {
+        let mut pts = Vec::new();
+        for i in 0..17 {
+            let t = std::f32::consts::PI * (1.0 - i as f32 / 16.0);
+            pts.push(Vec2::new(0.5 + 0.5 * t.cos(), 0.3 + 0.7 * t.sin()));
+        }
+        for x0 in [0.12, 0.58] {
+            for i in 0..5 {
+                let u = i as f32 / 4.0;
+                pts.push(Vec2::new(x0 + 0.30 * u, 0.25 - 0.05 * (std::f32::consts::PI * u).sin()));
+            }
+        }
+        for i in 0..4 {
+            pts.push(Vec2::new(0.5, 0.33 + 0.22 * i as f32 / 3.0));
+        }
+        for (i, y) in [0.62, 0.635, 0.645, 0.635, 0.62].into_iter().enumerate() {
+            pts.push(Vec2::new(0.40 + 0.05 * i as f32, y));
+        }
+        for cx in [0.29, 0.71] {
+            for a in [180.0f32, 120.0, 60.0, 0.0, -60.0, -120.0] {
+                let a = a.to_radians();
+                pts.push(Vec2::new(cx + 0.08 * a.cos(), 0.36 - 0.03 * a.sin()));
+            }
+        }
+        for i in 0..12 {
+            let a = (180.0 - 30.0 * i as f32).to_radians();
+            pts.push(Vec2::new(0.5 + 0.18 * a.cos(), 0.8 - 0.07 * a.sin()));
+        }
+        for i in 0..8 {
+            let a = (180.0 - 45.0 * i as f32).to_radians();
+            pts.push(Vec2::new(0.5 + 0.12 * a.cos(), 0.8 - 0.03 * a.sin()));
+        }
+        let lm = Landmarks::new(pts).expect("68 points");
+        lm.map(|p| Vec2::new(size * (0.15 + 0.7 * p.x), size * (0.1 + 0.8 * p.y)))
+    }
+
+    #[test]
+    fn auto_trimap_bands_follow_the_landmarks() {
+        let lm = template_landmarks(200.0);
+        let brows = auto_trimap(&lm, 200, 200, HairRegion::Brows);
+        let lashes = auto_trimap(&lm, 200, 200, HairRegion::Lashes);
+        let both = auto_trimap(&lm, 200, 200, HairRegion::Both);
+        assert!(both.data().iter().all(|v| [0.0, 0.5, 1.0].contains(v)));
+        let iod = lm.iod();
+        let at = |p: &Plane, q: Vec2| p.get(q.x.round() as usize, q.y.round() as usize);
+        // Just below the middle brow point (0.05·iod towards the eye) is brow core.
+        let b = lm.points()[19];
+        let e = lm.centroid(groups::EYE_R);
+        let core = b + (e - lm.centroid(groups::BROW_R)).normalize() * 0.05 * iod;
+        assert_eq!(at(&brows, core), 1.0);
+        assert_eq!(at(&brows, b), 0.5);
+        assert_eq!(at(&brows, e), 0.0, "eye centre is not brow");
+        assert!(at(&lashes, lm.points()[37]) >= 0.5, "upper lid");
+        assert_eq!(at(&lashes, lm.points()[37] - Vec2::Y * 0.05 * iod), 0.5, "lashes above the lid");
+        assert_eq!(at(&lashes, lm.points()[19]), 0.0);
+        assert_eq!(at(&lashes, lm.points()[30]), 0.0, "nose tip");
+        // Both = the stronger label of the two.
+        for ((x, y), z) in brows.data().iter().zip(lashes.data()).zip(both.data()) {
+            assert_eq!(x.max(*y), *z);
+        }
+        let count = |p: &Plane, v: f32| p.data().iter().filter(|x| **x == v).count();
+        assert!(count(&brows, 1.0) > 50 && count(&lashes, 1.0) > 20 && count(&lashes, 0.5) > 200);
+    }
+
+    #[test]
+    fn mattes_a_drawn_brow_from_the_auto_trimap() {
+        // Dark hair strands of soft edges drawn along the brows' centre lines, on skin.
+        let n = 300;
+        let lm = template_landmarks(n as f32);
+        let iod = lm.iod();
+        let mut lines = Vec::new();
+        for (brow, eye) in [(groups::BROW_R, groups::EYE_R), (groups::BROW_L, groups::EYE_L)] {
+            let s = (lm.centroid(eye) - lm.centroid(brow.clone())).normalize() * 0.05 * iod;
+            lines.push(lm.points()[brow].iter().map(|q| *q + s).collect::<Vec<_>>());
+        }
+        let half = 0.05 * iod;
+        let truth = Plane::from_fn(n, n, |x, y| {
+            let p = Vec2::new(x as f32, y as f32);
+            let d = lines.iter().map(|l| polyline_distance(p, l)).fold(f32::INFINITY, f32::min);
+            // Soft edge 3 px wide around a band of half-width 0.05·iod.
+            ((half - d) / 3.0 + 0.5).clamp(0.0, 1.0)
+        });
+        let img = Image::from_fn(n, n, ColourSpace::LinRec709, |x, y| {
+            let a = truth.get(x, y);
+            let skin = [0.62, 0.42, 0.33].map(|v| v * (1.0 + 0.1 * (hash(x as i64, y as i64, 5) - 0.5)));
+            let hair = [0.05, 0.035, 0.03];
+            [0, 1, 2].map(|c| a * hair[c] + (1.0 - a) * skin[c])
+        });
+        let tri = auto_trimap(&lm, n, n, HairRegion::Brows);
+        let m = bayesian_matte(&img, &tri, &MattingOptions::default()).unwrap();
+        let (sad, mse, k) = errors(&m.alpha, &truth, &tri);
+        eprintln!("drawn brows: {k} unknown px, SAD {sad:.1}, MSE unknown {mse:.2e}");
+        assert!(mse < 5e-3, "MSE {mse}");
+    }
+}
