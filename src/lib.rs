@@ -13,6 +13,7 @@ pub mod error;
 pub mod exposure;
 pub mod filter;
 pub mod image;
+pub mod inpaint;
 pub mod landmarks;
 pub mod matting;
 pub mod specular;
