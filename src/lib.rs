@@ -16,6 +16,7 @@ pub mod image;
 pub mod inpaint;
 pub mod landmarks;
 pub mod matting;
+pub mod skin;
 pub mod specular;
 
 pub use error::{Error, Result};
