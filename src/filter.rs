@@ -217,6 +217,100 @@ pub fn masked_gaussian_image(img: &Image, weight: &Plane, sigma: f32) -> (Image,
     (out, den)
 }
 
+/// Robust local level: per channel, the `q`-quantile (0..1) of the pixels with
+/// `weight > 0.5` in the `(2r+1)²` window, evaluated on a grid of tiles `r/2` apart
+/// and interpolated bilinearly between tile centres (a windowed percentile filter,
+/// the robust analogue of a box mean: outliers covering less than `1 − q` of a
+/// window do not move it). Tiles with fewer than 16 weighted pixels take the
+/// value of the nearest tiles that have them; an image without any gives zeros.
+/// Equivariant under scaling: k·img ⇒ k·result.
+pub fn masked_percentile_image(img: &Image, weight: &Plane, radius: usize, q: f32) -> Image {
+    let (w, h) = img.dimensions();
+    let r = radius.max(1);
+    let q = if q.is_finite() { q.clamp(0.0, 1.0) } else { 0.5 };
+    let t = (r / 2).max(1);
+    let (gw, gh) = (w.div_ceil(t) + 1, h.div_ceil(t) + 1);
+    let mut grid: Vec<Option<[f32; 3]>> = (0..gh)
+        .into_par_iter()
+        .flat_map_iter(|gy| {
+            let mut buf: [Vec<f32>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+            (0..gw)
+                .map(|gx| {
+                    let (cx, cy) = (gx * t, gy * t);
+                    buf.iter_mut().for_each(Vec::clear);
+                    for y in cy.saturating_sub(r)..(cy + r + 1).min(h) {
+                        for x in cx.saturating_sub(r)..(cx + r + 1).min(w) {
+                            let p = img.get(x, y);
+                            if weight.get(x, y) > 0.5 && p.iter().all(|v| v.is_finite()) {
+                                for c in 0..3 {
+                                    buf[c].push(p[c]);
+                                }
+                            }
+                        }
+                    }
+                    if buf[0].len() < 16 {
+                        return None;
+                    }
+                    let mut v = [0.0f32; 3];
+                    for c in 0..3 {
+                        let k = ((buf[c].len() - 1) as f32 * q).round() as usize;
+                        let (_, m, _) = buf[c].select_nth_unstable_by(k, f32::total_cmp);
+                        v[c] = *m;
+                    }
+                    Some(v)
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    // Fill empty tiles from their neighbours (repeated 8-neighbour averaging).
+    if grid.iter().any(|g| g.is_some()) {
+        while grid.iter().any(|g| g.is_none()) {
+            let prev = grid.clone();
+            for gy in 0..gh {
+                for gx in 0..gw {
+                    if prev[gy * gw + gx].is_some() {
+                        continue;
+                    }
+                    let (mut acc, mut n) = ([0.0f32; 3], 0);
+                    for ny in gy.saturating_sub(1)..(gy + 2).min(gh) {
+                        for nx in gx.saturating_sub(1)..(gx + 2).min(gw) {
+                            if let Some(v) = prev[ny * gw + nx] {
+                                for c in 0..3 {
+                                    acc[c] += v[c];
+                                }
+                                n += 1;
+                            }
+                        }
+                    }
+                    if n > 0 {
+                        grid[gy * gw + gx] = Some(acc.map(|a| a / n as f32));
+                    }
+                }
+            }
+        }
+    }
+    let mut out = img.clone();
+    out.pixels_mut().par_chunks_mut(w.max(1)).enumerate().for_each(|(y, row)| {
+        let fy = y as f32 / t as f32;
+        let iy = (fy.floor() as usize).min(gh - 1);
+        let ty = fy - iy as f32;
+        for (x, o) in row.iter_mut().enumerate() {
+            let fx = x as f32 / t as f32;
+            let ix = (fx.floor() as usize).min(gw - 1);
+            let tx = fx - ix as f32;
+            let g = |dx: usize, dy: usize| {
+                grid[(iy + dy).min(gh - 1) * gw + (ix + dx).min(gw - 1)].unwrap_or([0.0; 3])
+            };
+            let (a, b, c, d) = (g(0, 0), g(1, 0), g(0, 1), g(1, 1));
+            for k in 0..3 {
+                // Bilinear interpolation between the four tile centres.
+                o[k] = (1.0 - ty) * ((1.0 - tx) * a[k] + tx * b[k]) + ty * ((1.0 - tx) * c[k] + tx * d[k]);
+            }
+        }
+    });
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -281,6 +375,28 @@ mod tests {
         for x in 0..24 {
             assert!((m.get(x, 4) - 1.0).abs() < 1e-5, "x {x}: {}", m.get(x, 4));
         }
+    }
+
+    #[test]
+    fn percentile_ignores_sparse_outliers_and_scales() {
+        use crate::colour::ColourSpace;
+        // 0.5 everywhere with 10 % of pixels at 50: the median stays 0.5.
+        let img = Image::from_fn(60, 40, ColourSpace::LinRec709, |x, y| {
+            if (x * 7 + y * 3) % 10 == 0 {
+                [50.0; 3]
+            } else {
+                [0.5, 0.4, 0.3]
+            }
+        });
+        let all = Plane::filled(60, 40, 1.0);
+        let m = masked_percentile_image(&img, &all, 6, 0.5);
+        assert!(m.pixels().iter().all(|p| (p[0] - 0.5).abs() < 1e-6 && (p[2] - 0.3).abs() < 1e-6));
+        let m2 = masked_percentile_image(&img.scaled(4.0), &all, 6, 0.5);
+        assert_eq!(m2, m.scaled(4.0));
+        // Unweighted pixels are ignored, and tiles without samples borrow neighbours'.
+        let left = Plane::from_fn(60, 40, |x, _| if x < 20 { 1.0 } else { 0.0 });
+        let m3 = masked_percentile_image(&img, &left, 6, 0.5);
+        assert!((m3.get(59, 20)[1] - 0.4).abs() < 1e-6);
     }
 
     #[test]

@@ -7,25 +7,37 @@
 //! The dichromatic reflection model (Shafer 1985) writes a pixel as
 //! `I = m_d·D + m_s·L`: a body (diffuse) term of the skin's own colour `D` and an
 //! interface (specular) term of the illuminant's colour `L`. In a white-balanced
-//! scene-linear image `L` is neutral. Skin colour varies slowly over the face, so a
-//! *local robust* estimate `D̂` of the diffuse colour is a spatial low-pass of the
-//! skin that ignores highlight candidates (iteratively reweighted normalised
-//! Gaussian, an M-estimator of the local mean; Huber 1981, IRLS). Per pixel we then
-//! solve `I ≈ a·D̂ + s·n` for `a, s ≥ 0` (least squares, `n = L/ΣL`). The neutral
-//! excess relative to the local diffuse brightness, `E = s / ΣD̂`, is the
-//! highlight evidence; the mask is a smoothstep of `E` between thresholds scaled by
-//! `1/sensitivity`. The specular layer is `mask · s · n`, capped so that no diffuse
-//! channel goes negative (the minimum-channel bound of the dichromatic model).
+//! scene-linear image `L` is neutral. Highlights are small next to the face, so a
+//! **robust local diffuse estimate** `D̂` is a windowed per-channel percentile of
+//! the skin (60th, window radius ≈ 0.18·√(skin area), about a third of the
+//! inter-ocular distance): a highlight covering a minority of the window does not
+//! move it, while shading and skin colour that vary over the face are followed.
+//! Per pixel we solve `I ≈ a·D̂ + s·n` for `a, s ≥ 0` (least squares,
+//! `n = L/ΣL`); the evidence for a highlight is twofold:
+//! * `q = s / ΣI`, the share of the pixel's light that is illuminant-coloured excess
+//!   over the local skin colour (a chromaticity test: shading changes `a`, not `q`);
+//! * `ρ = ΣI / ΣD̂`, the pixel is brighter than the local diffuse level (pale or
+//!   neutral diffuse patches that are not brighter than their surroundings fail it).
 //!
-//! Exposure: `D̂`, `a` and `s` are all linear in the image and `E` is a ratio, so
-//! scaling the image by k leaves the mask unchanged and scales both layers by k.
+//! The mask is `smoothstep(q; 0.05, 0.2) · smoothstep(ρ; 1.05, 1.3)` (thresholds'
+//! distances from 0 and 1 divided by the sensitivity) times the region. The
+//! specular layer is `mask · s · n`, capped so that no diffuse channel goes negative
+//! (the minimum-channel bound of the dichromatic model).
 //!
-//! Known ambiguity: a diffuse patch that is both brighter and more neutral than the
-//! skin around it (pale skin, white make-up) looks like a weak highlight. The
-//! default thresholds only flag excesses of several percent of the local diffuse
-//! brightness.
+//! Choices were measured on the project's synthetic cases
+//! (`shared/data/synthetic/c0{2,4,5,7}`, highlights of known layer `spec_*.exr`
+//! added to real faces): a Gaussian (mean) local estimate, or a chromaticity test
+//! without the brightness gate, flagged the whole lit half of a face.
+//!
+//! Exposure: `D̂` (a percentile), `a` and `s` are linear in the image and `q`, `ρ`
+//! are ratios, so scaling the image by k leaves the mask unchanged and scales both
+//! layers by k.
+//!
+//! Known ambiguity: genuinely shiny skin (an oily nose ridge, a lit forehead) is a
+//! highlight for this test and will be masked; a colour cast that differs between
+//! the highlight and the skin (mixed lighting) weakens `q`.
 
-use crate::filter::masked_gaussian_image;
+use crate::filter::masked_percentile_image;
 use crate::image::{Image, Plane};
 
 /// Parameters of [`specular_split`].
@@ -34,17 +46,18 @@ pub struct SpecularOptions {
     /// Scales the detection thresholds by `1/sensitivity`: 1 is the default, 2 flags
     /// weaker highlights, ≤ 0 (or non-finite) flags nothing.
     pub sensitivity: f32,
-    /// σ (pixels) of the local diffuse estimate; `None`: `0.12·√(region area)`.
-    pub sigma_px: Option<f32>,
+    /// Window radius (pixels) of the local diffuse estimate; `None`:
+    /// `0.18·√(region area)`.
+    pub radius_px: Option<f32>,
+    /// Percentile (0..1) of the local diffuse estimate.
+    pub percentile: f32,
     /// Illuminant colour in the working space (only its direction matters).
     pub illuminant: [f32; 3],
-    /// Reweighting iterations of the robust diffuse estimate.
-    pub iterations: usize,
 }
 
 impl Default for SpecularOptions {
     fn default() -> Self {
-        SpecularOptions { sensitivity: 1.0, sigma_px: None, illuminant: [1.0, 1.0, 1.0], iterations: 3 }
+        SpecularOptions { sensitivity: 1.0, radius_px: None, percentile: 0.6, illuminant: [1.0, 1.0, 1.0] }
     }
 }
 
@@ -61,10 +74,14 @@ pub struct SpecularSplit {
     pub local_diffuse: Image,
 }
 
-/// Relative neutral excess `E` below which nothing is flagged (at sensitivity 1).
-const E_LOW: f32 = 0.03;
-/// Relative neutral excess at which the mask reaches 1 (at sensitivity 1).
-const E_HIGH: f32 = 0.15;
+/// Neutral share `q` below which nothing is flagged (at sensitivity 1).
+const Q_LOW: f32 = 0.05;
+/// Neutral share `q` at which that factor of the mask reaches 1.
+const Q_HIGH: f32 = 0.2;
+/// Brightness ratio `ρ − 1` below which nothing is flagged (at sensitivity 1).
+const RHO_LOW: f32 = 0.05;
+/// Brightness ratio `ρ − 1` at which that factor of the mask reaches 1.
+const RHO_HIGH: f32 = 0.3;
 
 #[inline]
 fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
@@ -78,13 +95,14 @@ fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// Per pixel: `(s, E)` of `I ≈ a·D + s·n` with `a, s ≥ 0` (dichromatic model,
-/// Shafer 1985), `s` capped by `min_c I_c / n_c`.
+/// Per pixel: `(s, q, ρ)` of `I ≈ a·D + s·n` with `a, s ≥ 0` (dichromatic model,
+/// Shafer 1985), `s` capped by `min_c I_c / n_c`; `q = s/ΣI`, `ρ = ΣI/ΣD`.
 #[inline]
-fn neutral_excess(i: [f32; 3], d: [f32; 3], n: [f32; 3]) -> (f32, f32) {
+fn neutral_excess(i: [f32; 3], d: [f32; 3], n: [f32; 3]) -> (f32, f32, f32) {
     let dsum = d[0] + d[1] + d[2];
-    if dsum.is_nan() || dsum <= 0.0 || !i.iter().all(|v| v.is_finite()) {
-        return (0.0, 0.0);
+    let isum = i[0] + i[1] + i[2];
+    if dsum.is_nan() || dsum <= 0.0 || isum.is_nan() || isum <= 0.0 || !i.iter().all(|v| v.is_finite()) {
+        return (0.0, 0.0, 0.0);
     }
     let (dd, dn, nn) = (dot(d, d), dot(d, n), dot(n, n));
     let (di, ni) = (dot(d, i), dot(n, i));
@@ -92,7 +110,7 @@ fn neutral_excess(i: [f32; 3], d: [f32; 3], n: [f32; 3]) -> (f32, f32) {
     let det = dd * nn - dn * dn;
     // D (nearly) parallel to n: a neutral diffuse colour cannot be told from a highlight.
     if det <= 1e-6 * dd * nn {
-        return (0.0, 0.0);
+        return (0.0, 0.0, isum / dsum);
     }
     let a = (di * nn - dn * ni) / det;
     let mut s = (dd * ni - dn * di) / det;
@@ -103,8 +121,8 @@ fn neutral_excess(i: [f32; 3], d: [f32; 3], n: [f32; 3]) -> (f32, f32) {
     // Dichromatic bound: the diffuse part I − s·n stays non-negative.
     let cap = (0..3).filter(|&c| n[c] > 0.0).map(|c| i[c] / n[c]).fold(f32::INFINITY, f32::min);
     let s = s.clamp(0.0, cap.max(0.0));
-    // E = s·Σn / ΣD̂ with Σn = 1: neutral excess relative to the local diffuse brightness.
-    (s, s / dsum)
+    // q = s·Σn / ΣI with Σn = 1 (neutral share); ρ = ΣI / ΣD̂ (brightness over local diffuse).
+    (s, s / isum, isum / dsum)
 }
 
 /// Soft specular mask and diffuse/specular split with default options except
@@ -129,39 +147,17 @@ pub fn specular_split(img: &Image, region: &Plane, opts: &SpecularOptions) -> Sp
     };
     let region_w: Vec<f32> =
         region.data().iter().map(|r| if r.is_finite() { r.clamp(0.0, 1.0) } else { 0.0 }).collect();
-    let valid = |p: &[f32; 3]| p.iter().all(|v| v.is_finite()) && p[0] + p[1] + p[2] > 0.0;
-    let base_w: Vec<f32> =
-        region_w.iter().zip(img.pixels()).map(|(r, p)| if valid(p) { *r } else { 0.0 }).collect();
-    let area: f32 = base_w.iter().sum();
-    let sigma = opts.sigma_px.filter(|s| s.is_finite() && *s > 0.0).unwrap_or((0.12 * area.sqrt()).max(2.0));
+    let area: f32 = region_w.iter().sum();
+    let radius =
+        opts.radius_px.filter(|r| r.is_finite() && *r >= 1.0).unwrap_or((0.18 * area.sqrt()).max(3.0));
     let sens = if opts.sensitivity.is_finite() && opts.sensitivity > 0.0 { opts.sensitivity } else { 0.0 };
-    let (e_low, e_high) = (E_LOW / sens.max(1e-6), E_HIGH / sens.max(1e-6));
-
-    // Non-finite pixels must not poison the blur: zero them in the working copy.
-    let mut work = img.clone();
-    for p in work.pixels_mut() {
-        if !p.iter().all(|v| v.is_finite()) {
-            *p = [0.0; 3];
-        }
-    }
-    let wplane = |v: Vec<f32>| Plane::from_vec(w, h, v).expect("size");
-    // Robust local diffuse estimate: IRLS over the weights (Huber 1981), each pass
-    // dropping the highlight candidates of the previous one.
-    let (mut local, _) = masked_gaussian_image(&work, &wplane(base_w.clone()), sigma);
-    for _ in 0..opts.iterations {
-        let wts: Vec<f32> = work
-            .pixels()
-            .iter()
-            .zip(local.pixels())
-            .zip(&base_w)
-            .map(|((i, d), b)| {
-                let (_, e) = neutral_excess(*i, *d, n);
-                // Weight 1 below the lower threshold (sensitivity 1), 0 above the upper.
-                b * (1.0 - smoothstep(E_LOW, E_HIGH, e))
-            })
-            .collect();
-        local = masked_gaussian_image(&work, &wplane(wts), sigma).0;
-    }
+    let inv = 1.0 / sens.max(1e-6);
+    let (q_low, q_high) = (Q_LOW * inv, Q_HIGH * inv);
+    let (r_low, r_high) = (1.0 + RHO_LOW * inv, 1.0 + RHO_HIGH * inv);
+    let support = Plane::from_vec(w, h, region_w.iter().map(|r| if *r > 0.5 { 1.0 } else { 0.0 }).collect())
+        .expect("size");
+    // Robust local diffuse colour: windowed per-channel percentile of the region.
+    let local = masked_percentile_image(img, &support, radius.round() as usize, opts.percentile);
 
     let mut mask = Plane::zeros(w, h);
     let mut specular = Image::new(w, h, img.space);
@@ -171,8 +167,8 @@ pub fn specular_split(img: &Image, region: &Plane, opts: &SpecularOptions) -> Sp
             continue;
         }
         let i = img.pixels()[idx];
-        let (s, e) = neutral_excess(i, local.pixels()[idx], n);
-        let m = r * smoothstep(e_low, e_high, e);
+        let (s, q, rho) = neutral_excess(i, local.pixels()[idx], n);
+        let m = r * smoothstep(q_low, q_high, q) * smoothstep(r_low, r_high, rho);
         if m <= 0.0 {
             continue;
         }
