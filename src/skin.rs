@@ -20,19 +20,39 @@
 //!    behind step 1). Without it, removing a mole's melanin would leave a grey spot;
 //! 4. every pixel's density is decomposed on `(σ_m, σ_h, 1)` (3×3 inverse);
 //! 5. features = component minus its Gaussian low-pass over the skin mask, with σ
-//!    given by the caller in pixels (proportional to the face's size).
+//!    given by the caller in pixels (proportional to the face's size);
+//! 6. where a pigment feature stands out (its high-pass is 2–4 robust σ above the
+//!    skin's pigment texture), the shading coordinate's high-pass there is counted
+//!    as part of the feature too. This departs from "features = pigment high-pass"
+//!    (DESIGN.md): on real faces step 3 leaves part of a mole's (1,1,1) density in
+//!    the shading coordinate (the regression sees all of the skin's melanin, whose
+//!    elevation differs from a mole's, and is attenuated by noise), so without
+//!    step 6 a removed mole stays half visible; away from features the gate is 0
+//!    and wrinkles and pores keep their shading.
 //!
-//! # Sign and order of the components (ICA fixes neither)
-//! * **Sign**: both pigments absorb more at short wavelengths than in the red
-//!   (melanin's absorption falls monotonically with wavelength; hemoglobin's Soret
-//!   and Q bands lie in the blue–green), so a positive density must raise blue
-//!   density above red: we sign each direction so that `σ_B − σ_R > 0`.
-//! * **Order**: hemoglobin's Q-band peaks (542/577 nm) put its green density above
-//!   its blue one, while melanin's monotone curve puts blue above green; so the
-//!   direction with the larger `σ_G − σ_B` is hemoglobin. That difference does not
-//!   change when a multiple of `(1,1,1)` is added, so the rule works on the
-//!   projected directions of step 2 as well. (The `ica.py` peer orders by `σ_G`
-//!   alone; on its data both rules agree.)
+//! # Order and sign of the components (ICA fixes neither)
+//! Each ICA direction is matched to one of two **reference pigment directions**,
+//! projected into the same plane, by the assignment of largest total `|cos|`, and
+//! signed to point the same way as its reference:
+//! * melanin: `∝ (λ_R/λ)^3.46` at the band centres R 610, G 540, B 465 nm, i.e.
+//!   `(1, 1.52, 2.56)` (melanin absorption falls monotonically with wavelength,
+//!   `μ_a ∝ λ^−3.46`, Jacques 1998 "Skin optics"), unit `(0.32, 0.49, 0.81)`;
+//! * hemoglobin: `(0.20, 0.78, 0.59)`: green above blue above red, oxy-hemoglobin's
+//!   Q bands (542/577 nm) in green, little absorption beyond 600 nm (Prahl's
+//!   tabulation); the same vector as the `ica.py` peer's synthetic truth.
+//!
+//! The references only *label* the ICA output; they never constrain it (the two are
+//! ~60° apart in the plane, so labelling is unambiguous for any plausible result).
+//! The peer orders by green density and signs by blue > red; on its data the
+//! rules agree.
+//!
+//! # Restoring the (1,1,1) part (step 3)
+//! The regression is used when it is well conditioned and gives physically
+//! possible directions (absorbance is non-negative in every band: all three
+//! components ≥ −0.02); otherwise (real faces often break the independence of
+//! shading and pigment high-passes: wrinkles, pores, make-up) each plane direction
+//! is lifted to its reference's elevation above the plane. [`SkinDirections::lift`]
+//! says which was used.
 //!
 //! Exposure: scaling the image adds `−ln k` along `(1,1,1)`, which only moves the
 //! shading coordinate, so directions, densities and features are unchanged, and
@@ -59,7 +79,23 @@ pub struct SkinDirections {
     pub hemoglobin_plane: [f32; 3],
     /// FastICA iterations of the first component.
     pub iterations: usize,
+    /// How the (1,1,1) parts were restored (module docs, step 3).
+    pub lift: Lift,
 }
+
+/// How the pigment directions' (1,1,1) parts were restored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Lift {
+    /// Regression of the shading high-pass on the pigment high-passes.
+    Regression,
+    /// The reference directions' elevation above the plane ⊥ (1,1,1).
+    Reference,
+}
+
+/// Reference melanin OD direction `(λ_R/λ)^3.46` at 610/540/465 nm (Jacques 1998).
+const MELANIN_REF: [f64; 3] = [1.0, 1.5245, 2.5577];
+/// Reference hemoglobin OD direction (module docs; Prahl's oxy-hemoglobin spectrum).
+const HEMOGLOBIN_REF: [f64; 3] = [0.20, 0.78, 0.59];
 
 /// Pigment planes of an image and their high-frequency parts.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,6 +110,10 @@ pub struct SkinComponents {
     pub melanin_detail: Plane,
     /// Hemoglobin minus its low-pass, inside the skin mask.
     pub hemoglobin_detail: Plane,
+    /// Shading-axis high-pass attributed to pigment features (module docs, step 6).
+    pub shading_detail: Plane,
+    /// Per-pixel weight in [0, 1] of that attribution (0 where no pigment feature).
+    pub feature_gate: Plane,
     pub directions: SkinDirections,
 }
 
@@ -96,14 +136,20 @@ impl Default for SkinOptions {
 const FRAC_1_SQRT_3: f64 = 0.577_350_269_189_625_8;
 const S: DVec3 = DVec3::new(FRAC_1_SQRT_3, FRAC_1_SQRT_3, FRAC_1_SQRT_3);
 
+/// Projection onto the plane ⊥ (1,1,1) (Tsumura 2003, shading removal).
+fn proj_plane(v: DVec3) -> DVec3 {
+    v - S * v.dot(S)
+}
+
 /// Orthonormal basis of the plane ⊥ (1,1,1).
 fn plane_basis() -> (DVec3, DVec3) {
     (DVec3::new(1.0, -1.0, 0.0) / 2f64.sqrt(), DVec3::new(1.0, 1.0, -2.0) / 6f64.sqrt())
 }
 
 /// Skin components with default options (module docs). `skin_mask > 0.5` selects
-/// the ICA samples; `scale_px` is the σ of the feature low-pass in pixels (e.g.
-/// 0.05 × the inter-ocular distance).
+/// the ICA samples; `scale_px` is the σ of the feature low-pass in pixels. On the
+/// synthetic cases 0.08 × the inter-ocular distance removed moles of radius
+/// ≈ 0.06·iod and kept the nose's shading; 0.15·iod also flattened the nose.
 pub fn skin_components(img: &Image, skin_mask: &Plane, scale_px: f32) -> Result<SkinComponents> {
     skin_components_with(img, skin_mask, scale_px, &SkinOptions::default())
 }
@@ -161,17 +207,22 @@ pub fn skin_components_with(
         .collect();
     let (plane_m, plane_h, iterations) = fastica_plane(&ys, opts)?;
     let to3 = |a: [f64; 2]| (u1 * a[0] + u2 * a[1]).normalize();
-    let (mut am, mut ah) = (to3(plane_m), to3(plane_h));
-    // Sign: σ_B − σ_R > 0 for both pigments (module docs).
-    if am.z - am.x < 0.0 {
+    let (a0, a1) = (to3(plane_m), to3(plane_h));
+    let (rm, rh) =
+        (DVec3::from_array(MELANIN_REF).normalize(), DVec3::from_array(HEMOGLOBIN_REF).normalize());
+    let (rmp, rhp) = (proj_plane(rm).normalize(), proj_plane(rh).normalize());
+    // Order: the assignment of largest total |cos| to the references (module docs).
+    let (mut am, mut ah) = if a0.dot(rmp).abs() + a1.dot(rhp).abs() >= a1.dot(rmp).abs() + a0.dot(rhp).abs() {
+        (a0, a1)
+    } else {
+        (a1, a0)
+    };
+    // Sign: the same way as the reference.
+    if am.dot(rmp) < 0.0 {
         am = -am;
     }
-    if ah.z - ah.x < 0.0 {
+    if ah.dot(rhp) < 0.0 {
         ah = -ah;
-    }
-    // Order: hemoglobin has the larger σ_G − σ_B (module docs).
-    if am.y - am.z > ah.y - ah.z {
-        std::mem::swap(&mut am, &mut ah);
     }
     let (pm, ph) = (am, ah);
     // Step 4 on the plane directions, then step 3 (restore the (1,1,1) parts).
@@ -209,15 +260,18 @@ pub fn skin_components_with(
     };
     let (m0, h0, s0) = decompose(DMat3::from_cols(pm, ph, S));
     let (mh, hh, sh) = (highpass(&m0), highpass(&h0), highpass(&s0));
-    // Step 3: least squares p_hf ≈ t_m m_hf + t_h h_hf over the skin samples.
+    // Step 3: p_hf ≈ t_m m_hf + t_h h_hf over the skin samples, weighted by each
+    // sample's squared pigment high-pass (module docs: strong, sparse pigment events
+    // dominate, which limits the attenuation that noise in m_hf, h_hf causes).
     let (mut a11, mut a12, mut a22, mut b1, mut b2) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
     for &i in &samples {
         let (m, hb, s) = (mh.data()[i] as f64, hh.data()[i] as f64, sh.data()[i] as f64);
-        a11 += m * m;
-        a12 += m * hb;
-        a22 += hb * hb;
-        b1 += m * s;
-        b2 += hb * s;
+        let wgt = m * m + hb * hb;
+        a11 += wgt * m * m;
+        a12 += wgt * m * hb;
+        a22 += wgt * hb * hb;
+        b1 += wgt * m * s;
+        b2 += wgt * hb * s;
     }
     let det = a11 * a22 - a12 * a12;
     let (tm, th) = if det > 1e-12 * (a11 * a22).max(1e-300) {
@@ -226,11 +280,48 @@ pub fn skin_components_with(
         (0.0, 0.0)
     };
     // Full directions σ = σ_plane + t·(1,1,1)/√3, unit length.
-    let fm = (pm + S * tm).normalize();
-    let fh = (ph + S * th).normalize();
+    let (mut fm, mut fh) = ((pm + S * tm).normalize(), (ph + S * th).normalize());
+    let physical = |v: DVec3| v.is_finite() && v.min_element() >= -0.02;
+    let lift = if det > 1e-12 * (a11 * a22).max(1e-300) && physical(fm) && physical(fh) {
+        Lift::Regression
+    } else {
+        // The reference's elevation: σ = σ_plane + S·(r·S)/|r_plane| (unit σ_plane).
+        let elevate = |p: DVec3, r: DVec3| (p + S * (r.dot(S) / proj_plane(r).length())).normalize();
+        fm = elevate(pm, rm);
+        fh = elevate(ph, rh);
+        Lift::Reference
+    };
     let (melanin, hemoglobin, shading) = decompose(DMat3::from_cols(fm, fh, S));
     let melanin_detail = highpass(&melanin);
     let hemoglobin_detail = highpass(&hemoglobin);
+    // Step 6: the gate g = smoothstep(2, 4; ‖(m_hf, h_hf)‖ / σ̂), σ̂ = 1.4826·MAD of
+    // that norm's components over the skin (Hampel 1974): 1 on features well above
+    // the pigment texture, 0 on plain skin, so wrinkles and pores keep their shading.
+    let sigma_hat = {
+        let mut v: Vec<f32> = samples
+            .iter()
+            .flat_map(|&i| [melanin_detail.data()[i].abs(), hemoglobin_detail.data()[i].abs()])
+            .collect();
+        let k = v.len() / 2;
+        let (_, m, _) = v.select_nth_unstable_by(k, f32::total_cmp);
+        (1.4826 * *m).max(1e-6)
+    };
+    let feature_gate = Plane::from_vec(
+        w,
+        h,
+        melanin_detail
+            .data()
+            .iter()
+            .zip(hemoglobin_detail.data())
+            .map(|(m, hb)| {
+                let z = (m * m + hb * hb).sqrt() / sigma_hat;
+                let t = ((z - 2.0) / 2.0).clamp(0.0, 1.0);
+                t * t * (3.0 - 2.0 * t)
+            })
+            .collect(),
+    )
+    .expect("size");
+    let shading_detail = highpass(&shading);
     let f32v = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
     Ok(SkinComponents {
         melanin,
@@ -238,12 +329,15 @@ pub fn skin_components_with(
         shading,
         melanin_detail,
         hemoglobin_detail,
+        shading_detail,
+        feature_gate,
         directions: SkinDirections {
             melanin: f32v(fm),
             hemoglobin: f32v(fh),
             melanin_plane: f32v(pm),
             hemoglobin_plane: f32v(ph),
             iterations,
+            lift,
         },
     })
 }
@@ -323,10 +417,12 @@ fn fastica_plane(ys: &[[f64; 2]], opts: &SkinOptions) -> Result<([f64; 2], [f64;
 }
 
 /// The density change `Δod = md·σ_m + hd·σ_h` of the features at pixel `i`.
+/// `Δod = m_hf·σ_m + h_hf·σ_h + g·p_hf·(1,1,1)/√3` (module docs, steps 5–6).
 fn feature_density(c: &SkinComponents, i: usize) -> [f32; 3] {
     let (m, hb) = (c.melanin_detail.data()[i], c.hemoglobin_detail.data()[i]);
+    let p = c.feature_gate.data()[i] * c.shading_detail.data()[i] * FRAC_1_SQRT_3 as f32;
     let (dm, dh) = (c.directions.melanin, c.directions.hemoglobin);
-    [m * dm[0] + hb * dh[0], m * dm[1] + hb * dh[1], m * dm[2] + hb * dh[2]]
+    [m * dm[0] + hb * dh[0] + p, m * dm[1] + hb * dh[1] + p, m * dm[2] + hb * dh[2] + p]
 }
 
 /// Removes `amount` (0..1) of the features: `rgb · exp(amount·Δod)` (density
@@ -434,8 +530,9 @@ mod tests {
         );
         assert!(pm < 2.0 && ph < 3.0, "in-plane {pm} {ph}");
         assert!(fm < 3.0 && fh < 4.0, "full {fm} {fh}");
-        // Sign rule: blue density above red.
+        // Labels follow the references: blue density above red for both.
         assert!(d.melanin[2] > d.melanin[0] && d.hemoglobin[2] > d.hemoglobin[0]);
+        assert_eq!(d.lift, Lift::Regression);
     }
 
     #[test]
@@ -502,6 +599,27 @@ mod tests {
         let mole_part = want + (without.get(64, 64)[2] / ro.get(64, 64)[2]).ln();
         eprintln!("mole blue density removed {mole_part:.3} (true peak {:.3})", mel.z);
         assert!((mole_part as f64 - mel.z).abs() < 0.05 * mel.z, "{mole_part}");
+    }
+
+    #[test]
+    fn unphysical_regression_falls_back_to_the_reference_elevation() {
+        // Shading that darkens opposite to melanin, pixel by pixel, breaks the
+        // independence behind step 3: the regression would lift melanin below zero.
+        let n = 96;
+        let mel = unit([0.45, 0.58, 0.68]);
+        let hem = unit([0.20, 0.78, 0.59]);
+        let ch = gaussian_plane(&Plane::from_fn(n, n, |x, y| (-0.2 * uniform(x, y, 3).ln()) as f32), 2.0);
+        let img = Image::from_fn(n, n, ColourSpace::LinRec709, |x, y| {
+            let m = -0.15 * (uniform(x, y, 1).ln() + uniform(x, y, 2).ln());
+            let od = mel * m + hem * ch.get(x, y) as f64 - DVec3::splat(1.2 * m) + DVec3::splat(1.0);
+            [(-od.x).exp() as f32, (-od.y).exp() as f32, (-od.z).exp() as f32]
+        });
+        let c = skin_components(&img, &Plane::filled(n, n, 1.0), 8.0).unwrap();
+        assert_eq!(c.directions.lift, Lift::Reference);
+        assert!(c.directions.melanin.iter().chain(&c.directions.hemoglobin).all(|v| *v > 0.0));
+        // In the plane, ICA still finds the pigments.
+        let v = |a: [f32; 3]| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
+        assert!(angle_deg(v(c.directions.melanin_plane), proj(mel)) < 3.0);
     }
 
     #[test]
