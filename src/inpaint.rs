@@ -16,6 +16,12 @@
 //! 3. For the front pixel of highest priority, the source patch of least SSD over
 //!    the patch's known pixels (linear float RGB) is found, and its pixels are
 //!    copied into the patch's unfilled pixels, which inherit `C(p)` (eq. 4).
+//! 4. Seams: copied patches meet along hard seams. A final **offset vote** (the
+//!    voting step of Wexler, Shechtman & Irani, PAMI 2007, with the fill's own
+//!    offsets as the nearest-neighbour field) gives each hole pixel the Gaussian-
+//!    weighted mean of what its filled neighbours' offsets propose for it. Where
+//!    neighbours were copied coherently (one offset) the vote returns the copied
+//!    value exactly, so texture is kept; only the seams are blended.
 //!
 //! Source patches lie entirely in the source region (given, or by default the
 //! non-hole pixels in a margin around the hole: "the skin around the hole"). Pixels
@@ -234,7 +240,64 @@ pub fn inpaint_with(img: &Image, hole: &Plane, source: Option<&Plane>, opts: &In
             }
         }
     }
+    offset_vote(&mut out, img, &in_hole, &src_px, &came_from, w, h, VOTE_RADIUS);
     out
+}
+
+/// Radius of the offset vote: 1 blends the two pixels either side of a seam; a
+/// patch-sized vote (as Wexler's) took 20 % of the contrast of a noise texture.
+const VOTE_RADIUS: usize = 1;
+
+/// Step 4 of the module docs: each hole pixel t becomes the weighted mean of
+/// `img[s_u + (t − u)]` over the copied pixels u within radius `r` whose offset
+/// lands on a source pixel, weight `exp(−|t − u|²/2σ²)`, σ = max(r/2, 0.5).
+#[allow(clippy::too_many_arguments)]
+fn offset_vote(
+    out: &mut Image,
+    img: &Image,
+    in_hole: &[bool],
+    src_px: &[bool],
+    came_from: &[u32],
+    w: usize,
+    h: usize,
+    r: usize,
+) {
+    // 2σ² with σ = max(r/2, 0.5) (hence σ = 0.5 px for the 3×3 vote).
+    let sigma2 = 2.0 * (r as f32 / 2.0).max(0.5).powi(2);
+    let votes: Vec<(usize, [f32; 3])> = (0..w * h)
+        .filter(|&t| in_hole[t])
+        .filter_map(|t| {
+            let (tx, ty) = ((t % w) as isize, (t / w) as isize);
+            let (mut acc, mut ws) = ([0.0f64; 3], 0.0f64);
+            for uy in (ty - r as isize).max(0)..=(ty + r as isize).min(h as isize - 1) {
+                for ux in (tx - r as isize).max(0)..=(tx + r as isize).min(w as isize - 1) {
+                    let s = came_from[uy as usize * w + ux as usize];
+                    if s == u32::MAX {
+                        continue;
+                    }
+                    let (sx, sy) = ((s as usize % w) as isize + tx - ux, (s as usize / w) as isize + ty - uy);
+                    if sx < 0 || sy < 0 || sx >= w as isize || sy >= h as isize {
+                        continue;
+                    }
+                    let j = sy as usize * w + sx as usize;
+                    if !src_px[j] {
+                        continue;
+                    }
+                    let d2 = ((tx - ux).pow(2) + (ty - uy).pow(2)) as f32;
+                    let wt = (-d2 / sigma2).exp() as f64;
+                    let p = img.pixels()[j];
+                    for c in 0..3 {
+                        acc[c] += wt * p[c] as f64;
+                    }
+                    ws += wt;
+                }
+            }
+            (ws > 0.0).then(|| (t, acc.map(|a| (a / ws) as f32)))
+        })
+        .collect();
+    for (t, v) in votes {
+        out.pixels_mut()[t] = v;
+    }
 }
 
 /// Bounding box `(x0, y0, x1, y1)` of the set pixels.

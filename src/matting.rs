@@ -543,7 +543,7 @@ fn paint_band(out: &mut Plane, pts: &[Vec2], half_band: f32, core: f32) {
 ///
 /// * **Brows** (points 17–21, 22–26): in 300-W annotations the brow points follow
 ///   the brow's upper edge, so the brow's centre line is that polyline moved 0.05·iod
-///   towards its eye. Unknown: within 0.12·iod of the centre line; foreground core:
+///   towards its eye. Unknown: within 0.15·iod of the centre line; foreground core:
 ///   within max(1 px, 0.02·iod).
 /// * **Lashes** (eye points 36–47): the upper lid contour (36–39, 42–45), raised
 ///   0.015·iod because lashes grow upwards, gets an unknown band of 0.07·iod with a
@@ -558,7 +558,7 @@ pub fn auto_trimap(landmarks: &Landmarks, width: usize, height: usize, which: Ha
             let towards = landmarks.centroid(eye) - landmarks.centroid(brow.clone());
             let shift = towards.normalize_or_zero() * 0.05 * iod;
             let line: Vec<Vec2> = p[brow].iter().map(|q| *q + shift).collect();
-            paint_band(&mut out, &line, 0.12 * iod, (0.02 * iod).max(1.0));
+            paint_band(&mut out, &line, 0.15 * iod, (0.02 * iod).max(1.0));
         }
     }
     if matches!(which, HairRegion::Lashes | HairRegion::Both) {
