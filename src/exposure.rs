@@ -323,3 +323,40 @@ mod tests {
         assert!((half_sample_mode(&v) - 0.503).abs() < 0.004);
     }
 }
+
+#[cfg(test)]
+mod props {
+    use super::*;
+    use crate::colour::ColourSpace;
+    use proptest::prelude::*;
+
+    /// Uniform f32 in [lo, hi] from an integer (proptest 1.12's f32 range sampler can
+    /// trip its own assertion `self.low - result < initial.step`).
+    fn f(lo: f32, hi: f32) -> impl Strategy<Value = f32> {
+        (0u32..=1 << 24).prop_map(move |u| lo + (hi - lo) * (u as f32 / (1u32 << 24) as f32))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+        /// A* = g·A exactly (any image, any gains) ⇒ the estimate is g; and scaling
+        /// both by k changes nothing.
+        #[test]
+        fn exact_gains_are_recovered(
+            vals in proptest::collection::vec(f(0.01, 10.0), 20 * 20 * 3),
+            g in (f(0.2, 5.0), f(0.2, 5.0), f(0.2, 5.0)),
+            k in f(0.01, 100.0),
+        ) {
+            let px: Vec<[f32; 3]> = vals.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+            let a = Image::from_rgb(20, 20, px, ColourSpace::LinRec709).unwrap();
+            let gain = [g.0, g.1, g.2];
+            let b = apply_gain(&a, gain);
+            let all = Plane::filled(20, 20, 1.0);
+            let e = estimate_gain(&a, &b, &all);
+            let e2 = estimate_gain(&a.scaled(k), &b.scaled(k), &all);
+            for c in 0..3 {
+                prop_assert!((e[c] / gain[c] - 1.0).abs() < 1e-4, "{:?} vs {:?}", e, gain);
+                prop_assert!((e2[c] / e[c] - 1.0).abs() < 1e-4);
+            }
+        }
+    }
+}

@@ -418,3 +418,36 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod props {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Uniform f32 in [lo, hi] from an integer (proptest 1.12's f32 range sampler can
+    /// trip its own assertion `self.low - result < initial.step`).
+    fn f(lo: f32, hi: f32) -> impl Strategy<Value = f32> {
+        (0u32..=1 << 24).prop_map(move |u| lo + (hi - lo) * (u as f32 / (1u32 << 24) as f32))
+    }
+
+    fn plane() -> impl Strategy<Value = Plane> {
+        (1usize..24, 1usize..24).prop_flat_map(|(w, h)| {
+            proptest::collection::vec(f(-1e3, 1e3), w * h)
+                .prop_map(move |v| Plane::from_vec(w, h, v).unwrap())
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// A positive normalised kernel: every output lies within the input's range.
+        #[test]
+        fn gaussian_and_box_stay_within_the_input_range(p in plane(), sigma in f(0.1, 40.0), r in 0usize..9) {
+            let lo = p.data().iter().copied().fold(f32::INFINITY, f32::min);
+            let hi = p.data().iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            let tol = 1e-3 * (hi - lo).abs().max(1.0);
+            for out in [gaussian_plane(&p, sigma), box_plane(&p, r)] {
+                prop_assert!(out.data().iter().all(|v| v.is_finite() && *v >= lo - tol && *v <= hi + tol));
+            }
+        }
+    }
+}

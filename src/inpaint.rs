@@ -675,3 +675,42 @@ mod tests {
         );
     }
 }
+
+#[cfg(test)]
+mod props {
+    use super::*;
+    use crate::colour::ColourSpace;
+    use proptest::prelude::*;
+
+    /// Uniform f32 in [lo, hi] from an integer (proptest 1.12's f32 range sampler can
+    /// trip its own assertion `self.low - result < initial.step`).
+    fn f(lo: f32, hi: f32) -> impl Strategy<Value = f32> {
+        (0u32..=1 << 24).prop_map(move |u| lo + (hi - lo) * (u as f32 / (1u32 << 24) as f32))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        /// Any hole: pixels outside it are untouched, inside they are finite, and the
+        /// result is deterministic.
+        #[test]
+        fn outside_untouched_inside_finite(
+            vals in proptest::collection::vec(f(0.0, 2.0), 40 * 32 * 3),
+            (x0, y0, hw, hh) in (0usize..36, 0usize..28, 1usize..16, 1usize..16),
+            seed in any::<u64>(),
+        ) {
+            let (w, h) = (40, 32);
+            let px: Vec<[f32; 3]> = vals.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+            let img = Image::from_rgb(w, h, px, ColourSpace::LinRec709).unwrap();
+            let hole = Plane::from_fn(w, h, |x, y| ((x0..x0 + hw).contains(&x) && (y0..y0 + hh).contains(&y)) as u8 as f32);
+            let out = inpaint(&img, &hole, None, seed);
+            for ((a, b), m) in out.pixels().iter().zip(img.pixels()).zip(hole.data()) {
+                if *m <= 0.5 {
+                    prop_assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits));
+                } else {
+                    prop_assert!(a.iter().all(|v| v.is_finite()));
+                }
+            }
+            prop_assert_eq!(out, inpaint(&img, &hole, None, seed));
+        }
+    }
+}

@@ -823,3 +823,38 @@ mod tests {
         assert!(mse < 5e-3, "MSE {mse}");
     }
 }
+
+#[cfg(test)]
+mod props {
+    use super::*;
+    use crate::colour::ColourSpace;
+    use proptest::prelude::*;
+
+    /// Uniform f32 in [lo, hi] from an integer (proptest 1.12's f32 range sampler can
+    /// trip its own assertion `self.low - result < initial.step`).
+    fn f(lo: f32, hi: f32) -> impl Strategy<Value = f32> {
+        (0u32..=1 << 24).prop_map(move |u| lo + (hi - lo) * (u as f32 / (1u32 << 24) as f32))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(16))]
+        /// Any image and a valid trimap: α in [0, 1], finite F, known labels kept.
+        #[test]
+        fn alpha_bounded_and_known_labels_kept(
+            vals in proptest::collection::vec(f(0.0, 3.0), 24 * 24 * 3),
+            band in 2usize..8,
+        ) {
+            let px: Vec<[f32; 3]> = vals.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+            let img = Image::from_rgb(24, 24, px, ColourSpace::LinRec709).unwrap();
+            let tri = Plane::from_fn(24, 24, |x, _| if x < 12 - band / 2 { 0.0 } else if x < 12 + band / 2 + 1 { 0.5 } else { 1.0 });
+            let m = bayesian_matte(&img, &tri, &MattingOptions::default()).unwrap();
+            for ((a, t), f) in m.alpha.data().iter().zip(tri.data()).zip(m.foreground.pixels()) {
+                prop_assert!((0.0..=1.0).contains(a));
+                prop_assert!(f.iter().all(|v| v.is_finite()));
+                if *t != 0.5 {
+                    prop_assert_eq!(*a, *t);
+                }
+            }
+        }
+    }
+}

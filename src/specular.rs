@@ -90,15 +90,13 @@ fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
-#[inline]
-fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 /// Per pixel: `(s, q, ρ)` of `I ≈ a·D + s·n` with `a, s ≥ 0` (dichromatic model,
 /// Shafer 1985), `s` capped by `min_c I_c / n_c`; `q = s/ΣI`, `ρ = ΣI/ΣD`.
+/// Solved in f64: the 2×2 system amplifies rounding by 1/sin²θ(D, n).
 #[inline]
 fn neutral_excess(i: [f32; 3], d: [f32; 3], n: [f32; 3]) -> (f32, f32, f32) {
+    let (i, d, n) = (i.map(f64::from), d.map(f64::from), n.map(f64::from));
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let dsum = d[0] + d[1] + d[2];
     let isum = i[0] + i[1] + i[2];
     if dsum.is_nan() || dsum <= 0.0 || isum.is_nan() || isum <= 0.0 || !i.iter().all(|v| v.is_finite()) {
@@ -108,9 +106,10 @@ fn neutral_excess(i: [f32; 3], d: [f32; 3], n: [f32; 3]) -> (f32, f32, f32) {
     let (di, ni) = (dot(d, i), dot(n, i));
     // Normal equations of min ‖I − aD − sn‖² (2×2, Cramer's rule).
     let det = dd * nn - dn * dn;
-    // D (nearly) parallel to n: a neutral diffuse colour cannot be told from a highlight.
-    if det <= 1e-6 * dd * nn {
-        return (0.0, 0.0, isum / dsum);
+    // det/(|D|²|n|²) = sin²θ(D, n): a diffuse colour within ~1.8° of neutral cannot
+    // be told from a highlight.
+    if det <= 1e-3 * dd * nn {
+        return (0.0, 0.0, (isum / dsum) as f32);
     }
     let a = (di * nn - dn * ni) / det;
     let mut s = (dd * ni - dn * di) / det;
@@ -119,10 +118,10 @@ fn neutral_excess(i: [f32; 3], d: [f32; 3], n: [f32; 3]) -> (f32, f32, f32) {
         s = ni / nn;
     }
     // Dichromatic bound: the diffuse part I − s·n stays non-negative.
-    let cap = (0..3).filter(|&c| n[c] > 0.0).map(|c| i[c] / n[c]).fold(f32::INFINITY, f32::min);
+    let cap = (0..3).filter(|&c| n[c] > 0.0).map(|c| i[c] / n[c]).fold(f64::INFINITY, f64::min);
     let s = s.clamp(0.0, cap.max(0.0));
     // q = s·Σn / ΣI with Σn = 1 (neutral share); ρ = ΣI / ΣD̂ (brightness over local diffuse).
-    (s, s / isum, isum / dsum)
+    (s as f32, (s / isum) as f32, (isum / dsum) as f32)
 }
 
 /// Soft specular mask and diffuse/specular split with default options except
@@ -510,6 +509,78 @@ mod tests {
             assert!((out.get(0, y) - 1.0).abs() < 1e-4);
             // At x = 10 the mask is 0.5: halfway between field (9) and membrane (1).
             assert!((out.get(10, y) - 5.0).abs() < 1e-3);
+        }
+    }
+}
+
+#[cfg(test)]
+mod props {
+    use super::*;
+    use crate::colour::ColourSpace;
+    use proptest::prelude::*;
+
+    /// Uniform f32 in [lo, hi] from an integer (proptest 1.12's f32 range sampler can
+    /// trip its own assertion `self.low - result < initial.step`).
+    fn f(lo: f32, hi: f32) -> impl Strategy<Value = f32> {
+        (0u32..=1 << 24).prop_map(move |u| lo + (hi - lo) * (u as f32 / (1u32 << 24) as f32))
+    }
+
+    fn image() -> impl Strategy<Value = Image> {
+        (4usize..20, 4usize..20).prop_flat_map(|(w, h)| {
+            let px = prop_oneof![
+                8 => (f(0.0, 4.0), f(0.0, 4.0), f(0.0, 4.0)).prop_map(|(a, b, c)| [a, b, c]),
+                1 => Just([f32::NAN, 0.5, 0.5]),
+                1 => Just([f32::INFINITY, 0.0, -1.0]),
+            ];
+            proptest::collection::vec(px, w * h)
+                .prop_map(move |v| Image::from_rgb(w, h, v, ColourSpace::LinRec709).unwrap())
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Never panics; mask in [0, 1]; diffuse + specular = image where finite;
+        /// k·image ⇒ same mask.
+        #[test]
+        fn split_is_total_bounded_and_exposure_invariant(img in image(), sens in f(0.0, 4.0), k in f(0.01, 100.0)) {
+            let (w, h) = img.dimensions();
+            let region = Plane::filled(w, h, 1.0);
+            let s = specular_mask(&img, &region, sens);
+            prop_assert!(s.mask.data().iter().all(|m| (0.0..=1.0).contains(m)));
+            for ((i, d), p) in img.pixels().iter().zip(s.diffuse.pixels()).zip(s.specular.pixels()) {
+                if i.iter().all(|v| v.is_finite()) {
+                    for c in 0..3 {
+                        prop_assert!((i[c] - d[c] - p[c]).abs() <= 1e-5 * i[c].abs().max(1.0));
+                        prop_assert!(d[c] >= -1e-5 * i[c].abs().max(1.0) || i[c] < 0.0);
+                    }
+                }
+            }
+            let t = specular_mask(&img.scaled(k), &region, sens);
+            for (a, b) in s.mask.data().iter().zip(t.mask.data()) {
+                prop_assert!((a - b).abs() < 1e-3, "{} vs {}", a, b);
+            }
+        }
+
+        /// Maximum principle: a membrane fill stays within the boundary data's range.
+        #[test]
+        fn membrane_fill_obeys_the_maximum_principle(
+            vals in proptest::collection::vec(f(-5.0, 5.0), 16 * 12),
+            holes in proptest::collection::vec(f(0.0, 1.0), 16 * 12),
+        ) {
+            let field = Plane::from_vec(16, 12, vals).unwrap();
+            let hole = Plane::from_vec(16, 12, holes.iter().map(|h| if *h > 0.6 { *h } else { 0.0 }).collect()).unwrap();
+            let known: Vec<f32> = field.data().iter().zip(hole.data()).filter(|(_, h)| **h <= 0.0).map(|(v, _)| *v).collect();
+            let out = membrane_fill_plane(&field, &hole);
+            if !known.is_empty() {
+                let lo = known.iter().copied().fold(f32::INFINITY, f32::min).min(field.data().iter().copied().fold(f32::INFINITY, f32::min));
+                let hi = known.iter().copied().fold(f32::NEG_INFINITY, f32::max).max(field.data().iter().copied().fold(f32::NEG_INFINITY, f32::max));
+                prop_assert!(out.data().iter().all(|v| v.is_finite() && *v >= lo - 1e-3 && *v <= hi + 1e-3));
+            }
+            for ((o, f), h) in out.data().iter().zip(field.data()).zip(hole.data()) {
+                if *h <= 0.0 {
+                    prop_assert_eq!(o.to_bits(), f.to_bits());
+                }
+            }
         }
     }
 }
