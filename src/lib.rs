@@ -27,6 +27,7 @@ pub mod matting;
 pub mod mesh;
 pub mod pipeline;
 pub mod poisson;
+pub mod prepare;
 pub mod skin;
 pub mod specular;
 pub mod synth;

@@ -15,6 +15,8 @@ use crate::landmarks::Landmarks;
 use crate::masks::{region_masks, RegionMasks};
 use crate::mesh::FaceMesh;
 use crate::poisson::{solve_screened, Solver};
+use crate::prepare::{finish_target, prepare_pair, prepare_target, PrepParams, Prepared, Trimaps};
+use crate::specular::membrane_fill;
 use crate::transfer::{apply, cosmetic_map, illumination_ratio, Fields, MapParams, RegionParams};
 use crate::warp::{Interpolation, Warp};
 use std::path::Path;
@@ -60,6 +62,8 @@ pub struct Params {
     pub working_space: ColourSpace,
     /// σ of the illumination ratio S, in inter-ocular distances.
     pub illumination_sigma: f32,
+    /// Pre-processing: specular masking, hair, skin features, exposure matching.
+    pub prep: PrepParams,
 }
 
 impl Default for Params {
@@ -73,6 +77,7 @@ impl Default for Params {
             interpolation: Interpolation::default(),
             working_space: ColourSpace::LinRec709,
             illumination_sigma: 0.3,
+            prep: PrepParams::default(),
         }
     }
 }
@@ -97,6 +102,7 @@ impl Params {
         self.eyes.validate("eyes")?;
         self.lips.validate("lips")?;
         self.map.validate()?;
+        self.prep.validate()?;
         if !self.working_space.is_linear() || self.working_space == ColourSpace::Raw {
             return Err(Error::parameter(format!(
                 "working space {} is not a linear colour space: use lin_rec709, acescg or aces2065-1",
@@ -136,6 +142,16 @@ pub struct Detailed {
     pub after_warped: Image,
     /// The per-pixel amount γ.
     pub amount: Plane,
+    /// Highlights of A/A* (warped into B's frame, where C was filled) and of B.
+    pub specular_examples: Option<Plane>,
+    pub specular_target: Option<Plane>,
+    /// B's brow/lash α.
+    pub hair_alpha: Option<Plane>,
+    /// B's melanin and hemoglobin densities.
+    pub melanin: Option<Plane>,
+    pub hemoglobin: Option<Plane>,
+    /// The exposure gain of A* over A that was removed before mapping.
+    pub gain: [f32; 3],
 }
 
 /// B* from A, A* and B with their landmarks.
@@ -164,6 +180,17 @@ fn check_pixels(img: &Image, name: &str) -> Result<()> {
 
 /// Like [`transfer`], also returning the cosmetic map, masks and warped examples.
 pub fn transfer_detailed(before: &Face, after: &Face, target: &Face, params: &Params) -> Result<Detailed> {
+    transfer_with_trimaps(before, after, target, params, &Trimaps::default())
+}
+
+/// [`transfer_detailed`] with user trimaps for the brow/lash matting.
+pub fn transfer_with_trimaps(
+    before: &Face,
+    after: &Face,
+    target: &Face,
+    params: &Params,
+    trimaps: &Trimaps,
+) -> Result<Detailed> {
     params.validate()?;
     if before.image.dimensions() != after.image.dimensions() {
         return Err(Error::pixels(
@@ -189,14 +216,27 @@ pub fn transfer_detailed(before: &Face, after: &Face, target: &Face, params: &Pa
     let mesh_a = FaceMesh::new(&before.landmarks, Path::new("before landmarks (A)"))?;
     let mesh_as = FaceMesh::new(&after.landmarks, Path::new("after landmarks (A*)"))?;
     let mesh_b = FaceMesh::new(&target.landmarks, Path::new("target landmarks (B)"))?;
+    let pair = prepare_pair(&a, &before.landmarks, &a_star, &after.landmarks, &params.prep, trimaps)?;
+    let tgt = prepare_target(&b, &target.landmarks, &params.prep, trimaps.target.as_ref())?;
     let warp_a = Warp::new(&mesh_b.points, &mesh_a.points, w, h);
     let warp_as = Warp::new(&mesh_b.points, &mesh_as.points, w, h);
-    let a_w = warp_a.apply(&a, params.interpolation);
-    let as_w = warp_as.apply(&a_star, params.interpolation);
+    let a_w = warp_a.apply(&pair.before.image, params.interpolation);
+    let as_w = warp_as.apply(&pair.after.image, params.interpolation);
+    // A's and A*'s highlights in B's frame: where the map is filled, not taken from the ratio.
+    let holes = match (&pair.before.specular, &pair.after.specular) {
+        (Some(sa), Some(sas)) => {
+            let (ha, has) = (warp_a.apply_plane(&sa.mask), warp_as.apply_plane(&sas.mask));
+            let data = ha.data().iter().zip(has.data()).map(|(x, y)| x.max(*y)).collect();
+            Some(Plane::from_vec(w, h, data).expect("size"))
+        }
+        _ => None,
+    };
     let coverage = warp_a.coverage();
     let iod = target.landmarks.iod();
     let masks = region_masks(&mesh_b.points, &coverage, iod);
-    correct_and_finish(&b, &a_w, &as_w, masks, &target.image, iod, params)
+    let mut d = correct_and_finish(&tgt.image, &a_w, &as_w, masks, &target.image, iod, params, holes.as_ref(), Some(&tgt))?;
+    d.gain = pair.gain;
+    Ok(d)
 }
 
 /// B* when A and A* are already in B's geometry (no warp). Region masks come from
@@ -249,9 +289,12 @@ pub fn transfer_aligned(
             (masks, (w.min(h) as f32) / 6.0)
         }
     };
-    correct_and_finish(&b, &a, &a_star, masks, target, iod, params).map(|d| d.image)
+    correct_and_finish(&b, &a, &a_star, masks, target, iod, params, None, None).map(|d| d.image)
 }
 
+/// Steps 3–6 in B's frame. `b` is B as the mapping sees it (pre-processed when
+/// `prepared` is given, whose hair, highlights and features are put back at the end).
+#[allow(clippy::too_many_arguments)]
 fn correct_and_finish(
     b: &Image,
     a_w: &Image,
@@ -260,10 +303,18 @@ fn correct_and_finish(
     original: &Image,
     iod: f32,
     params: &Params,
+    specular_holes: Option<&Plane>,
+    prepared: Option<&Prepared>,
 ) -> Result<Detailed> {
     let (w, h) = b.dimensions();
     let fields = Fields::blend(&masks.weights(), &params.regions());
-    let map = cosmetic_map(a_w, as_w, &masks.face, &params.map);
+    let mut map = cosmetic_map(a_w, as_w, &masks.face, &params.map);
+    if let Some(holes) = specular_holes {
+        // DESIGN.md "Specular masking": inside A/A*'s highlights C is filled smoothly.
+        if holes.data().iter().any(|v| *v > 0.01) {
+            map = membrane_fill(&map, holes);
+        }
+    }
     let s = illumination_ratio(b, a_w, &masks.face, params.illumination_sigma * iod);
     let t = apply(b, &map, as_w, &s, &fields);
     let unknown =
@@ -286,6 +337,9 @@ fn correct_and_finish(
         }
     };
     result.space = b.space;
+    if let Some(p) = prepared {
+        result = finish_target(&result, p, &params.prep);
+    }
     let mut out = converted(&result, original.space);
     // Every pixel without make-up is B's own value, bit for bit.
     for (i, px) in out.pixels_mut().iter_mut().enumerate() {
@@ -303,6 +357,12 @@ fn correct_and_finish(
         before_warped: a_w.clone(),
         after_warped: as_w.clone(),
         amount: fields.amount,
+        specular_examples: specular_holes.cloned(),
+        specular_target: prepared.and_then(|p| p.specular.as_ref().map(|s| s.mask.clone())),
+        hair_alpha: prepared.and_then(|p| p.hair.as_ref().map(|m| m.alpha.clone())),
+        melanin: prepared.and_then(|p| p.features.as_ref().map(|f| f.melanin.clone())),
+        hemoglobin: prepared.and_then(|p| p.features.as_ref().map(|f| f.hemoglobin.clone())),
+        gain: [1.0; 3],
     })
 }
 

@@ -84,6 +84,33 @@ pub struct LookArgs {
     /// Working space (linear) all arithmetic happens in.
     #[arg(long, value_parser = parse_space, default_value = "lin_rec709")]
     pub working_space: ColourSpace,
+    /// Specular masking before mapping (DESIGN.md "Pre-processing" 1).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub specular: Switch,
+    /// Sensitivity of the highlight test (higher flags weaker highlights).
+    #[arg(long, value_parser = parse_finite, default_value_t = 0.5)]
+    pub specular_sensitivity: f32,
+    /// Brows and lashes matted out and B's composited back (paper §3.1, §3.4); off by
+    /// default: measured to cost face ΔE on the synthetic cases (README).
+    #[arg(long, value_enum, default_value = "off")]
+    pub hair: Switch,
+    /// Inherent skin features (moles, freckles) removed from A and A* (paper §3.1); off
+    /// by default: helps the mole cases, costs the clean ones (README).
+    #[arg(long, value_enum, default_value = "off")]
+    pub features: Switch,
+    /// Strength of B's own features in B* (1 keeps all of B's, 0 removes them).
+    #[arg(long, value_parser = parse_finite, default_value_t = 1.0)]
+    pub keep_features: f32,
+    /// A* brought to A's exposure and white balance before mapping.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub match_exposure: Switch,
+}
+
+/// A stage on (automatic) or off.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Switch {
+    Auto,
+    Off,
 }
 
 impl LookArgs {
@@ -123,6 +150,13 @@ impl LookArgs {
                 InterpArg::Bicubic => Interpolation::Bicubic,
             },
             working_space: self.working_space,
+            prep: crate::prepare::PrepParams {
+                specular: (self.specular == Switch::Auto).then_some(self.specular_sensitivity),
+                hair: self.hair == Switch::Auto,
+                remove_features: self.features == Switch::Auto,
+                keep_features: self.keep_features,
+                match_exposure: self.match_exposure == Switch::Auto,
+            },
             ..Params::default()
         };
         params.validate()?;
@@ -248,6 +282,10 @@ pub struct TransferArgs {
     /// Output image (.exr, .png, .tif, .jpg).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Also write inspection images into this folder: the cosmetic map, region masks,
+    /// highlight masks, B's brow/lash α, B's melanin and hemoglobin, warped A and A*.
+    #[arg(long)]
+    pub inspect: Option<PathBuf>,
     #[command(flatten)]
     pub look: LookArgs,
     #[command(flatten)]
@@ -304,13 +342,61 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     crate::mesh::FaceMesh::new(&la, &args.before_landmarks)?;
     crate::mesh::FaceMesh::new(&las, &after_lm)?;
     crate::mesh::FaceMesh::new(&lb, &args.target_landmarks)?;
-    let result = pipeline::transfer(
+    let d = pipeline::transfer_detailed(
         &Face { image: a, landmarks: la },
         &Face { image: a_star, landmarks: las },
         &Face { image: b, landmarks: lb },
         &params,
     )?;
+    if params.prep.match_exposure {
+        eprintln!(
+            "cosmetic: exposure of A* relative to A: R {:.4} G {:.4} B {:.4} (removed before mapping)",
+            d.gain[0], d.gain[1], d.gain[2]
+        );
+    }
     let prov =
         provenance(&params, &[("before", &args.before), ("after", &args.after), ("target", &args.target)]);
-    args.io.write(&args.output, &result, &inputs, prov)
+    args.io.write(&args.output, &d.image, &inputs, prov)?;
+    if let Some(dir) = &args.inspect {
+        write_inspection(dir, &d)?;
+    }
+    Ok(())
+}
+
+/// Writes the intermediate images of a transfer as float EXRs into `dir`.
+pub fn write_inspection(dir: &Path, d: &pipeline::Detailed) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let grey = |p: &crate::image::Plane| {
+        Image::from_rgb(p.width(), p.height(), p.data().iter().map(|v| [*v; 3]).collect(), ColourSpace::Raw)
+            .expect("size")
+    };
+    let mut map = d.map.clone();
+    map.space = ColourSpace::Raw;
+    let mut items: Vec<(&str, Image)> = vec![
+        ("cosmetic_map", map),
+        ("before_warped", d.before_warped.clone()),
+        ("after_warped", d.after_warped.clone()),
+        ("amount", grey(&d.amount)),
+        ("mask_face", grey(&d.masks.face)),
+        ("mask_skin", grey(&d.masks.skin)),
+        ("mask_eyes", grey(&d.masks.eyes)),
+        ("mask_lips", grey(&d.masks.lips)),
+        ("mask_brows", grey(&d.masks.brows)),
+    ];
+    let optional = [
+        ("specular_examples", &d.specular_examples),
+        ("specular_target", &d.specular_target),
+        ("hair_alpha", &d.hair_alpha),
+        ("melanin", &d.melanin),
+        ("hemoglobin", &d.hemoglobin),
+    ];
+    for (name, p) in optional {
+        if let Some(p) = p {
+            items.push((name, grey(p)));
+        }
+    }
+    for (name, img) in items {
+        io::write_image(&dir.join(format!("{name}.exr")), &img, &WriteOptions::default())?;
+    }
+    Ok(())
 }
