@@ -99,7 +99,8 @@ fn crop_of(mask: &Plane) -> Option<Crop> {
     Some(Crop { x0, y0, w: cw, h: ch, active, count })
 }
 
-/// The 4-neighbours of (x, y) inside a `w`×`h` image.
+/// The 4-neighbours of (x, y) inside a `w`×`h` image (the tests' reference).
+#[cfg(test)]
 fn neighbours(x: usize, y: usize, w: usize, h: usize) -> impl Iterator<Item = (usize, usize)> {
     let cand = [
         (x.wrapping_sub(1), y, x > 0),
@@ -112,14 +113,30 @@ fn neighbours(x: usize, y: usize, w: usize, h: usize) -> impl Iterator<Item = (u
 
 /// Right-hand side of the masked system at full-image pixel (x, y), in f64:
 /// `λ b_p + n_p g_p − Σ_{q~p} g_q + Σ_{q~p, q unmasked} b_q` (peers README, with λ).
+#[inline]
 fn rhs_at(b: &Plane, g: &Plane, mask: &Plane, lambda: f64, x: usize, y: usize) -> f64 {
     let (w, h) = (b.width(), b.height());
-    let mut s = lambda * f64::from(b.get(x, y));
-    for (qx, qy) in neighbours(x, y, w, h) {
-        s += f64::from(g.get(x, y)) - f64::from(g.get(qx, qy));
-        if !is_masked(mask.get(qx, qy)) {
-            s += f64::from(b.get(qx, qy));
+    let (bd, gd, md) = (b.data(), g.data(), mask.data());
+    let p = y * w + x;
+    let gp = f64::from(gd[p]);
+    let mut s = lambda * f64::from(bd[p]);
+    let mut add = |q: usize| {
+        s += gp - f64::from(gd[q]);
+        if !is_masked(md[q]) {
+            s += f64::from(bd[q]);
         }
+    };
+    if x > 0 {
+        add(p - 1);
+    }
+    if x + 1 < w {
+        add(p + 1);
+    }
+    if y > 0 {
+        add(p - w);
+    }
+    if y + 1 < h {
+        add(p + w);
     }
     s
 }
@@ -144,12 +161,26 @@ pub fn relative_residual(x: &Plane, b: &Plane, g: &Plane, mask: &Plane, lambda: 
                 }
                 let rhs = rhs_at(b, g, mask, lam, xx, y);
                 // (λ + n_p) x_p − Σ_{q masked} x_q (peers README, with λ).
-                let mut ax = lam * f64::from(x.get(xx, y));
-                for (qx, qy) in neighbours(xx, y, w, h) {
-                    ax += f64::from(x.get(xx, y));
-                    if is_masked(mask.get(qx, qy)) {
-                        ax -= f64::from(x.get(qx, qy));
+                let (xd, md, p) = (x.data(), mask.data(), y * w + xx);
+                let xp = f64::from(xd[p]);
+                let mut ax = lam * xp;
+                let mut add = |q: usize| {
+                    ax += xp;
+                    if is_masked(md[q]) {
+                        ax -= f64::from(xd[q]);
                     }
+                };
+                if xx > 0 {
+                    add(p - 1);
+                }
+                if xx + 1 < w {
+                    add(p + 1);
+                }
+                if y > 0 {
+                    add(p - w);
+                }
+                if y + 1 < h {
+                    add(p + w);
                 }
                 num += (rhs - ax) * (rhs - ax);
                 den += rhs * rhs;
@@ -290,33 +321,38 @@ fn solve_prepared(
     // Start: `init` (paper: the Eq. 1 image) or b, on the unknowns.
     let start = init.unwrap_or(b);
     let mut x = vec![0.0f32; cw * ch];
-    for y in 0..ch {
-        for xx in 0..cw {
-            if crop.active[y * cw + xx] {
-                x[y * cw + xx] = start.get(crop.x0 + xx, crop.y0 + y);
+    let w = b.width();
+    for (y, row) in x.chunks_mut(cw).enumerate() {
+        let src = &start.data()[(crop.y0 + y) * w + crop.x0..][..cw];
+        let act = &crop.active[y * cw..][..cw];
+        for ((v, &s), &a) in row.iter_mut().zip(src).zip(act) {
+            if a {
+                *v = s;
             }
         }
     }
-    let iterations = match (solver, hierarchy, fine) {
+    // The residual reported is that of the crop system, computed in f64 by the solver
+    // (the same system as [`relative_residual`], whose rhs is the f64 one before its
+    // rounding to f32: the two agree to ~1e-7 relative).
+    let (iterations, rr) = match (solver, hierarchy, fine) {
         (Solver::Multigrid { tolerance, max_cycles }, Some(h), _) => {
             multigrid::pcg(h, &f, &mut x, f64::from(tolerance), max_cycles)
         }
         (Solver::GaussSeidel { iterations }, _, Some(lv)) => {
-            multigrid::gauss_seidel(lv, &f, &mut x, iterations);
-            iterations
+            (iterations, multigrid::gauss_seidel(lv, &f, &mut x, iterations))
         }
         _ => unreachable!("prepare() builds what the solver needs"),
     };
-    let w = b.width();
     let od = out.data_mut();
-    for y in 0..ch {
-        for xx in 0..cw {
-            if crop.active[y * cw + xx] {
-                od[(crop.y0 + y) * w + crop.x0 + xx] = x[y * cw + xx];
+    for (y, row) in x.chunks(cw).enumerate() {
+        let dst = &mut od[(crop.y0 + y) * w + crop.x0..][..cw];
+        let act = &crop.active[y * cw..][..cw];
+        for ((d, &v), &a) in dst.iter_mut().zip(row).zip(act) {
+            if a {
+                *d = v;
             }
         }
     }
-    let rr = relative_residual(&out, b, g, mask, lambda);
     (out, SolveStats { iterations, relative_residual: rr })
 }
 

@@ -14,8 +14,10 @@ const COARSEST_CELLS: usize = 256;
 /// Levels smaller than this many cells are processed on one thread.
 const PARALLEL_CELLS: usize = 1 << 14;
 /// Pre- and post-smoothing red-black sweeps per level of a V-cycle.
-const PRE_SWEEPS: usize = 2;
-const POST_SWEEPS: usize = 2;
+/// (V(2,2): on the 1024² peers' inputs V(1,1) needed 15 / 6–7 PCG iterations
+/// (Dirichlet disk / screened), V(2,2) 10 / 5, V(3,3) 8 / 4; V(2,2) does the least
+/// level-0 work per solve.)
+const SWEEPS: usize = 2;
 
 /// One grid of the hierarchy: a variable-coefficient 5-point operator
 /// `(A x)_p = diag_p x_p − Σ_{q~p} w_pq x_q` on the active cells (a weighted graph
@@ -33,6 +35,113 @@ pub(crate) struct Level {
     pub ws: Vec<f32>,
     /// A row of zeros, standing in for the missing row above the first / below the last.
     zero: Vec<f32>,
+    /// Level 0 only: the stiffness part n_p of the diagonal (exact small integers) and
+    /// λ, so that [`residual64`] uses the exact `λ + n_p` (in f32, 4.05 is off by
+    /// 6e-8 relative, which on image data is a 1e-6 relative residual).
+    kdiag: Vec<f32>,
+    lambda: f64,
+    /// Level 0 only: the same operator packed in one byte per cell for the hot loops
+    /// (a third of the memory traffic of the f32 arrays): bit 0 = edge east, bit 1 =
+    /// edge south, bits 2–4 = code (0 inactive, 1 + n_p active); `table[code]` = (1/diag,
+    /// diag).
+    flags: Vec<u8>,
+    table: [(f32, f32); 8],
+    zero8: Vec<u8>,
+}
+
+/// The coefficients of one row of a level, as the kernels read them.
+trait RowCoef {
+    fn inv(&self, i: usize) -> f32;
+    fn diag(&self, i: usize) -> f32;
+    fn we(&self, i: usize) -> f32;
+    fn ws(&self, i: usize) -> f32;
+    /// Weight of the edge to the row above.
+    fn wn(&self, i: usize) -> f32;
+}
+
+struct DenseRow<'a> {
+    inv: &'a [f32],
+    diag: &'a [f32],
+    we: &'a [f32],
+    ws: &'a [f32],
+    wn: &'a [f32],
+}
+
+impl RowCoef for DenseRow<'_> {
+    #[inline(always)]
+    fn inv(&self, i: usize) -> f32 {
+        self.inv[i]
+    }
+    #[inline(always)]
+    fn diag(&self, i: usize) -> f32 {
+        self.diag[i]
+    }
+    #[inline(always)]
+    fn we(&self, i: usize) -> f32 {
+        self.we[i]
+    }
+    #[inline(always)]
+    fn ws(&self, i: usize) -> f32 {
+        self.ws[i]
+    }
+    #[inline(always)]
+    fn wn(&self, i: usize) -> f32 {
+        self.wn[i]
+    }
+}
+
+struct FlagRow<'a> {
+    fl: &'a [u8],
+    up: &'a [u8],
+    table: &'a [(f32, f32); 8],
+}
+
+impl RowCoef for FlagRow<'_> {
+    #[inline(always)]
+    fn inv(&self, i: usize) -> f32 {
+        self.table[usize::from(self.fl[i] >> 2) & 7].0
+    }
+    #[inline(always)]
+    fn diag(&self, i: usize) -> f32 {
+        self.table[usize::from(self.fl[i] >> 2) & 7].1
+    }
+    #[inline(always)]
+    fn we(&self, i: usize) -> f32 {
+        f32::from(self.fl[i] & 1)
+    }
+    #[inline(always)]
+    fn ws(&self, i: usize) -> f32 {
+        f32::from((self.fl[i] >> 1) & 1)
+    }
+    #[inline(always)]
+    fn wn(&self, i: usize) -> f32 {
+        f32::from((self.up[i] >> 1) & 1)
+    }
+}
+
+/// Calls `$body` with `$c` bound to the row-`$y` coefficients of `$lv` (packed bytes on
+/// level 0, f32 arrays on the coarse levels), monomorphising the kernel for each.
+macro_rules! with_row {
+    ($lv:expr, $y:expr, |$c:ident| $body:expr) => {{
+        let lv: &Level = $lv;
+        let y: usize = $y;
+        let (w, base) = (lv.w, y * lv.w);
+        if !lv.flags.is_empty() {
+            let up = if y > 0 { &lv.flags[base - w..base] } else { &lv.zero8[..] };
+            let $c = FlagRow { fl: &lv.flags[base..base + w], up, table: &lv.table };
+            $body
+        } else {
+            let wn = if y > 0 { &lv.ws[base - w..base] } else { &lv.zero[..] };
+            let $c = DenseRow {
+                inv: &lv.inv[base..base + w],
+                diag: &lv.diag[base..base + w],
+                we: &lv.we[base..base + w],
+                ws: &lv.ws[base..base + w],
+                wn,
+            };
+            $body
+        }
+    }};
 }
 
 impl Level {
@@ -145,7 +254,23 @@ pub(crate) fn fine_level(
         }
     }
     let inv = diag.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }).collect();
-    (Level { w, h, diag, inv, we, ws, zero: vec![0.0; w] }, leak)
+    let kdiag = (0..n).map(|p| if active[p] { f32::from(count[p]) } else { 0.0 }).collect();
+    let flags = (0..n)
+        .map(|p| {
+            let code = if active[p] { 1 + count[p] } else { 0 };
+            u8::from(we[p] != 0.0) | (u8::from(ws[p] != 0.0) << 1) | (code << 2)
+        })
+        .collect();
+    let mut table = [(0.0f32, 0.0f32); 8];
+    for (k, t) in table.iter_mut().enumerate().skip(1).take(5) {
+        // diag = λ + n_p with n_p = code − 1 (peers README).
+        let d = lambda + (k - 1) as f32;
+        *t = (if d > 0.0 { 1.0 / d } else { 0.0 }, d);
+    }
+    let lambda = f64::from(lambda);
+    let level =
+        Level { w, h, diag, inv, we, ws, zero: vec![0.0; w], kdiag, lambda, flags, table, zero8: vec![0; w] };
+    (level, leak)
 }
 
 /// Rediscretises level l on the grid of half resolution: a coarse cell is active when
@@ -207,7 +332,21 @@ fn coarsen(f: &Level, fmass: &[f32], fleak: &[f32]) -> (Level, Vec<f32>, Vec<f32
         }
     }
     let inv = diag.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }).collect();
-    (Level { w, h, diag, inv, we, ws, zero: vec![0.0; w] }, mass, leak)
+    let level = Level {
+        w,
+        h,
+        diag,
+        inv,
+        we,
+        ws,
+        zero: vec![0.0; w],
+        kdiag: Vec::new(),
+        lambda: 0.0,
+        flags: Vec::new(),
+        table: [(0.0, 0.0); 8],
+        zero8: Vec::new(),
+    };
+    (level, mass, leak)
 }
 
 fn factor_coarsest(lv: &Level) -> Coarsest {
@@ -294,31 +433,32 @@ fn bands(lv: &Level) -> usize {
 
 /// Updates the cells of one colour ((x + y) % 2 == colour) of row `y` in place.
 #[inline]
-#[allow(clippy::too_many_arguments)]
 fn smooth_row(lv: &Level, y: usize, colour: usize, up: &[f32], cur: &mut [f32], down: &[f32], f: &[f32]) {
-    let w = lv.w;
-    let base = y * w;
-    let inv = &lv.inv[base..base + w];
-    let we = &lv.we[base..base + w];
-    let ws = &lv.ws[base..base + w];
-    let wn = if y > 0 { &lv.ws[base - w..base] } else { &lv.zero[..] };
-    let f = &f[base..base + w];
-    let mut i = (colour + y) % 2;
-    while i < w {
-        let d = inv[i];
-        if d != 0.0 {
-            // Gauss–Seidel update x_p = (f_p + Σ w_pq x_q) / diag_p (paper Eq. 2 solved
-            // "by Gauss–Seidel", here on the 5-point system of the peers README).
-            let mut s = f[i] + wn[i] * up[i] + ws[i] * down[i];
-            if i > 0 {
-                s += we[i - 1] * cur[i - 1];
-            }
-            if i + 1 < w {
-                s += we[i] * cur[i + 1];
-            }
-            cur[i] = s * d;
-        }
+    let base = y * lv.w;
+    let f = &f[base..base + lv.w];
+    with_row!(lv, y, |c| smooth_row_k(&c, (colour + y) % 2, up, cur, down, f))
+}
+
+#[inline(always)]
+fn smooth_row_k<C: RowCoef>(c: &C, start: usize, up: &[f32], cur: &mut [f32], down: &[f32], f: &[f32]) {
+    let w = cur.len();
+    let (up, down, f) = (&up[..w], &down[..w], &f[..w]);
+    // Gauss–Seidel update x_p = (f_p + Σ_q w_pq x_q) / diag_p (paper Eq. 2 solved "by
+    // Gauss–Seidel", here on the 5-point system of the peers README). Branch-free:
+    // inactive cells have inv = 0 and stay 0; edges leaving the grid have weight 0.
+    let mut i = start;
+    if i == 0 {
+        let east = if w > 1 { c.we(0) * cur[1] } else { 0.0 };
+        cur[0] = (f[0] + c.wn(0) * up[0] + c.ws(0) * down[0] + east) * c.inv(0);
+        i = 2;
+    }
+    while i + 1 < w {
+        let s = f[i] + c.wn(i) * up[i] + c.ws(i) * down[i] + c.we(i - 1) * cur[i - 1] + c.we(i) * cur[i + 1];
+        cur[i] = s * c.inv(i);
         i += 2;
+    }
+    if i + 1 == w {
+        cur[i] = (f[i] + c.wn(i) * up[i] + c.ws(i) * down[i] + c.we(i - 1) * cur[i - 1]) * c.inv(i);
     }
 }
 
@@ -370,35 +510,18 @@ fn sweep_band(
     }
 }
 
-/// `out = f − A x` on level `lv` (0 on inactive cells); returns ‖out‖² in f64.
-pub(crate) fn residual(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> f64 {
+/// `out = f − A x` on level `lv` (0 on inactive cells); returns ‖out‖² in f64 when
+/// `NORM` (else 0).
+pub(crate) fn residual<const NORM: bool>(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> f64 {
     let w = lv.w;
     let body = |(y, o): (usize, &mut [f32])| -> f64 {
         let base = y * w;
         let up = if y > 0 { &x[base - w..base] } else { &lv.zero[..] };
         let down = if y + 1 < lv.h { &x[base + w..base + 2 * w] } else { &lv.zero[..] };
-        let wn = if y > 0 { &lv.ws[base - w..base] } else { &lv.zero[..] };
         let cur = &x[base..base + w];
-        let mut acc = 0.0f64;
-        for i in 0..w {
-            let p = base + i;
-            let d = lv.diag[p];
-            if d == 0.0 {
-                o[i] = 0.0;
-                continue;
-            }
-            // r_p = f_p − (diag_p x_p − Σ w_pq x_q) (the 5-point system, peers README).
-            let mut s = f[p] - d * cur[i] + wn[i] * up[i] + lv.ws[p] * down[i];
-            if i > 0 {
-                s += lv.we[p - 1] * cur[i - 1];
-            }
-            if i + 1 < w {
-                s += lv.we[p] * cur[i + 1];
-            }
-            o[i] = s;
-            acc += f64::from(s) * f64::from(s);
-        }
-        acc
+        let f = &f[base..base + w];
+        // r_p = f_p − (diag_p x_p − Σ w_pq x_q) (the 5-point system, peers README).
+        with_row!(lv, y, |c| stencil_row::<_, NORM>(&c, up, cur, down, f, o, -1.0).0)
     };
     // Row sums collected in order and added sequentially: deterministic (the same
     // bits on every run and thread count).
@@ -410,36 +533,48 @@ pub(crate) fn residual(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> f64
     parts.iter().sum()
 }
 
+/// One row of `o = f + sign·A x` (sign −1: residual; sign +1 with f = 0: A x). Returns
+/// (Σ o², Σ o·x) when `SUMS`.
+#[inline(always)]
+fn stencil_row<C: RowCoef, const SUMS: bool>(
+    c: &C,
+    up: &[f32],
+    cur: &[f32],
+    down: &[f32],
+    f: &[f32],
+    o: &mut [f32],
+    sign: f32,
+) -> (f64, f64) {
+    let w = cur.len();
+    let (up, down, f, o) = (&up[..w], &down[..w], &f[..w], &mut o[..w]);
+    let (mut oo, mut ox) = (0.0f64, 0.0f64);
+    for i in 0..w {
+        let west = if i > 0 { c.we(i - 1) * cur[i - 1] } else { 0.0 };
+        let east = if i + 1 < w { c.we(i) * cur[i + 1] } else { 0.0 };
+        let ax = c.diag(i) * cur[i] - c.wn(i) * up[i] - c.ws(i) * down[i] - west - east;
+        // Inactive cells have diag 0 and all weights 0, so they give 0.
+        let v = f[i] + sign * ax;
+        o[i] = v;
+        if SUMS {
+            oo += f64::from(v) * f64::from(v);
+            ox += f64::from(v) * f64::from(cur[i]);
+        }
+    }
+    (oo, ox)
+}
+
 /// `out = A x`; returns xᵀ A x in f64 (for CG's pᵀAp).
 fn apply(lv: &Level, x: &[f32], out: &mut [f32]) -> f64 {
     let w = lv.w;
+    let zero = &lv.zero[..];
     out.par_chunks_mut(w)
         .enumerate()
         .map(|(y, o)| {
             let base = y * w;
-            let up = if y > 0 { &x[base - w..base] } else { &lv.zero[..] };
-            let down = if y + 1 < lv.h { &x[base + w..base + 2 * w] } else { &lv.zero[..] };
-            let wn = if y > 0 { &lv.ws[base - w..base] } else { &lv.zero[..] };
+            let up = if y > 0 { &x[base - w..base] } else { zero };
+            let down = if y + 1 < lv.h { &x[base + w..base + 2 * w] } else { zero };
             let cur = &x[base..base + w];
-            let mut acc = 0.0f64;
-            for i in 0..w {
-                let p = base + i;
-                let d = lv.diag[p];
-                if d == 0.0 {
-                    o[i] = 0.0;
-                    continue;
-                }
-                let mut s = d * cur[i] - wn[i] * up[i] - lv.ws[p] * down[i];
-                if i > 0 {
-                    s -= lv.we[p - 1] * cur[i - 1];
-                }
-                if i + 1 < w {
-                    s -= lv.we[p] * cur[i + 1];
-                }
-                o[i] = s;
-                acc += f64::from(s) * f64::from(cur[i]);
-            }
-            acc
+            with_row!(lv, y, |c| stencil_row::<_, true>(&c, up, cur, down, zero, o, 1.0).1)
         })
         .collect::<Vec<f64>>()
         .iter()
@@ -484,12 +619,17 @@ fn prolong_add(fine: &Level, coarse: &Level, t: &Transfer, zc: &[f32], z: &mut [
         let r0 = &zc[iy.c * wc..(iy.c + 1) * wc];
         let r1 = &zc[iy.cn * wc..(iy.cn + 1) * wc];
         let tmp: Vec<f32> = r0.iter().zip(r1).map(|(&a, &b)| iy.wc * a + iy.wn * b).collect();
-        let inv = &fine.inv[yf * wf..(yf + 1) * wf];
-        for (xf, out) in o.iter_mut().enumerate() {
-            if inv[xf] != 0.0 {
-                let ix = t.px[xf];
-                *out += ix.wc * tmp[ix.c] + ix.wn * tmp[ix.cn];
-            }
+        let add = |(xf, out): (usize, &mut f32)| {
+            let ix = t.px[xf];
+            *out += ix.wc * tmp[ix.c] + ix.wn * tmp[ix.cn];
+        };
+        // Active fine cells only (packed flags on level 0: code ≥ 1 ⇔ byte ≥ 4).
+        if fine.flags.is_empty() {
+            let inv = &fine.inv[yf * wf..(yf + 1) * wf];
+            o.iter_mut().enumerate().filter(|(xf, _)| inv[*xf] != 0.0).for_each(add);
+        } else {
+            let fl = &fine.flags[yf * wf..(yf + 1) * wf];
+            o.iter_mut().enumerate().filter(|(xf, _)| fl[*xf] >= 4).for_each(add);
         }
     };
     if fine.n() < PARALLEL_CELLS {
@@ -554,12 +694,12 @@ fn vcycle(h: &Hierarchy, l: usize, f: &[f32], z: &mut [f32], work: &mut Work) {
     }
     let lv = &h.levels[l];
     z.fill(0.0);
-    for _ in 0..PRE_SWEEPS {
+    for _ in 0..SWEEPS {
         half_sweep(lv, z, f, 0);
         half_sweep(lv, z, f, 1);
     }
     let mut t = if l == 0 { std::mem::take(&mut work.t0) } else { std::mem::take(&mut work.t[l]) };
-    residual(lv, z, f, &mut t);
+    residual::<false>(lv, z, f, &mut t);
     let mut fc = std::mem::take(&mut work.f[l + 1]);
     let mut zc = std::mem::take(&mut work.z[l + 1]);
     restrict(lv, &h.levels[l + 1], &h.transfers[l], &t, &mut fc);
@@ -572,7 +712,7 @@ fn vcycle(h: &Hierarchy, l: usize, f: &[f32], z: &mut [f32], work: &mut Work) {
     } else {
         work.t[l] = t;
     }
-    for _ in 0..POST_SWEEPS {
+    for _ in 0..SWEEPS {
         half_sweep(lv, z, f, 1);
         half_sweep(lv, z, f, 0);
     }
@@ -587,18 +727,23 @@ fn dot(a: &[f32], b: &[f32]) -> f64 {
         .sum()
 }
 
-/// `out = f − A x` accumulated in f64 per cell (then stored f32); returns ‖out‖² in
+/// Level 0 only. `out = f − A x` accumulated in f64 per cell (then stored f32); returns ‖out‖² in
 /// f64. Used for the convergence test of the outer loop: in f32 the cancellation in
 /// `f − A x` (|A x| ≈ 2, |f| ≈ 0.05 on image data) would be of the order of the
 /// residual we want to detect.
-fn residual64(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> f64 {
+///
+/// Also returns `floor²`, the expected ‖A δ‖² when every x_p carries its f32 rounding
+/// error δ_p (variance ≈ (ε |x_p|)²/12, ε = 2⁻²³): E‖Aδ‖² = Σ_p σ_p² ‖A e_p‖², with
+/// ‖A e_p‖² = diag_p² + Σ_q w_pq². No f32 x has a residual much below that floor.
+pub(crate) fn residual64(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> (f64, f64) {
     let w = lv.w;
-    let parts: Vec<f64> = out
+    let parts: Vec<(f64, f64)> = out
         .par_chunks_mut(w)
         .enumerate()
         .map(|(y, o)| {
             let base = y * w;
             let mut acc = 0.0f64;
+            let mut fl = 0.0f64;
             for i in 0..w {
                 let p = base + i;
                 let d = lv.diag[p];
@@ -607,27 +752,40 @@ fn residual64(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> f64 {
                     continue;
                 }
                 let xv = |q: usize| f64::from(x[q]);
+                // Exact diagonal λ + n_p (peers README), see `Level::kdiag`.
+                let d = lv.lambda + f64::from(lv.kdiag[p]);
+                let mut col2 = d * d;
                 // r_p = f_p − (diag_p x_p − Σ w_pq x_q) (the 5-point system, peers README).
-                let mut s = f64::from(f[p]) - f64::from(d) * xv(p);
+                let mut s = f64::from(f[p]) - d * xv(p);
                 if y > 0 {
-                    s += f64::from(lv.ws[p - w]) * xv(p - w);
+                    let c = f64::from(lv.ws[p - w]);
+                    s += c * xv(p - w);
+                    col2 += c * c;
                 }
                 if y + 1 < lv.h {
-                    s += f64::from(lv.ws[p]) * xv(p + w);
+                    let c = f64::from(lv.ws[p]);
+                    s += c * xv(p + w);
+                    col2 += c * c;
                 }
                 if i > 0 {
-                    s += f64::from(lv.we[p - 1]) * xv(p - 1);
+                    let c = f64::from(lv.we[p - 1]);
+                    s += c * xv(p - 1);
+                    col2 += c * c;
                 }
                 if i + 1 < w {
-                    s += f64::from(lv.we[p]) * xv(p + 1);
+                    let c = f64::from(lv.we[p]);
+                    s += c * xv(p + 1);
+                    col2 += c * c;
                 }
                 o[i] = s as f32;
                 acc += s * s;
+                let u = f64::from(f32::EPSILON) * xv(p).abs();
+                fl += col2 * u * u / 12.0;
             }
-            acc
+            (acc, fl)
         })
         .collect();
-    parts.iter().sum()
+    parts.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
 }
 
 /// Multigrid-preconditioned conjugate gradients on `A e = r` from e = 0, until
@@ -692,41 +850,56 @@ fn pcg_inner(
 /// Solves `A x = f` on level 0 from the start in `x` (0 on inactive cells) by
 /// multigrid-preconditioned CG with iterative refinement: the true residual is
 /// recomputed in f64, CG solves for the correction from 0, and x += e, until
-/// ‖f − A x‖ ≤ tol ‖f‖, the true residual stops improving (the f32 rounding floor of
-/// x), or `max_iter` V-cycles. Returns the V-cycles used. The refinement makes the
-/// answer independent of the start (a start far from the solution would otherwise
-/// leave f32 rounding of its own size in x).
-pub(crate) fn pcg(h: &Hierarchy, f: &[f32], x: &mut [f32], tol: f64, max_iter: usize) -> usize {
+/// ‖f − A x‖ ≤ max(tol ‖f‖, FLOOR_FACTOR · f32 rounding floor of x) (see
+/// [`residual64`]), the true residual stops improving, or `max_iter` V-cycles. The
+/// refinement makes the answer independent of the start (a start far from the
+/// solution would otherwise leave f32 rounding of its own size in x).
+/// Returns (V-cycles used, final true ‖f − A x‖ / ‖f‖).
+pub(crate) fn pcg(h: &Hierarchy, f: &[f32], x: &mut [f32], tol: f64, max_iter: usize) -> (usize, f64) {
     let lv = &h.levels[0];
     let n = lv.n();
-    let mut work = Work::new(h);
     let fnorm = dot(f, f).sqrt();
     if fnorm == 0.0 {
         x.fill(0.0);
-        return 0;
+        return (0, 0.0);
     }
-    let target = tol * fnorm;
+    let mut work = Work::new(h);
     let mut r = vec![0.0f32; n];
     let mut e = vec![0.0f32; n];
     let mut total = 0;
     let mut prev = f64::INFINITY;
     loop {
-        let res = residual64(lv, x, f, &mut r).sqrt();
+        let (rr, floor2) = residual64(lv, x, f, &mut r);
+        let (res, floor) = (rr.sqrt(), floor2.sqrt());
+        let target = (tol * fnorm).max(FLOOR_FACTOR * floor);
         if res <= target || total >= max_iter || res > 0.5 * prev {
-            break;
+            return (total, res / fnorm);
         }
         prev = res;
         e.fill(0.0);
         total += pcg_inner(h, &mut r, &mut e, target, max_iter - total, &mut work);
         x.par_iter_mut().zip(e.par_iter()).for_each(|(x, &e)| *x += e);
     }
-    total
 }
 
+/// How far above the f32 rounding floor of x the multigrid stops (see [`pcg`]).
+const FLOOR_FACTOR: f64 = 1.0;
+
 /// `iterations` red-black Gauss–Seidel sweeps on level 0 (the paper's solver).
-pub(crate) fn gauss_seidel(h: &Level, f: &[f32], x: &mut [f32], iterations: usize) {
+/// Returns the final ‖f − A x‖ / ‖f‖ (0 when f = 0 and x solves it).
+pub(crate) fn gauss_seidel(h: &Level, f: &[f32], x: &mut [f32], iterations: usize) -> f64 {
     for _ in 0..iterations {
         half_sweep(h, x, f, 0);
         half_sweep(h, x, f, 1);
+    }
+    let mut r = vec![0.0f32; h.n()];
+    let (rr, _) = residual64(h, x, f, &mut r);
+    let fnorm = dot(f, f).sqrt();
+    if fnorm > 0.0 {
+        rr.sqrt() / fnorm
+    } else if rr == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
     }
 }
