@@ -204,9 +204,10 @@ fn matches_independent_f64_reference_on_irregular_masks() {
                 let e = max_diff(&x, &r);
                 assert!(e < 1e-5, "{name} {w}x{h} λ={lambda}: max err {e}, {st:?}");
                 assert!(st.relative_residual < 5e-6, "{name} {w}x{h} λ={lambda}: {st:?}");
-                // The solver's own f64 residual is that of the formula.
+                // The solver's own f64 residual is that of the formula (up to the f32
+                // rounding of its rhs, ~6e-8 relative).
                 let indep = relative_residual(&x, &b, &g, mask, lambda);
-                assert!((indep - st.relative_residual).abs() <= 1e-8 + 0.02 * indep, "{indep} vs {st:?}");
+                assert!((indep - st.relative_residual).abs() <= 1e-7 + 0.02 * indep, "{indep} vs {st:?}");
                 assert!(st.iterations <= 30, "{name} {w}x{h} λ={lambda}: {st:?}");
                 assert_outside_is_b(&x, &b, mask);
             }
