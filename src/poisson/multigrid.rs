@@ -40,113 +40,49 @@ pub(crate) struct Level {
     /// 6e-8 relative, which on image data is a 1e-6 relative residual).
     kdiag: Vec<f32>,
     lambda: f64,
-    /// Level 0 only: the same operator packed in one byte per cell for the hot loops
-    /// (a third of the memory traffic of the f32 arrays): bit 0 = edge east, bit 1 =
-    /// edge south, bits 2–4 = code (0 inactive, 1 + n_p active); `table[code]` = (1/diag,
-    /// diag).
-    flags: Vec<u8>,
-    table: [(f32, f32); 8],
-    zero8: Vec<u8>,
-}
-
-/// The coefficients of one row of a level, as the kernels read them.
-trait RowCoef {
-    fn inv(&self, i: usize) -> f32;
-    fn diag(&self, i: usize) -> f32;
-    fn we(&self, i: usize) -> f32;
-    fn ws(&self, i: usize) -> f32;
-    /// Weight of the edge to the row above.
-    fn wn(&self, i: usize) -> f32;
-}
-
-struct DenseRow<'a> {
-    inv: &'a [f32],
-    diag: &'a [f32],
-    we: &'a [f32],
-    ws: &'a [f32],
-    wn: &'a [f32],
-}
-
-impl RowCoef for DenseRow<'_> {
-    #[inline(always)]
-    fn inv(&self, i: usize) -> f32 {
-        self.inv[i]
-    }
-    #[inline(always)]
-    fn diag(&self, i: usize) -> f32 {
-        self.diag[i]
-    }
-    #[inline(always)]
-    fn we(&self, i: usize) -> f32 {
-        self.we[i]
-    }
-    #[inline(always)]
-    fn ws(&self, i: usize) -> f32 {
-        self.ws[i]
-    }
-    #[inline(always)]
-    fn wn(&self, i: usize) -> f32 {
-        self.wn[i]
-    }
-}
-
-struct FlagRow<'a> {
-    fl: &'a [u8],
-    up: &'a [u8],
-    table: &'a [(f32, f32); 8],
-}
-
-impl RowCoef for FlagRow<'_> {
-    #[inline(always)]
-    fn inv(&self, i: usize) -> f32 {
-        self.table[usize::from(self.fl[i] >> 2) & 7].0
-    }
-    #[inline(always)]
-    fn diag(&self, i: usize) -> f32 {
-        self.table[usize::from(self.fl[i] >> 2) & 7].1
-    }
-    #[inline(always)]
-    fn we(&self, i: usize) -> f32 {
-        f32::from(self.fl[i] & 1)
-    }
-    #[inline(always)]
-    fn ws(&self, i: usize) -> f32 {
-        f32::from((self.fl[i] >> 1) & 1)
-    }
-    #[inline(always)]
-    fn wn(&self, i: usize) -> f32 {
-        f32::from((self.up[i] >> 1) & 1)
-    }
-}
-
-/// Calls `$body` with `$c` bound to the row-`$y` coefficients of `$lv` (packed bytes on
-/// level 0, f32 arrays on the coarse levels), monomorphising the kernel for each.
-macro_rules! with_row {
-    ($lv:expr, $y:expr, |$c:ident| $body:expr) => {{
-        let lv: &Level = $lv;
-        let y: usize = $y;
-        let (w, base) = (lv.w, y * lv.w);
-        if !lv.flags.is_empty() {
-            let up = if y > 0 { &lv.flags[base - w..base] } else { &lv.zero8[..] };
-            let $c = FlagRow { fl: &lv.flags[base..base + w], up, table: &lv.table };
-            $body
-        } else {
-            let wn = if y > 0 { &lv.ws[base - w..base] } else { &lv.zero[..] };
-            let $c = DenseRow {
-                inv: &lv.inv[base..base + w],
-                diag: &lv.diag[base..base + w],
-                we: &lv.we[base..base + w],
-                ws: &lv.ws[base..base + w],
-                wn,
-            };
-            $body
-        }
-    }};
+    /// Level 0: every edge between unknowns has weight 1 and x is kept 0 off the
+    /// unknowns, so the hot loops read no weights (only `inv`, `diag`).
+    uniform: bool,
 }
 
 impl Level {
     fn n(&self) -> usize {
         self.w * self.h
+    }
+}
+
+/// The coefficients of one row of a general (coarse) level.
+struct Coefs<'a> {
+    we: &'a [f32],
+    ws: &'a [f32],
+    wn: &'a [f32],
+}
+
+/// Row `y` of a general level as [`Coefs`].
+fn row_coefs(lv: &Level, y: usize) -> Coefs<'_> {
+    let (w, base) = (lv.w, y * lv.w);
+    let wn = if y > 0 { &lv.ws[base - w..base] } else { &lv.zero[..] };
+    Coefs { we: &lv.we[base..base + w], ws: &lv.ws[base..base + w], wn }
+}
+
+/// Sum of the west and east neighbours, `Σ w x` along the row, for the interior
+/// cells 1..w−1, written into `t` (length w − 2), with unit weights (level 0) or `c`.
+#[inline(always)]
+fn horizontal(c: Option<&Coefs>, cur: &[f32], t: &mut [f32]) {
+    let m = cur.len() - 2;
+    let (xw, xe, t) = (&cur[..m], &cur[2..], &mut t[..m]);
+    match c {
+        None => {
+            for k in 0..m {
+                t[k] = xw[k] + xe[k];
+            }
+        }
+        Some(c) => {
+            let (ww, we) = (&c.we[..m], &c.we[1..m + 1]);
+            for k in 0..m {
+                t[k] = ww[k] * xw[k] + we[k] * xe[k];
+            }
+        }
     }
 }
 
@@ -255,21 +191,8 @@ pub(crate) fn fine_level(
     }
     let inv = diag.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }).collect();
     let kdiag = (0..n).map(|p| if active[p] { f32::from(count[p]) } else { 0.0 }).collect();
-    let flags = (0..n)
-        .map(|p| {
-            let code = if active[p] { 1 + count[p] } else { 0 };
-            u8::from(we[p] != 0.0) | (u8::from(ws[p] != 0.0) << 1) | (code << 2)
-        })
-        .collect();
-    let mut table = [(0.0f32, 0.0f32); 8];
-    for (k, t) in table.iter_mut().enumerate().skip(1).take(5) {
-        // diag = λ + n_p with n_p = code − 1 (peers README).
-        let d = lambda + (k - 1) as f32;
-        *t = (if d > 0.0 { 1.0 / d } else { 0.0 }, d);
-    }
     let lambda = f64::from(lambda);
-    let level =
-        Level { w, h, diag, inv, we, ws, zero: vec![0.0; w], kdiag, lambda, flags, table, zero8: vec![0; w] };
+    let level = Level { w, h, diag, inv, we, ws, zero: vec![0.0; w], kdiag, lambda, uniform: true };
     (level, leak)
 }
 
@@ -332,20 +255,8 @@ fn coarsen(f: &Level, fmass: &[f32], fleak: &[f32]) -> (Level, Vec<f32>, Vec<f32
         }
     }
     let inv = diag.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }).collect();
-    let level = Level {
-        w,
-        h,
-        diag,
-        inv,
-        we,
-        ws,
-        zero: vec![0.0; w],
-        kdiag: Vec::new(),
-        lambda: 0.0,
-        flags: Vec::new(),
-        table: [(0.0, 0.0); 8],
-        zero8: Vec::new(),
-    };
+    let level =
+        Level { w, h, diag, inv, we, ws, zero: vec![0.0; w], kdiag: Vec::new(), lambda: 0.0, uniform: false };
     (level, mass, leak)
 }
 
@@ -432,33 +343,64 @@ fn bands(lv: &Level) -> usize {
 }
 
 /// Updates the cells of one colour ((x + y) % 2 == colour) of row `y` in place.
-#[inline]
-fn smooth_row(lv: &Level, y: usize, colour: usize, up: &[f32], cur: &mut [f32], down: &[f32], f: &[f32]) {
-    let base = y * lv.w;
-    let f = &f[base..base + lv.w];
-    with_row!(lv, y, |c| smooth_row_k(&c, (colour + y) % 2, up, cur, down, f))
-}
-
-#[inline(always)]
-fn smooth_row_k<C: RowCoef>(c: &C, start: usize, up: &[f32], cur: &mut [f32], down: &[f32], f: &[f32]) {
-    let w = cur.len();
-    let (up, down, f) = (&up[..w], &down[..w], &f[..w]);
+/// `tmp` is a scratch row of length w.
+#[allow(clippy::too_many_arguments)]
+fn smooth_row(
+    lv: &Level,
+    y: usize,
+    colour: usize,
+    up: &[f32],
+    cur: &mut [f32],
+    down: &[f32],
+    f: &[f32],
+    tmp: &mut [f32],
+) {
+    let w = lv.w;
+    let base = y * w;
+    let (f, inv) = (&f[base..base + w], &lv.inv[base..base + w]);
+    let (up, down, tmp) = (&up[..w], &down[..w], &mut tmp[..w]);
     // Gauss–Seidel update x_p = (f_p + Σ_q w_pq x_q) / diag_p (paper Eq. 2 solved "by
-    // Gauss–Seidel", here on the 5-point system of the peers README). Branch-free:
-    // inactive cells have inv = 0 and stay 0; edges leaving the grid have weight 0.
-    let mut i = start;
-    if i == 0 {
-        let east = if w > 1 { c.we(0) * cur[1] } else { 0.0 };
-        cur[0] = (f[0] + c.wn(0) * up[0] + c.ws(0) * down[0] + east) * c.inv(0);
-        i = 2;
+    // Gauss–Seidel", here on the 5-point system of the peers README). All cells of the
+    // row are computed from the unchanged other colour (vectorisable loops), then the
+    // cells of this colour are stored. Inactive cells have inv = 0 and stay 0. On
+    // level 0 every weight between unknowns is 1 and x = 0 off the unknowns, so
+    // Σ_{q masked} x_q = Σ_q x_q and no weights are read.
+    let general = if lv.uniform { None } else { Some(row_coefs(lv, y)) };
+    let vert = |i: usize| match &general {
+        None => up[i] + down[i],
+        Some(c) => c.wn[i] * up[i] + c.ws[i] * down[i],
+    };
+    let we = |i: usize| general.as_ref().map_or(1.0, |c| c.we[i]);
+    if w == 1 {
+        if (colour + y) % 2 == 0 {
+            cur[0] = (f[0] + vert(0)) * inv[0];
+        }
+        return;
     }
-    while i + 1 < w {
-        let s = f[i] + c.wn(i) * up[i] + c.ws(i) * down[i] + c.we(i - 1) * cur[i - 1] + c.we(i) * cur[i + 1];
-        cur[i] = s * c.inv(i);
+    let l = w - 1;
+    tmp[0] = (f[0] + vert(0) + we(0) * cur[1]) * inv[0];
+    tmp[l] = (f[l] + vert(l) + we(l - 1) * cur[l - 1]) * inv[l];
+    if w > 2 {
+        horizontal(general.as_ref(), cur, &mut tmp[1..l]);
+        let (t, fi, u, d, iv) = (&mut tmp[1..l], &f[1..l], &up[1..l], &down[1..l], &inv[1..l]);
+        match &general {
+            None => {
+                for k in 0..l - 1 {
+                    t[k] = (fi[k] + u[k] + d[k] + t[k]) * iv[k];
+                }
+            }
+            Some(c) => {
+                let (wn, ws) = (&c.wn[1..l], &c.ws[1..l]);
+                for k in 0..l - 1 {
+                    t[k] = (fi[k] + wn[k] * u[k] + ws[k] * d[k] + t[k]) * iv[k];
+                }
+            }
+        }
+    }
+    let mut i = (colour + y) % 2;
+    while i < w {
+        cur[i] = tmp[i];
         i += 2;
-    }
-    if i + 1 == w {
-        cur[i] = (f[i] + c.wn(i) * up[i] + c.ws(i) * down[i] + c.we(i - 1) * cur[i - 1]) * c.inv(i);
     }
 }
 
@@ -501,12 +443,13 @@ fn sweep_band(
 ) {
     let w = lv.w;
     let nrows = band.len() / w;
+    let mut tmp = vec![0.0f32; w];
     for r in 0..nrows {
         let (before, rest) = band.split_at_mut(r * w);
         let (cur, after) = rest.split_at_mut(w);
         let up = if r == 0 { top } else { &before[(r - 1) * w..] };
         let down = if r + 1 == nrows { bottom } else { &after[..w] };
-        smooth_row(lv, y0 + r, colour, up, cur, down, f);
+        smooth_row(lv, y0 + r, colour, up, cur, down, f, &mut tmp);
     }
 }
 
@@ -516,12 +459,17 @@ pub(crate) fn residual<const NORM: bool>(lv: &Level, x: &[f32], f: &[f32], out: 
     let w = lv.w;
     let body = |(y, o): (usize, &mut [f32])| -> f64 {
         let base = y * w;
-        let up = if y > 0 { &x[base - w..base] } else { &lv.zero[..] };
-        let down = if y + 1 < lv.h { &x[base + w..base + 2 * w] } else { &lv.zero[..] };
-        let cur = &x[base..base + w];
-        let f = &f[base..base + w];
         // r_p = f_p − (diag_p x_p − Σ w_pq x_q) (the 5-point system, peers README).
-        with_row!(lv, y, |c| stencil_row::<_, NORM>(&c, up, cur, down, f, o, -1.0).0)
+        stencil_row(lv, y, x, o);
+        let f = &f[base..base + w];
+        let mut acc = 0.0f64;
+        for (o, &f) in o.iter_mut().zip(f) {
+            *o = f - *o;
+            if NORM {
+                acc += f64::from(*o) * f64::from(*o);
+            }
+        }
+        acc
     };
     // Row sums collected in order and added sequentially: deterministic (the same
     // bits on every run and thread count).
@@ -533,48 +481,69 @@ pub(crate) fn residual<const NORM: bool>(lv: &Level, x: &[f32], f: &[f32], out: 
     parts.iter().sum()
 }
 
-/// One row of `o = f + sign·A x` (sign −1: residual; sign +1 with f = 0: A x). Returns
-/// (Σ o², Σ o·x) when `SUMS`.
-#[inline(always)]
-fn stencil_row<C: RowCoef, const SUMS: bool>(
-    c: &C,
-    up: &[f32],
-    cur: &[f32],
-    down: &[f32],
-    f: &[f32],
-    o: &mut [f32],
-    sign: f32,
-) -> (f64, f64) {
-    let w = cur.len();
-    let (up, down, f, o) = (&up[..w], &down[..w], &f[..w], &mut o[..w]);
-    let (mut oo, mut ox) = (0.0f64, 0.0f64);
-    for i in 0..w {
-        let west = if i > 0 { c.we(i - 1) * cur[i - 1] } else { 0.0 };
-        let east = if i + 1 < w { c.we(i) * cur[i + 1] } else { 0.0 };
-        let ax = c.diag(i) * cur[i] - c.wn(i) * up[i] - c.ws(i) * down[i] - west - east;
-        // Inactive cells have diag 0 and all weights 0, so they give 0.
-        let v = f[i] + sign * ax;
-        o[i] = v;
-        if SUMS {
-            oo += f64::from(v) * f64::from(v);
-            ox += f64::from(v) * f64::from(cur[i]);
+/// Row `y` of `o = A x` (diag_p x_p − Σ w_pq x_q); 0 on inactive cells (diag 0,
+/// weights 0; on level 0 the unit-weight sum is masked by `inv ≠ 0`).
+fn stencil_row(lv: &Level, y: usize, x: &[f32], o: &mut [f32]) {
+    let w = lv.w;
+    let base = y * w;
+    let up = if y > 0 { &x[base - w..base] } else { &lv.zero[..] };
+    let down = if y + 1 < lv.h { &x[base + w..base + 2 * w] } else { &lv.zero[..] };
+    let cur = &x[base..base + w];
+    let (diag, inv) = (&lv.diag[base..base + w], &lv.inv[base..base + w]);
+    let o = &mut o[..w];
+    let general = if lv.uniform { None } else { Some(row_coefs(lv, y)) };
+    // Σ_q w_pq x_q over the vertical neighbours, then the horizontal ones.
+    match &general {
+        None => {
+            for i in 0..w {
+                o[i] = up[i] + down[i];
+            }
+        }
+        Some(c) => {
+            for i in 0..w {
+                o[i] = c.wn[i] * up[i] + c.ws[i] * down[i];
+            }
         }
     }
-    (oo, ox)
+    let we = |i: usize| general.as_ref().map_or(1.0, |c| c.we[i]);
+    if w > 1 {
+        let l = w - 1;
+        o[0] += we(0) * cur[1];
+        o[l] += we(l - 1) * cur[l - 1];
+    }
+    if w > 2 {
+        let l = w - 1;
+        let (oi, xw, xe) = (&mut o[1..l], &cur[..l - 1], &cur[2..]);
+        match &general {
+            None => {
+                for k in 0..l - 1 {
+                    oi[k] += xw[k] + xe[k];
+                }
+            }
+            Some(c) => {
+                let (ww, we) = (&c.we[..l - 1], &c.we[1..l]);
+                for k in 0..l - 1 {
+                    oi[k] += ww[k] * xw[k] + we[k] * xe[k];
+                }
+            }
+        }
+    }
+    // o = diag x − Σ w x, masked to the unknowns (needed on level 0 only).
+    for i in 0..w {
+        let v = diag[i] * cur[i] - o[i];
+        o[i] = if inv[i] != 0.0 { v } else { 0.0 };
+    }
 }
 
 /// `out = A x`; returns xᵀ A x in f64 (for CG's pᵀAp).
 fn apply(lv: &Level, x: &[f32], out: &mut [f32]) -> f64 {
     let w = lv.w;
-    let zero = &lv.zero[..];
     out.par_chunks_mut(w)
         .enumerate()
         .map(|(y, o)| {
-            let base = y * w;
-            let up = if y > 0 { &x[base - w..base] } else { zero };
-            let down = if y + 1 < lv.h { &x[base + w..base + 2 * w] } else { zero };
-            let cur = &x[base..base + w];
-            with_row!(lv, y, |c| stencil_row::<_, true>(&c, up, cur, down, zero, o, 1.0).1)
+            stencil_row(lv, y, x, o);
+            let cur = &x[y * w..(y + 1) * w];
+            o.iter().zip(cur).map(|(&a, &b)| f64::from(a) * f64::from(b)).sum::<f64>()
         })
         .collect::<Vec<f64>>()
         .iter()
@@ -623,14 +592,9 @@ fn prolong_add(fine: &Level, coarse: &Level, t: &Transfer, zc: &[f32], z: &mut [
             let ix = t.px[xf];
             *out += ix.wc * tmp[ix.c] + ix.wn * tmp[ix.cn];
         };
-        // Active fine cells only (packed flags on level 0: code ≥ 1 ⇔ byte ≥ 4).
-        if fine.flags.is_empty() {
-            let inv = &fine.inv[yf * wf..(yf + 1) * wf];
-            o.iter_mut().enumerate().filter(|(xf, _)| inv[*xf] != 0.0).for_each(add);
-        } else {
-            let fl = &fine.flags[yf * wf..(yf + 1) * wf];
-            o.iter_mut().enumerate().filter(|(xf, _)| fl[*xf] >= 4).for_each(add);
-        }
+        // Active fine cells only.
+        let inv = &fine.inv[yf * wf..(yf + 1) * wf];
+        o.iter_mut().enumerate().filter(|(xf, _)| inv[*xf] != 0.0).for_each(add);
     };
     if fine.n() < PARALLEL_CELLS {
         z.chunks_mut(wf).enumerate().for_each(body);
