@@ -13,11 +13,22 @@ use rayon::prelude::*;
 const COARSEST_CELLS: usize = 256;
 /// Levels smaller than this many cells are processed on one thread.
 const PARALLEL_CELLS: usize = 1 << 14;
-/// Pre- and post-smoothing red-black sweeps per level of a V-cycle.
-/// (V(2,2): on the 1024² peers' inputs V(1,1) needed 15 / 6–7 PCG iterations
-/// (Dirichlet disk / screened), V(2,2) 10 / 5, V(3,3) 8 / 4; V(2,2) does the least
-/// level-0 work per solve.)
-const SWEEPS: usize = 2;
+/// Pre- and post-smoothing red-black sweeps per V-cycle on level 0 and on the coarse
+/// levels. Measured on the peers' 1024² inputs (PCG iterations Dirichlet disk /
+/// screened whole image, CPU s for 3 channels): (2, 2) 10 / 5, 0.28–0.38 / 0.50–0.55;
+/// (1, 1) 15 / 6–7, 0.32 / 0.46; (1, 3) 11 / 6, 0.28 / 0.48; (2, 3) 8–9 / 4–5,
+/// 0.26–0.27 / 0.48–0.49; (2, 4) 8 / 4–5, 0.26 / 0.50. Coarse sweeps are cheap and
+/// make the coarse-grid correction better on the irregular Dirichlet boundary.
+const SWEEPS_FINE: usize = 2;
+const SWEEPS_COARSE: usize = 3;
+
+fn sweeps(level: usize) -> usize {
+    if level == 0 {
+        SWEEPS_FINE
+    } else {
+        SWEEPS_COARSE
+    }
+}
 
 /// One grid of the hierarchy: a variable-coefficient 5-point operator
 /// `(A x)_p = diag_p x_p − Σ_{q~p} w_pq x_q` on the active cells (a weighted graph
@@ -397,10 +408,21 @@ fn smooth_row(
             }
         }
     }
-    let mut i = (colour + y) % 2;
-    while i < w {
-        cur[i] = tmp[i];
-        i += 2;
+    // Store this colour: pairs (even, odd) of cells, keep one of each (vectorisable).
+    let odd = (colour + y) % 2 == 1;
+    let mut pc = cur.chunks_exact_mut(2);
+    let mut pt = tmp.chunks_exact(2);
+    for (c, t) in (&mut pc).zip(&mut pt) {
+        if odd {
+            c[1] = t[1];
+        } else {
+            c[0] = t[0];
+        }
+    }
+    if !odd {
+        if let (Some(c), Some(t)) = (pc.into_remainder().first_mut(), pt.remainder().first()) {
+            *c = *t;
+        }
     }
 }
 
@@ -588,13 +610,13 @@ fn prolong_add(fine: &Level, coarse: &Level, t: &Transfer, zc: &[f32], z: &mut [
         let r0 = &zc[iy.c * wc..(iy.c + 1) * wc];
         let r1 = &zc[iy.cn * wc..(iy.cn + 1) * wc];
         let tmp: Vec<f32> = r0.iter().zip(r1).map(|(&a, &b)| iy.wc * a + iy.wn * b).collect();
-        let add = |(xf, out): (usize, &mut f32)| {
-            let ix = t.px[xf];
-            *out += ix.wc * tmp[ix.c] + ix.wn * tmp[ix.cn];
-        };
-        // Active fine cells only.
+        // Active fine cells only (inv ≠ 0).
         let inv = &fine.inv[yf * wf..(yf + 1) * wf];
-        o.iter_mut().enumerate().filter(|(xf, _)| inv[*xf] != 0.0).for_each(add);
+        for (xf, (out, &iv)) in o.iter_mut().zip(inv).enumerate() {
+            let ix = t.px[xf];
+            let v = ix.wc * tmp[ix.c] + ix.wn * tmp[ix.cn];
+            *out += if iv != 0.0 { v } else { 0.0 };
+        }
     };
     if fine.n() < PARALLEL_CELLS {
         z.chunks_mut(wf).enumerate().for_each(body);
@@ -611,16 +633,24 @@ pub(crate) struct Work {
     t: Vec<Vec<f32>>,
     /// Level-0 residual scratch of the V-cycle.
     t0: Vec<f32>,
+    /// CG vectors z, p, q on level 0.
+    cz: Vec<f32>,
+    cp: Vec<f32>,
+    cq: Vec<f32>,
 }
 
 impl Work {
     pub(crate) fn new(h: &Hierarchy) -> Self {
         let sizes: Vec<usize> = h.levels.iter().map(Level::n).collect();
         Work {
-            f: sizes.iter().map(|&n| vec![0.0; n]).collect(),
-            z: sizes.iter().map(|&n| vec![0.0; n]).collect(),
-            t: sizes.iter().map(|&n| vec![0.0; n]).collect(),
+            // Level 0 uses the caller's vectors and `t0`.
+            f: sizes.iter().enumerate().map(|(l, &n)| vec![0.0; if l == 0 { 0 } else { n }]).collect(),
+            z: sizes.iter().enumerate().map(|(l, &n)| vec![0.0; if l == 0 { 0 } else { n }]).collect(),
+            t: sizes.iter().enumerate().map(|(l, &n)| vec![0.0; if l == 0 { 0 } else { n }]).collect(),
             t0: vec![0.0; sizes[0]],
+            cz: vec![0.0; sizes[0]],
+            cp: vec![0.0; sizes[0]],
+            cq: vec![0.0; sizes[0]],
         }
     }
 }
@@ -658,7 +688,7 @@ fn vcycle(h: &Hierarchy, l: usize, f: &[f32], z: &mut [f32], work: &mut Work) {
     }
     let lv = &h.levels[l];
     z.fill(0.0);
-    for _ in 0..SWEEPS {
+    for _ in 0..sweeps(l) {
         half_sweep(lv, z, f, 0);
         half_sweep(lv, z, f, 1);
     }
@@ -676,7 +706,7 @@ fn vcycle(h: &Hierarchy, l: usize, f: &[f32], z: &mut [f32], work: &mut Work) {
     } else {
         work.t[l] = t;
     }
-    for _ in 0..SWEEPS {
+    for _ in 0..sweeps(l) {
         half_sweep(lv, z, f, 1);
         half_sweep(lv, z, f, 0);
     }
@@ -744,7 +774,7 @@ pub(crate) fn residual64(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> (
                 o[i] = s as f32;
                 acc += s * s;
                 let u = f64::from(f32::EPSILON) * xv(p).abs();
-                fl += col2 * u * u / 12.0;
+                fl += col2 * u * u * (1.0 / 12.0);
             }
             (acc, fl)
         })
@@ -808,6 +838,7 @@ fn pcg_inner(
             break;
         }
     }
+    (work.cz, work.cp, work.cq) = (z, p, q);
     it
 }
 
