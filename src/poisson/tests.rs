@@ -199,7 +199,11 @@ fn matches_independent_f64_reference_on_irregular_masks() {
         ];
         for (name, mask) in &masks {
             for lambda in [0.0, 0.05] {
-                let (x, st) = solve_screened(&b, &g, mask, lambda, MG, None).unwrap();
+                // Error ≤ κ(A)·residual: the border mask at λ = 0 (Neumann on three
+                // sides) is ill-conditioned enough that 1e-6 leaves ~1e-5 of error,
+                // so ask for 1e-7 (the solver stops at the f32 floor if it is higher).
+                let tight = Solver::Multigrid { tolerance: 1e-7, max_cycles: 100 };
+                let (x, st) = solve_screened(&b, &g, mask, lambda, tight, None).unwrap();
                 let r = reference(&b, &g, mask, lambda);
                 let e = max_diff(&x, &r);
                 assert!(e < 1e-5, "{name} {w}x{h} λ={lambda}: max err {e}, {st:?}");
