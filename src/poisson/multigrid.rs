@@ -429,15 +429,104 @@ fn smooth_row(
 /// One colour of a red-black Gauss–Seidel sweep, rows in parallel. Bands of rows are
 /// updated in place; the row just outside each band is copied first (only its other
 /// colour is read, and that colour does not change during this half-sweep).
+#[cfg_attr(not(test), allow(dead_code))] // the reference the fused sweep is tested against
 pub(crate) fn half_sweep(lv: &Level, x: &mut [f32], f: &[f32], colour: usize) {
     let (w, h) = (lv.w, lv.h);
-    let nb = bands(lv);
-    let rows = h.div_ceil(nb);
-    let nb = h.div_ceil(rows);
-    if nb == 1 {
-        sweep_band(lv, x, f, colour, 0, &lv.zero, &lv.zero);
+    let rows = band_rows(lv);
+    if rows >= h {
+        let nrows = h;
+        let mut tmp = vec![0.0f32; w];
+        for r in 0..nrows {
+            let (up, cur, down) = row_split(x, w, r, &lv.zero, &lv.zero);
+            smooth_row(lv, r, colour, up, cur, down, f, &mut tmp);
+        }
         return;
     }
+    let halo = halos(x, w, h, rows);
+    x.par_chunks_mut(rows * w).zip(halo.par_chunks(2 * w)).enumerate().for_each(|(k, (band, hl))| {
+        let mut tmp = vec![0.0f32; w];
+        for r in 0..band.len() / w {
+            let (up, cur, down) = row_split(band, w, r, &hl[..w], &hl[w..]);
+            smooth_row(lv, k * rows + r, colour, up, cur, down, f, &mut tmp);
+        }
+    });
+}
+
+/// A full red-black sweep (colour `c0`, then `1 − c0`) fused into one pass over memory:
+/// in each band of rows, row r gets colour c0 and then row r − 1 gets colour c1 (all
+/// its c0 neighbours are final by then), so every row is read once instead of twice.
+/// The c1 update of each band's first and last rows needs c0 values of the
+/// neighbouring bands; it runs in a second, short parallel phase. The result is
+/// exactly that of `half_sweep(c0)` followed by `half_sweep(c1)`.
+pub(crate) fn sweep_pair(lv: &Level, x: &mut [f32], f: &[f32], c0: usize) {
+    let (w, h) = (lv.w, lv.h);
+    let c1 = 1 - c0;
+    let rows = band_rows(lv);
+    if rows >= h {
+        // One band (small level): phase 1 and 2 in sequence on the whole grid.
+        let mut tmp = vec![0.0f32; w];
+        fused_band(lv, x, f, 0, &lv.zero, &lv.zero, c0, &mut tmp);
+        for r in [0, h - 1] {
+            if r == 0 || h > 1 {
+                let (up, cur, down) = row_split(x, w, r, &lv.zero, &lv.zero);
+                smooth_row(lv, r, c1, up, cur, down, f, &mut tmp);
+            }
+        }
+        return;
+    }
+    // Phase 1. The halo rows' c1 cells are not touched in this phase (each band defers
+    // c1 on its first and last rows), and c0 updates read only c1 cells.
+    let halo = halos(x, w, h, rows);
+    x.par_chunks_mut(rows * w).zip(halo.par_chunks(2 * w)).enumerate().for_each(|(k, (band, hl))| {
+        let mut tmp = vec![0.0f32; w];
+        fused_band(lv, band, f, k * rows, &hl[..w], &hl[w..], c0, &mut tmp);
+    });
+    // Phase 2: c1 on the first and last row of every band (c0 is final everywhere).
+    let halo = halos(x, w, h, rows);
+    x.par_chunks_mut(rows * w).zip(halo.par_chunks(2 * w)).enumerate().for_each(|(k, (band, hl))| {
+        let mut tmp = vec![0.0f32; w];
+        let nrows = band.len() / w;
+        for r in [0, nrows - 1] {
+            if r == 0 || nrows > 1 {
+                let (up, cur, down) = row_split(band, w, r, &hl[..w], &hl[w..]);
+                smooth_row(lv, k * rows + r, c1, up, cur, down, f, &mut tmp);
+            }
+        }
+    });
+}
+
+/// Phase 1 of [`sweep_pair`] on one band: c0 on every row, c1 on rows 1..n−1 lagging.
+#[allow(clippy::too_many_arguments)]
+fn fused_band(
+    lv: &Level,
+    band: &mut [f32],
+    f: &[f32],
+    y0: usize,
+    top: &[f32],
+    bottom: &[f32],
+    c0: usize,
+    tmp: &mut [f32],
+) {
+    let w = lv.w;
+    let nrows = band.len() / w;
+    for r in 0..nrows {
+        let (up, cur, down) = row_split(band, w, r, top, bottom);
+        smooth_row(lv, y0 + r, c0, up, cur, down, f, tmp);
+        if r >= 2 {
+            let (up, cur, down) = row_split(band, w, r - 1, top, bottom);
+            smooth_row(lv, y0 + r - 1, 1 - c0, up, cur, down, f, tmp);
+        }
+    }
+}
+
+/// Rows per parallel band (all rows when the level is small).
+fn band_rows(lv: &Level) -> usize {
+    lv.h.div_ceil(bands(lv))
+}
+
+/// Copies of the row above and below every band of `rows` rows (zeros at the grid edge).
+fn halos(x: &[f32], w: usize, h: usize, rows: usize) -> Vec<f32> {
+    let nb = h.div_ceil(rows);
     let mut halo = vec![0.0f32; 2 * nb * w];
     for k in 0..nb {
         let y0 = k * rows;
@@ -449,30 +538,23 @@ pub(crate) fn half_sweep(lv: &Level, x: &mut [f32], f: &[f32], colour: usize) {
             halo[(2 * k + 1) * w..(2 * k + 2) * w].copy_from_slice(&x[y1 * w..(y1 + 1) * w]);
         }
     }
-    x.par_chunks_mut(rows * w).zip(halo.par_chunks(2 * w)).enumerate().for_each(|(k, (band, hl))| {
-        sweep_band(lv, band, f, colour, k * rows, &hl[..w], &hl[w..]);
-    });
+    halo
 }
 
-fn sweep_band(
-    lv: &Level,
-    band: &mut [f32],
-    f: &[f32],
-    colour: usize,
-    y0: usize,
-    top: &[f32],
-    bottom: &[f32],
-) {
-    let w = lv.w;
+/// (row r − 1, row r mutable, row r + 1) of a band, with `top` / `bottom` beyond it.
+fn row_split<'a>(
+    band: &'a mut [f32],
+    w: usize,
+    r: usize,
+    top: &'a [f32],
+    bottom: &'a [f32],
+) -> (&'a [f32], &'a mut [f32], &'a [f32]) {
     let nrows = band.len() / w;
-    let mut tmp = vec![0.0f32; w];
-    for r in 0..nrows {
-        let (before, rest) = band.split_at_mut(r * w);
-        let (cur, after) = rest.split_at_mut(w);
-        let up = if r == 0 { top } else { &before[(r - 1) * w..] };
-        let down = if r + 1 == nrows { bottom } else { &after[..w] };
-        smooth_row(lv, y0 + r, colour, up, cur, down, f, &mut tmp);
-    }
+    let (before, rest) = band.split_at_mut(r * w);
+    let (cur, after) = rest.split_at_mut(w);
+    let up = if r == 0 { top } else { &before[(r - 1) * w..] };
+    let down = if r + 1 == nrows { bottom } else { &after[..w] };
+    (up, cur, down)
 }
 
 /// `out = f − A x` on level `lv` (0 on inactive cells); returns ‖out‖² in f64 when
@@ -689,8 +771,7 @@ fn vcycle(h: &Hierarchy, l: usize, f: &[f32], z: &mut [f32], work: &mut Work) {
     let lv = &h.levels[l];
     z.fill(0.0);
     for _ in 0..sweeps(l) {
-        half_sweep(lv, z, f, 0);
-        half_sweep(lv, z, f, 1);
+        sweep_pair(lv, z, f, 0);
     }
     let mut t = if l == 0 { std::mem::take(&mut work.t0) } else { std::mem::take(&mut work.t[l]) };
     residual::<false>(lv, z, f, &mut t);
@@ -707,8 +788,7 @@ fn vcycle(h: &Hierarchy, l: usize, f: &[f32], z: &mut [f32], work: &mut Work) {
         work.t[l] = t;
     }
     for _ in 0..sweeps(l) {
-        half_sweep(lv, z, f, 1);
-        half_sweep(lv, z, f, 0);
+        sweep_pair(lv, z, f, 1);
     }
 }
 
@@ -884,8 +964,7 @@ const FLOOR_FACTOR: f64 = 1.0;
 /// Returns the final ‖f − A x‖ / ‖f‖ (0 when f = 0 and x solves it).
 pub(crate) fn gauss_seidel(h: &Level, f: &[f32], x: &mut [f32], iterations: usize) -> f64 {
     for _ in 0..iterations {
-        half_sweep(h, x, f, 0);
-        half_sweep(h, x, f, 1);
+        sweep_pair(h, x, f, 0);
     }
     let mut r = vec![0.0f32; h.n()];
     let (rr, _) = residual64(h, x, f, &mut r);

@@ -238,6 +238,33 @@ fn multigrid_and_converged_gauss_seidel_agree() {
 }
 
 #[test]
+fn fused_sweep_equals_two_half_sweeps_bit_for_bit() {
+    // Large enough for several parallel bands (multigrid::PARALLEL_CELLS), and small.
+    for (w, h) in [(203, 151), (17, 9), (5, 1), (1, 6), (30, 2)] {
+        let mask = two_blobs(w, h);
+        let active: Vec<bool> = mask.data().iter().map(|&v| is_masked(v)).collect();
+        let count: Vec<u8> = (0..w * h)
+            .map(|p| {
+                let (x, y) = (p % w, p / w);
+                u8::from(x > 0) + u8::from(x + 1 < w) + u8::from(y > 0) + u8::from(y + 1 < h)
+            })
+            .collect();
+        let (lv, _) = multigrid::fine_level(w, h, &active, &count, 0.05);
+        let f: Vec<f32> =
+            noise(w, h, 5).data().iter().zip(&active).map(|(&v, &a)| if a { v } else { 0.0 }).collect();
+        let x0: Vec<f32> =
+            noise(w, h, 6).data().iter().zip(&active).map(|(&v, &a)| if a { v } else { 0.0 }).collect();
+        for c0 in [0, 1] {
+            let (mut a, mut b) = (x0.clone(), x0.clone());
+            multigrid::half_sweep(&lv, &mut a, &f, c0);
+            multigrid::half_sweep(&lv, &mut a, &f, 1 - c0);
+            multigrid::sweep_pair(&lv, &mut b, &f, c0);
+            assert!(a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits()), "{w}x{h} c0={c0}");
+        }
+    }
+}
+
+#[test]
 fn gauss_seidel_starts_from_init() {
     let (w, h) = (20, 20);
     let b = smooth(w, h, 0.0);
