@@ -265,6 +265,25 @@ fn fused_sweep_equals_two_half_sweeps_bit_for_bit() {
 }
 
 #[test]
+fn result_does_not_depend_on_thread_count() {
+    // Large enough for parallel bands and parallel reductions.
+    let (w, h) = (260, 190);
+    let b = smooth(w, h, 0.3);
+    let g = noise(w, h, 12);
+    let mask = ring(w, h);
+    let run = |threads: usize, solver: Solver| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| solve_screened(&b, &g, &mask, 0.05, solver, None).unwrap())
+    };
+    for solver in [MG, Solver::GaussSeidel { iterations: 7 }] {
+        let (x1, s1) = run(1, solver);
+        let (x3, s3) = run(3, solver);
+        assert_eq!(x1, x3, "{solver:?}");
+        assert_eq!(s1, s3);
+    }
+}
+
+#[test]
 fn gauss_seidel_starts_from_init() {
     let (w, h) = (20, 20);
     let b = smooth(w, h, 0.0);
