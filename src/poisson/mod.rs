@@ -1,4 +1,4 @@
-//! Appearance correction (paper §3.3, Eq. 2) as a screened Poisson problem
+//! Appearance correction (paper Eq. 2, "appearance correction") as a screened Poisson problem
 //! (DESIGN.md "Mapping and appearance").
 //!
 //! Minimise `λ‖x − b‖² + ‖∇x − ∇g‖²` over the pixels where `mask > 0.5` (the
@@ -11,7 +11,97 @@
 //! With the mask covering the image this is `(λ + L) x = λ b + L g` (the peers'
 //! `screened`); with λ = 0 it is the peers' Dirichlet Poisson problem.
 //!
-//! METHOD-PLACEHOLDER
+//! The paper leaves Eq. 2 to "an iterative Gauss–Seidel solver" started from the Eq. 1
+//! image, so its answer depends on the iteration count; DESIGN.md asks for the screened
+//! problem solved to a tolerance instead, with the paper's sweeps kept as an option.
+//!
+//! # Method
+//!
+//! [`Solver::Multigrid`]: conjugate gradients preconditioned by one geometric-multigrid
+//! V-cycle per iteration, on the mask's bounding box grown by one pixel (work scales
+//! with the box, not the image). All fields are f32; every norm and dot product is
+//! accumulated in f64.
+//!
+//! - **Levels.** Level 0 is the system above. A coarse cell is an unknown when any of
+//!   its 2×2 children is (mask OR). Coarse operators are built from the fine one, not
+//!   assembled from the mask alone: mass λ summed over the children, edge weights and
+//!   the Dirichlet "leak" to known cells summed and halved. On the regular interior this
+//!   gives exactly the rediscretised `4λ + L_2h` (in fine units). At the irregular
+//!   Dirichlet boundary and at the Neumann image border the coarse grid still sees where
+//!   they are, so no coarse operator goes singular when the OR-mask swallows the halo.
+//!   Coarsening stops at ≤ 256 cells, which are solved by dense Cholesky.
+//! - **Transfers.** Cell-centred bilinear prolongation P, restriction R = Pᵀ.
+//! - **Smoother.** Red-black Gauss–Seidel: 2 sweeps before and after on level 0, 3 on
+//!   the coarse levels (measured against (1,1), (2,2), (1,3), (2,4): see
+//!   `multigrid::SWEEPS_FINE`). The colour order is reversed after the coarse
+//!   correction, so the V-cycle is symmetric and CG may use it. Bands of rows run in
+//!   parallel (rayon) in safe code: each band works in place and reads copies of the
+//!   rows just outside it. A red sweep and the black sweep after it share one pass
+//!   over memory, and this gives the same bits as two separate half-sweeps (tested).
+//!   On level 0 every edge between unknowns has weight 1 and x = 0 off the unknowns,
+//!   so the hot loops read no weights.
+//! - **Why CG around the cycles.** The coarse OR-masks move the Dirichlet boundary,
+//!   which on rings, blobs and border-touching masks is where plain geometric cycles
+//!   lose their rate. Under CG the count stays at 8–10 per channel on every test mask
+//!   and at every size (1024² to 2160×4096 disks: 8–10; whole image, λ = 0.05: 4–5).
+//!   Plain V-cycles without CG were not measured.
+//! - **Precision.** Outer iterative refinement: the true residual `f − A x` is
+//!   recomputed in f64 with the exact diagonal `λ + n_p`, and CG solves for the
+//!   correction from 0. Two findings drove this. (1) In f32, `λ + n_p` = 4.05 is off by
+//!   6e-8 relative, which on these images is already a 1e-6 relative residual, and
+//!   before the fix the whole-image result was 3e-6 from the exact DCT solution instead
+//!   of 6e-8. (2) An f32 `x` has a residual floor: rounding every pixel to f32 leaves
+//!   `‖A δ‖ ≈ 1.2e-6 ‖rhs‖` on the peers' data (λ b + L g ≈ 0.05 per pixel, A x ≈ 2).
+//!   So the solver stops at `max(tolerance, that floor)`. The floor is estimated from
+//!   x in the same pass. The stop also fires when refinement no longer halves the
+//!   residual. [`SolveStats::relative_residual`] reports the true value either way.
+//! - **λ = 0 with every pixel masked** is singular (pure Neumann). The answer returned
+//!   is `g + mean(b − g)`, the λ → 0⁺ limit.
+//! - **Determinism.** Reductions add per-chunk partial sums in a fixed order, and the
+//!   fused sweep matches the sequential colour order bit for bit. So the result does
+//!   not depend on thread scheduling or on the number of threads (tested with 1 and 3
+//!   threads).
+//!
+//! [`Solver::GaussSeidel`]: the paper's sweeps. An iteration is one red-black sweep
+//! (all red pixels, then all black, as the peers' `gs`). It is not lexicographic: the
+//! red-black order parallelises and needs no extra storage. It runs for exactly N
+//! sweeps from `init` (default b).
+//!
+//! # Measured
+//!
+//! Run on 2026-12-13 on this project's 2-core Xeon VM (default x86-64 target, SSE2).
+//! Other sessions' builds ran the whole time (1-minute load average 5.3–9 on 2 cores),
+//! so absolute times are noisy; the Rust runs got 0.5–1 core on average. Ratios are
+//! therefore from interleaved runs on the same `gen_data.py` `.npy` inputs
+//! (`benches/poisson_side_by_side.sh`, 2–5 rounds; Rust time = fastest of 3 in-process
+//! runs, peers = one run each). All runs are 3 channels; "exact" is the peers'
+//! `spsolve` (Dirichlet) or DCT (`screened`).
+//!
+//! | case | peer s | Rust s | ratio | Rust CPU s | PCG it. | rel. res. | Rust vs exact rms / max | pyamg vs exact |
+//! |---|---|---|---|---|---|---|---|---|
+//! | disk λ=0, 1024² | pyamg 3.8–5.6 | 0.41–0.61 | 7.6–11.7× | 0.25–0.34 | 8–9 | 0.85–1.08e-6 | 4.6e-7 / 1.8e-6 | 2.0e-6 / 8.0e-6 |
+//! | disk λ=0, 2048² | pyamg 12.1–14.2 | 0.61–1.52 | 9.3–19.9× | 1.13 | 9 | 0.92–1.10e-6 | 8.3e-7 / 2.4e-6 | 4.4e-6 / 1.3e-5 |
+//! | disk λ=0, 2160×4096 | pyamg 15.8–22.8 | 2.80–2.99 | 5.6–7.6× | 1.65–1.77 | 8–9 | 1.18–1.24e-6 | 1.7e-6 / 5.8e-6 | 3.2e-6 / 1.0e-5 |
+//! | whole, λ=0.05, 1024² | DCT 0.23–0.35 | 0.78–1.27 | 0.20–0.45× | 0.49–0.68 | 4–5 | 1.2–1.6e-6 | 4.1e-8 / 3.6e-7 | |
+//! | whole, λ=0.05, 2048² | DCT 0.37–0.70 | 1.10–2.68 | 0.26–0.34× | 1.88 | 4 | 1.3–1.4e-6 | 4.3e-8 / 2.4e-7 | |
+//! | whole, λ=0.05, 2160×4096 | DCT 2.80–3.08 | 5.42–6.70 | 0.46–0.52× | 4.36–4.44 | 4 | 1.4e-6 | 3.8e-8 / 1.8e-7 | |
+//!
+//! At a quieter moment (load 3.7) the same V(2,3) solver took 0.14 s (Dirichlet) and
+//! 0.25 s (whole image) at 1024² wall, against the README's 3.26 s (pyamg, 23×) and
+//! 0.176 s (DCT, 0.7×), which were not run side by side. The 100-sweep Gauss–Seidel
+//! (`gs100` in `benches/poisson.rs`) matches the peers' `gs` residuals (2.4–4e-3).
+//!
+//! Against the project's targets: ≥ 20× pyamg holds only unloaded (23× at 1024²) or
+//! in one round at 2048² (19.9×); under this load it was 5.6–20×. ≥ 3× the DCT is
+//! **not met**: the Rust solver is 2–5× slower. Per iteration the V(2,3) cycle plus CG
+//! makes about 14 passes over the level-0 arrays, and 4–5 iterations reach the f32
+//! floor. scipy's pocketfft DCT is O(N log N) with a small constant on both cores.
+//! "The same relative residual" as pyamg (5e-7) cannot be reached by any f32 result on
+//! these inputs (floor ≈ 1.2e-6, see Precision). At the residual an f32 result can
+//! have, the Rust answer is 2–5× closer to the exact one than pyamg's f64 answer.
+//! Not done: a DCT path for whole-image masks (DESIGN.md allows "DCT/FFT where the
+//! domain allows"; it needs an FFT with radix 2, 3, 5, as 2160 = 2⁴·3³·5), solving the
+//! three channels in one interleaved sweep (they share the stencil), and AVX2 builds.
 
 mod multigrid;
 
