@@ -958,6 +958,9 @@ pub(crate) fn pcg(h: &Hierarchy, f: &[f32], x: &mut [f32], tol: f64, max_iter: u
 }
 
 /// How far above the f32 rounding floor of x the multigrid stops (see [`pcg`]).
+/// Measured at 1024² (iterations Dirichlet / whole image; Dirichlet error vs spsolve
+/// rms / max): 1.0 → 8–9 / 4–5, 4.6e-7 / 1.8e-6; 1.5 → 8 / 4, 8.1e-7 / 2.9e-6;
+/// 2.0 → 7 / 4, 2.6e-6 / 1.3e-5 (worse than pyamg). Accuracy first: 1.0.
 const FLOOR_FACTOR: f64 = 1.0;
 
 /// `iterations` red-black Gauss–Seidel sweeps on level 0 (the paper's solver).
