@@ -13,9 +13,22 @@ use rayon::prelude::*;
 const COARSEST_CELLS: usize = 256;
 /// Levels smaller than this many cells are processed on one thread.
 const PARALLEL_CELLS: usize = 1 << 14;
-/// Pre- and post-smoothing red-black sweeps per level of a V-cycle.
-const PRE_SWEEPS: usize = 2;
-const POST_SWEEPS: usize = 2;
+/// Pre- and post-smoothing red-black sweeps per V-cycle on level 0 and on the coarse
+/// levels. Measured on the peers' 1024² inputs (PCG iterations Dirichlet disk /
+/// screened whole image, CPU s for 3 channels): (2, 2) 10 / 5, 0.28–0.38 / 0.50–0.55;
+/// (1, 1) 15 / 6–7, 0.32 / 0.46; (1, 3) 11 / 6, 0.28 / 0.48; (2, 3) 8–9 / 4–5,
+/// 0.26–0.27 / 0.48–0.49; (2, 4) 8 / 4–5, 0.26 / 0.50. Coarse sweeps are cheap and
+/// make the coarse-grid correction better on the irregular Dirichlet boundary.
+const SWEEPS_FINE: usize = 2;
+const SWEEPS_COARSE: usize = 3;
+
+fn sweeps(level: usize) -> usize {
+    if level == 0 {
+        SWEEPS_FINE
+    } else {
+        SWEEPS_COARSE
+    }
+}
 
 /// One grid of the hierarchy: a variable-coefficient 5-point operator
 /// `(A x)_p = diag_p x_p − Σ_{q~p} w_pq x_q` on the active cells (a weighted graph
@@ -33,11 +46,54 @@ pub(crate) struct Level {
     pub ws: Vec<f32>,
     /// A row of zeros, standing in for the missing row above the first / below the last.
     zero: Vec<f32>,
+    /// Level 0 only: the stiffness part n_p of the diagonal (exact small integers) and
+    /// λ, so that [`residual64`] uses the exact `λ + n_p` (in f32, 4.05 is off by
+    /// 6e-8 relative, which on image data is a 1e-6 relative residual).
+    kdiag: Vec<f32>,
+    lambda: f64,
+    /// Level 0: every edge between unknowns has weight 1 and x is kept 0 off the
+    /// unknowns, so the hot loops read no weights (only `inv`, `diag`).
+    uniform: bool,
 }
 
 impl Level {
     fn n(&self) -> usize {
         self.w * self.h
+    }
+}
+
+/// The coefficients of one row of a general (coarse) level.
+struct Coefs<'a> {
+    we: &'a [f32],
+    ws: &'a [f32],
+    wn: &'a [f32],
+}
+
+/// Row `y` of a general level as [`Coefs`].
+fn row_coefs(lv: &Level, y: usize) -> Coefs<'_> {
+    let (w, base) = (lv.w, y * lv.w);
+    let wn = if y > 0 { &lv.ws[base - w..base] } else { &lv.zero[..] };
+    Coefs { we: &lv.we[base..base + w], ws: &lv.ws[base..base + w], wn }
+}
+
+/// Sum of the west and east neighbours, `Σ w x` along the row, for the interior
+/// cells 1..w−1, written into `t` (length w − 2), with unit weights (level 0) or `c`.
+#[inline(always)]
+fn horizontal(c: Option<&Coefs>, cur: &[f32], t: &mut [f32]) {
+    let m = cur.len() - 2;
+    let (xw, xe, t) = (&cur[..m], &cur[2..], &mut t[..m]);
+    match c {
+        None => {
+            for k in 0..m {
+                t[k] = xw[k] + xe[k];
+            }
+        }
+        Some(c) => {
+            let (ww, we) = (&c.we[..m], &c.we[1..m + 1]);
+            for k in 0..m {
+                t[k] = ww[k] * xw[k] + we[k] * xe[k];
+            }
+        }
     }
 }
 
@@ -145,7 +201,10 @@ pub(crate) fn fine_level(
         }
     }
     let inv = diag.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }).collect();
-    (Level { w, h, diag, inv, we, ws, zero: vec![0.0; w] }, leak)
+    let kdiag = (0..n).map(|p| if active[p] { f32::from(count[p]) } else { 0.0 }).collect();
+    let lambda = f64::from(lambda);
+    let level = Level { w, h, diag, inv, we, ws, zero: vec![0.0; w], kdiag, lambda, uniform: true };
+    (level, leak)
 }
 
 /// Rediscretises level l on the grid of half resolution: a coarse cell is active when
@@ -207,7 +266,9 @@ fn coarsen(f: &Level, fmass: &[f32], fleak: &[f32]) -> (Level, Vec<f32>, Vec<f32
         }
     }
     let inv = diag.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }).collect();
-    (Level { w, h, diag, inv, we, ws, zero: vec![0.0; w] }, mass, leak)
+    let level =
+        Level { w, h, diag, inv, we, ws, zero: vec![0.0; w], kdiag: Vec::new(), lambda: 0.0, uniform: false };
+    (level, mass, leak)
 }
 
 fn factor_coarsest(lv: &Level) -> Coarsest {
@@ -293,47 +354,179 @@ fn bands(lv: &Level) -> usize {
 }
 
 /// Updates the cells of one colour ((x + y) % 2 == colour) of row `y` in place.
-#[inline]
+/// `tmp` is a scratch row of length w.
 #[allow(clippy::too_many_arguments)]
-fn smooth_row(lv: &Level, y: usize, colour: usize, up: &[f32], cur: &mut [f32], down: &[f32], f: &[f32]) {
+fn smooth_row(
+    lv: &Level,
+    y: usize,
+    colour: usize,
+    up: &[f32],
+    cur: &mut [f32],
+    down: &[f32],
+    f: &[f32],
+    tmp: &mut [f32],
+) {
     let w = lv.w;
     let base = y * w;
-    let inv = &lv.inv[base..base + w];
-    let we = &lv.we[base..base + w];
-    let ws = &lv.ws[base..base + w];
-    let wn = if y > 0 { &lv.ws[base - w..base] } else { &lv.zero[..] };
-    let f = &f[base..base + w];
-    let mut i = (colour + y) % 2;
-    while i < w {
-        let d = inv[i];
-        if d != 0.0 {
-            // Gauss–Seidel update x_p = (f_p + Σ w_pq x_q) / diag_p (paper Eq. 2 solved
-            // "by Gauss–Seidel", here on the 5-point system of the peers README).
-            let mut s = f[i] + wn[i] * up[i] + ws[i] * down[i];
-            if i > 0 {
-                s += we[i - 1] * cur[i - 1];
-            }
-            if i + 1 < w {
-                s += we[i] * cur[i + 1];
-            }
-            cur[i] = s * d;
+    let (f, inv) = (&f[base..base + w], &lv.inv[base..base + w]);
+    let (up, down, tmp) = (&up[..w], &down[..w], &mut tmp[..w]);
+    // Gauss–Seidel update x_p = (f_p + Σ_q w_pq x_q) / diag_p (paper Eq. 2 solved "by
+    // Gauss–Seidel", here on the 5-point system of the peers README). All cells of the
+    // row are computed from the unchanged other colour (vectorisable loops), then the
+    // cells of this colour are stored. Inactive cells have inv = 0 and stay 0. On
+    // level 0 every weight between unknowns is 1 and x = 0 off the unknowns, so
+    // Σ_{q masked} x_q = Σ_q x_q and no weights are read.
+    let general = if lv.uniform { None } else { Some(row_coefs(lv, y)) };
+    let vert = |i: usize| match &general {
+        None => up[i] + down[i],
+        Some(c) => c.wn[i] * up[i] + c.ws[i] * down[i],
+    };
+    let we = |i: usize| general.as_ref().map_or(1.0, |c| c.we[i]);
+    if w == 1 {
+        if (colour + y) % 2 == 0 {
+            cur[0] = (f[0] + vert(0)) * inv[0];
         }
-        i += 2;
+        return;
+    }
+    let l = w - 1;
+    tmp[0] = (f[0] + vert(0) + we(0) * cur[1]) * inv[0];
+    tmp[l] = (f[l] + vert(l) + we(l - 1) * cur[l - 1]) * inv[l];
+    if w > 2 {
+        horizontal(general.as_ref(), cur, &mut tmp[1..l]);
+        let (t, fi, u, d, iv) = (&mut tmp[1..l], &f[1..l], &up[1..l], &down[1..l], &inv[1..l]);
+        match &general {
+            None => {
+                for k in 0..l - 1 {
+                    t[k] = (fi[k] + u[k] + d[k] + t[k]) * iv[k];
+                }
+            }
+            Some(c) => {
+                let (wn, ws) = (&c.wn[1..l], &c.ws[1..l]);
+                for k in 0..l - 1 {
+                    t[k] = (fi[k] + wn[k] * u[k] + ws[k] * d[k] + t[k]) * iv[k];
+                }
+            }
+        }
+    }
+    // Store this colour: pairs (even, odd) of cells, keep one of each (vectorisable).
+    let odd = (colour + y) % 2 == 1;
+    let mut pc = cur.chunks_exact_mut(2);
+    let mut pt = tmp.chunks_exact(2);
+    for (c, t) in (&mut pc).zip(&mut pt) {
+        if odd {
+            c[1] = t[1];
+        } else {
+            c[0] = t[0];
+        }
+    }
+    if !odd {
+        if let (Some(c), Some(t)) = (pc.into_remainder().first_mut(), pt.remainder().first()) {
+            *c = *t;
+        }
     }
 }
 
 /// One colour of a red-black Gauss–Seidel sweep, rows in parallel. Bands of rows are
 /// updated in place; the row just outside each band is copied first (only its other
 /// colour is read, and that colour does not change during this half-sweep).
+#[cfg_attr(not(test), allow(dead_code))] // the reference the fused sweep is tested against
 pub(crate) fn half_sweep(lv: &Level, x: &mut [f32], f: &[f32], colour: usize) {
     let (w, h) = (lv.w, lv.h);
-    let nb = bands(lv);
-    let rows = h.div_ceil(nb);
-    let nb = h.div_ceil(rows);
-    if nb == 1 {
-        sweep_band(lv, x, f, colour, 0, &lv.zero, &lv.zero);
+    let rows = band_rows(lv);
+    if rows >= h {
+        let nrows = h;
+        let mut tmp = vec![0.0f32; w];
+        for r in 0..nrows {
+            let (up, cur, down) = row_split(x, w, r, &lv.zero, &lv.zero);
+            smooth_row(lv, r, colour, up, cur, down, f, &mut tmp);
+        }
         return;
     }
+    let halo = halos(x, w, h, rows);
+    x.par_chunks_mut(rows * w).zip(halo.par_chunks(2 * w)).enumerate().for_each(|(k, (band, hl))| {
+        let mut tmp = vec![0.0f32; w];
+        for r in 0..band.len() / w {
+            let (up, cur, down) = row_split(band, w, r, &hl[..w], &hl[w..]);
+            smooth_row(lv, k * rows + r, colour, up, cur, down, f, &mut tmp);
+        }
+    });
+}
+
+/// A full red-black sweep (colour `c0`, then `1 − c0`) fused into one pass over memory:
+/// in each band of rows, row r gets colour c0 and then row r − 1 gets colour c1 (all
+/// its c0 neighbours are final by then), so every row is read once instead of twice.
+/// The c1 update of each band's first and last rows needs c0 values of the
+/// neighbouring bands; it runs in a second, short parallel phase. The result is
+/// exactly that of `half_sweep(c0)` followed by `half_sweep(c1)`.
+pub(crate) fn sweep_pair(lv: &Level, x: &mut [f32], f: &[f32], c0: usize) {
+    let (w, h) = (lv.w, lv.h);
+    let c1 = 1 - c0;
+    let rows = band_rows(lv);
+    if rows >= h {
+        // One band (small level): phase 1 and 2 in sequence on the whole grid.
+        let mut tmp = vec![0.0f32; w];
+        fused_band(lv, x, f, 0, &lv.zero, &lv.zero, c0, &mut tmp);
+        for r in [0, h - 1] {
+            if r == 0 || h > 1 {
+                let (up, cur, down) = row_split(x, w, r, &lv.zero, &lv.zero);
+                smooth_row(lv, r, c1, up, cur, down, f, &mut tmp);
+            }
+        }
+        return;
+    }
+    // Phase 1. The halo rows' c1 cells are not touched in this phase (each band defers
+    // c1 on its first and last rows), and c0 updates read only c1 cells.
+    let halo = halos(x, w, h, rows);
+    x.par_chunks_mut(rows * w).zip(halo.par_chunks(2 * w)).enumerate().for_each(|(k, (band, hl))| {
+        let mut tmp = vec![0.0f32; w];
+        fused_band(lv, band, f, k * rows, &hl[..w], &hl[w..], c0, &mut tmp);
+    });
+    // Phase 2: c1 on the first and last row of every band (c0 is final everywhere).
+    let halo = halos(x, w, h, rows);
+    x.par_chunks_mut(rows * w).zip(halo.par_chunks(2 * w)).enumerate().for_each(|(k, (band, hl))| {
+        let mut tmp = vec![0.0f32; w];
+        let nrows = band.len() / w;
+        for r in [0, nrows - 1] {
+            if r == 0 || nrows > 1 {
+                let (up, cur, down) = row_split(band, w, r, &hl[..w], &hl[w..]);
+                smooth_row(lv, k * rows + r, c1, up, cur, down, f, &mut tmp);
+            }
+        }
+    });
+}
+
+/// Phase 1 of [`sweep_pair`] on one band: c0 on every row, c1 on rows 1..n−1 lagging.
+#[allow(clippy::too_many_arguments)]
+fn fused_band(
+    lv: &Level,
+    band: &mut [f32],
+    f: &[f32],
+    y0: usize,
+    top: &[f32],
+    bottom: &[f32],
+    c0: usize,
+    tmp: &mut [f32],
+) {
+    let w = lv.w;
+    let nrows = band.len() / w;
+    for r in 0..nrows {
+        let (up, cur, down) = row_split(band, w, r, top, bottom);
+        smooth_row(lv, y0 + r, c0, up, cur, down, f, tmp);
+        if r >= 2 {
+            let (up, cur, down) = row_split(band, w, r - 1, top, bottom);
+            smooth_row(lv, y0 + r - 1, 1 - c0, up, cur, down, f, tmp);
+        }
+    }
+}
+
+/// Rows per parallel band (all rows when the level is small).
+fn band_rows(lv: &Level) -> usize {
+    lv.h.div_ceil(bands(lv))
+}
+
+/// Copies of the row above and below every band of `rows` rows (zeros at the grid edge).
+fn halos(x: &[f32], w: usize, h: usize, rows: usize) -> Vec<f32> {
+    let nb = h.div_ceil(rows);
     let mut halo = vec![0.0f32; 2 * nb * w];
     for k in 0..nb {
         let y0 = k * rows;
@@ -345,58 +538,40 @@ pub(crate) fn half_sweep(lv: &Level, x: &mut [f32], f: &[f32], colour: usize) {
             halo[(2 * k + 1) * w..(2 * k + 2) * w].copy_from_slice(&x[y1 * w..(y1 + 1) * w]);
         }
     }
-    x.par_chunks_mut(rows * w).zip(halo.par_chunks(2 * w)).enumerate().for_each(|(k, (band, hl))| {
-        sweep_band(lv, band, f, colour, k * rows, &hl[..w], &hl[w..]);
-    });
+    halo
 }
 
-fn sweep_band(
-    lv: &Level,
-    band: &mut [f32],
-    f: &[f32],
-    colour: usize,
-    y0: usize,
-    top: &[f32],
-    bottom: &[f32],
-) {
-    let w = lv.w;
+/// (row r − 1, row r mutable, row r + 1) of a band, with `top` / `bottom` beyond it.
+fn row_split<'a>(
+    band: &'a mut [f32],
+    w: usize,
+    r: usize,
+    top: &'a [f32],
+    bottom: &'a [f32],
+) -> (&'a [f32], &'a mut [f32], &'a [f32]) {
     let nrows = band.len() / w;
-    for r in 0..nrows {
-        let (before, rest) = band.split_at_mut(r * w);
-        let (cur, after) = rest.split_at_mut(w);
-        let up = if r == 0 { top } else { &before[(r - 1) * w..] };
-        let down = if r + 1 == nrows { bottom } else { &after[..w] };
-        smooth_row(lv, y0 + r, colour, up, cur, down, f);
-    }
+    let (before, rest) = band.split_at_mut(r * w);
+    let (cur, after) = rest.split_at_mut(w);
+    let up = if r == 0 { top } else { &before[(r - 1) * w..] };
+    let down = if r + 1 == nrows { bottom } else { &after[..w] };
+    (up, cur, down)
 }
 
-/// `out = f − A x` on level `lv` (0 on inactive cells); returns ‖out‖² in f64.
-pub(crate) fn residual(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> f64 {
+/// `out = f − A x` on level `lv` (0 on inactive cells); returns ‖out‖² in f64 when
+/// `NORM` (else 0).
+pub(crate) fn residual<const NORM: bool>(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> f64 {
     let w = lv.w;
     let body = |(y, o): (usize, &mut [f32])| -> f64 {
         let base = y * w;
-        let up = if y > 0 { &x[base - w..base] } else { &lv.zero[..] };
-        let down = if y + 1 < lv.h { &x[base + w..base + 2 * w] } else { &lv.zero[..] };
-        let wn = if y > 0 { &lv.ws[base - w..base] } else { &lv.zero[..] };
-        let cur = &x[base..base + w];
+        // r_p = f_p − (diag_p x_p − Σ w_pq x_q) (the 5-point system, peers README).
+        stencil_row(lv, y, x, o);
+        let f = &f[base..base + w];
         let mut acc = 0.0f64;
-        for i in 0..w {
-            let p = base + i;
-            let d = lv.diag[p];
-            if d == 0.0 {
-                o[i] = 0.0;
-                continue;
+        for (o, &f) in o.iter_mut().zip(f) {
+            *o = f - *o;
+            if NORM {
+                acc += f64::from(*o) * f64::from(*o);
             }
-            // r_p = f_p − (diag_p x_p − Σ w_pq x_q) (the 5-point system, peers README).
-            let mut s = f[p] - d * cur[i] + wn[i] * up[i] + lv.ws[p] * down[i];
-            if i > 0 {
-                s += lv.we[p - 1] * cur[i - 1];
-            }
-            if i + 1 < w {
-                s += lv.we[p] * cur[i + 1];
-            }
-            o[i] = s;
-            acc += f64::from(s) * f64::from(s);
         }
         acc
     };
@@ -410,36 +585,69 @@ pub(crate) fn residual(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> f64
     parts.iter().sum()
 }
 
+/// Row `y` of `o = A x` (diag_p x_p − Σ w_pq x_q); 0 on inactive cells (diag 0,
+/// weights 0; on level 0 the unit-weight sum is masked by `inv ≠ 0`).
+fn stencil_row(lv: &Level, y: usize, x: &[f32], o: &mut [f32]) {
+    let w = lv.w;
+    let base = y * w;
+    let up = if y > 0 { &x[base - w..base] } else { &lv.zero[..] };
+    let down = if y + 1 < lv.h { &x[base + w..base + 2 * w] } else { &lv.zero[..] };
+    let cur = &x[base..base + w];
+    let (diag, inv) = (&lv.diag[base..base + w], &lv.inv[base..base + w]);
+    let o = &mut o[..w];
+    let general = if lv.uniform { None } else { Some(row_coefs(lv, y)) };
+    // Σ_q w_pq x_q over the vertical neighbours, then the horizontal ones.
+    match &general {
+        None => {
+            for i in 0..w {
+                o[i] = up[i] + down[i];
+            }
+        }
+        Some(c) => {
+            for i in 0..w {
+                o[i] = c.wn[i] * up[i] + c.ws[i] * down[i];
+            }
+        }
+    }
+    let we = |i: usize| general.as_ref().map_or(1.0, |c| c.we[i]);
+    if w > 1 {
+        let l = w - 1;
+        o[0] += we(0) * cur[1];
+        o[l] += we(l - 1) * cur[l - 1];
+    }
+    if w > 2 {
+        let l = w - 1;
+        let (oi, xw, xe) = (&mut o[1..l], &cur[..l - 1], &cur[2..]);
+        match &general {
+            None => {
+                for k in 0..l - 1 {
+                    oi[k] += xw[k] + xe[k];
+                }
+            }
+            Some(c) => {
+                let (ww, we) = (&c.we[..l - 1], &c.we[1..l]);
+                for k in 0..l - 1 {
+                    oi[k] += ww[k] * xw[k] + we[k] * xe[k];
+                }
+            }
+        }
+    }
+    // o = diag x − Σ w x, masked to the unknowns (needed on level 0 only).
+    for i in 0..w {
+        let v = diag[i] * cur[i] - o[i];
+        o[i] = if inv[i] != 0.0 { v } else { 0.0 };
+    }
+}
+
 /// `out = A x`; returns xᵀ A x in f64 (for CG's pᵀAp).
 fn apply(lv: &Level, x: &[f32], out: &mut [f32]) -> f64 {
     let w = lv.w;
     out.par_chunks_mut(w)
         .enumerate()
         .map(|(y, o)| {
-            let base = y * w;
-            let up = if y > 0 { &x[base - w..base] } else { &lv.zero[..] };
-            let down = if y + 1 < lv.h { &x[base + w..base + 2 * w] } else { &lv.zero[..] };
-            let wn = if y > 0 { &lv.ws[base - w..base] } else { &lv.zero[..] };
-            let cur = &x[base..base + w];
-            let mut acc = 0.0f64;
-            for i in 0..w {
-                let p = base + i;
-                let d = lv.diag[p];
-                if d == 0.0 {
-                    o[i] = 0.0;
-                    continue;
-                }
-                let mut s = d * cur[i] - wn[i] * up[i] - lv.ws[p] * down[i];
-                if i > 0 {
-                    s -= lv.we[p - 1] * cur[i - 1];
-                }
-                if i + 1 < w {
-                    s -= lv.we[p] * cur[i + 1];
-                }
-                o[i] = s;
-                acc += f64::from(s) * f64::from(cur[i]);
-            }
-            acc
+            stencil_row(lv, y, x, o);
+            let cur = &x[y * w..(y + 1) * w];
+            o.iter().zip(cur).map(|(&a, &b)| f64::from(a) * f64::from(b)).sum::<f64>()
         })
         .collect::<Vec<f64>>()
         .iter()
@@ -484,12 +692,12 @@ fn prolong_add(fine: &Level, coarse: &Level, t: &Transfer, zc: &[f32], z: &mut [
         let r0 = &zc[iy.c * wc..(iy.c + 1) * wc];
         let r1 = &zc[iy.cn * wc..(iy.cn + 1) * wc];
         let tmp: Vec<f32> = r0.iter().zip(r1).map(|(&a, &b)| iy.wc * a + iy.wn * b).collect();
+        // Active fine cells only (inv ≠ 0).
         let inv = &fine.inv[yf * wf..(yf + 1) * wf];
-        for (xf, out) in o.iter_mut().enumerate() {
-            if inv[xf] != 0.0 {
-                let ix = t.px[xf];
-                *out += ix.wc * tmp[ix.c] + ix.wn * tmp[ix.cn];
-            }
+        for (xf, (out, &iv)) in o.iter_mut().zip(inv).enumerate() {
+            let ix = t.px[xf];
+            let v = ix.wc * tmp[ix.c] + ix.wn * tmp[ix.cn];
+            *out += if iv != 0.0 { v } else { 0.0 };
         }
     };
     if fine.n() < PARALLEL_CELLS {
@@ -507,16 +715,24 @@ pub(crate) struct Work {
     t: Vec<Vec<f32>>,
     /// Level-0 residual scratch of the V-cycle.
     t0: Vec<f32>,
+    /// CG vectors z, p, q on level 0.
+    cz: Vec<f32>,
+    cp: Vec<f32>,
+    cq: Vec<f32>,
 }
 
 impl Work {
     pub(crate) fn new(h: &Hierarchy) -> Self {
         let sizes: Vec<usize> = h.levels.iter().map(Level::n).collect();
         Work {
-            f: sizes.iter().map(|&n| vec![0.0; n]).collect(),
-            z: sizes.iter().map(|&n| vec![0.0; n]).collect(),
-            t: sizes.iter().map(|&n| vec![0.0; n]).collect(),
+            // Level 0 uses the caller's vectors and `t0`.
+            f: sizes.iter().enumerate().map(|(l, &n)| vec![0.0; if l == 0 { 0 } else { n }]).collect(),
+            z: sizes.iter().enumerate().map(|(l, &n)| vec![0.0; if l == 0 { 0 } else { n }]).collect(),
+            t: sizes.iter().enumerate().map(|(l, &n)| vec![0.0; if l == 0 { 0 } else { n }]).collect(),
             t0: vec![0.0; sizes[0]],
+            cz: vec![0.0; sizes[0]],
+            cp: vec![0.0; sizes[0]],
+            cq: vec![0.0; sizes[0]],
         }
     }
 }
@@ -554,12 +770,11 @@ fn vcycle(h: &Hierarchy, l: usize, f: &[f32], z: &mut [f32], work: &mut Work) {
     }
     let lv = &h.levels[l];
     z.fill(0.0);
-    for _ in 0..PRE_SWEEPS {
-        half_sweep(lv, z, f, 0);
-        half_sweep(lv, z, f, 1);
+    for _ in 0..sweeps(l) {
+        sweep_pair(lv, z, f, 0);
     }
     let mut t = if l == 0 { std::mem::take(&mut work.t0) } else { std::mem::take(&mut work.t[l]) };
-    residual(lv, z, f, &mut t);
+    residual::<false>(lv, z, f, &mut t);
     let mut fc = std::mem::take(&mut work.f[l + 1]);
     let mut zc = std::mem::take(&mut work.z[l + 1]);
     restrict(lv, &h.levels[l + 1], &h.transfers[l], &t, &mut fc);
@@ -572,9 +787,8 @@ fn vcycle(h: &Hierarchy, l: usize, f: &[f32], z: &mut [f32], work: &mut Work) {
     } else {
         work.t[l] = t;
     }
-    for _ in 0..POST_SWEEPS {
-        half_sweep(lv, z, f, 1);
-        half_sweep(lv, z, f, 0);
+    for _ in 0..sweeps(l) {
+        sweep_pair(lv, z, f, 1);
     }
 }
 
@@ -587,18 +801,23 @@ fn dot(a: &[f32], b: &[f32]) -> f64 {
         .sum()
 }
 
-/// `out = f − A x` accumulated in f64 per cell (then stored f32); returns ‖out‖² in
+/// Level 0 only. `out = f − A x` accumulated in f64 per cell (then stored f32); returns ‖out‖² in
 /// f64. Used for the convergence test of the outer loop: in f32 the cancellation in
 /// `f − A x` (|A x| ≈ 2, |f| ≈ 0.05 on image data) would be of the order of the
 /// residual we want to detect.
-fn residual64(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> f64 {
+///
+/// Also returns `floor²`, the expected ‖A δ‖² when every x_p carries its f32 rounding
+/// error δ_p (variance ≈ (ε |x_p|)²/12, ε = 2⁻²³): E‖Aδ‖² = Σ_p σ_p² ‖A e_p‖², with
+/// ‖A e_p‖² = diag_p² + Σ_q w_pq². No f32 x has a residual much below that floor.
+pub(crate) fn residual64(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> (f64, f64) {
     let w = lv.w;
-    let parts: Vec<f64> = out
+    let parts: Vec<(f64, f64)> = out
         .par_chunks_mut(w)
         .enumerate()
         .map(|(y, o)| {
             let base = y * w;
             let mut acc = 0.0f64;
+            let mut fl = 0.0f64;
             for i in 0..w {
                 let p = base + i;
                 let d = lv.diag[p];
@@ -607,27 +826,40 @@ fn residual64(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> f64 {
                     continue;
                 }
                 let xv = |q: usize| f64::from(x[q]);
+                // Exact diagonal λ + n_p (peers README), see `Level::kdiag`.
+                let d = lv.lambda + f64::from(lv.kdiag[p]);
+                let mut col2 = d * d;
                 // r_p = f_p − (diag_p x_p − Σ w_pq x_q) (the 5-point system, peers README).
-                let mut s = f64::from(f[p]) - f64::from(d) * xv(p);
+                let mut s = f64::from(f[p]) - d * xv(p);
                 if y > 0 {
-                    s += f64::from(lv.ws[p - w]) * xv(p - w);
+                    let c = f64::from(lv.ws[p - w]);
+                    s += c * xv(p - w);
+                    col2 += c * c;
                 }
                 if y + 1 < lv.h {
-                    s += f64::from(lv.ws[p]) * xv(p + w);
+                    let c = f64::from(lv.ws[p]);
+                    s += c * xv(p + w);
+                    col2 += c * c;
                 }
                 if i > 0 {
-                    s += f64::from(lv.we[p - 1]) * xv(p - 1);
+                    let c = f64::from(lv.we[p - 1]);
+                    s += c * xv(p - 1);
+                    col2 += c * c;
                 }
                 if i + 1 < w {
-                    s += f64::from(lv.we[p]) * xv(p + 1);
+                    let c = f64::from(lv.we[p]);
+                    s += c * xv(p + 1);
+                    col2 += c * c;
                 }
                 o[i] = s as f32;
                 acc += s * s;
+                let u = f64::from(f32::EPSILON) * xv(p).abs();
+                fl += col2 * u * u * (1.0 / 12.0);
             }
-            acc
+            (acc, fl)
         })
         .collect();
-    parts.iter().sum()
+    parts.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
 }
 
 /// Multigrid-preconditioned conjugate gradients on `A e = r` from e = 0, until
@@ -686,47 +918,65 @@ fn pcg_inner(
             break;
         }
     }
+    (work.cz, work.cp, work.cq) = (z, p, q);
     it
 }
 
 /// Solves `A x = f` on level 0 from the start in `x` (0 on inactive cells) by
 /// multigrid-preconditioned CG with iterative refinement: the true residual is
 /// recomputed in f64, CG solves for the correction from 0, and x += e, until
-/// ‖f − A x‖ ≤ tol ‖f‖, the true residual stops improving (the f32 rounding floor of
-/// x), or `max_iter` V-cycles. Returns the V-cycles used. The refinement makes the
-/// answer independent of the start (a start far from the solution would otherwise
-/// leave f32 rounding of its own size in x).
-pub(crate) fn pcg(h: &Hierarchy, f: &[f32], x: &mut [f32], tol: f64, max_iter: usize) -> usize {
+/// ‖f − A x‖ ≤ max(tol ‖f‖, FLOOR_FACTOR · f32 rounding floor of x) (see
+/// [`residual64`]), the true residual stops improving, or `max_iter` V-cycles. The
+/// refinement makes the answer independent of the start (a start far from the
+/// solution would otherwise leave f32 rounding of its own size in x).
+/// Returns (V-cycles used, final true ‖f − A x‖ / ‖f‖).
+pub(crate) fn pcg(h: &Hierarchy, f: &[f32], x: &mut [f32], tol: f64, max_iter: usize) -> (usize, f64) {
     let lv = &h.levels[0];
     let n = lv.n();
-    let mut work = Work::new(h);
     let fnorm = dot(f, f).sqrt();
     if fnorm == 0.0 {
         x.fill(0.0);
-        return 0;
+        return (0, 0.0);
     }
-    let target = tol * fnorm;
+    let mut work = Work::new(h);
     let mut r = vec![0.0f32; n];
     let mut e = vec![0.0f32; n];
     let mut total = 0;
     let mut prev = f64::INFINITY;
     loop {
-        let res = residual64(lv, x, f, &mut r).sqrt();
+        let (rr, floor2) = residual64(lv, x, f, &mut r);
+        let (res, floor) = (rr.sqrt(), floor2.sqrt());
+        let target = (tol * fnorm).max(FLOOR_FACTOR * floor);
         if res <= target || total >= max_iter || res > 0.5 * prev {
-            break;
+            return (total, res / fnorm);
         }
         prev = res;
         e.fill(0.0);
         total += pcg_inner(h, &mut r, &mut e, target, max_iter - total, &mut work);
         x.par_iter_mut().zip(e.par_iter()).for_each(|(x, &e)| *x += e);
     }
-    total
 }
 
+/// How far above the f32 rounding floor of x the multigrid stops (see [`pcg`]).
+/// Measured at 1024² (iterations Dirichlet / whole image; Dirichlet error vs spsolve
+/// rms / max): 1.0 → 8–9 / 4–5, 4.6e-7 / 1.8e-6; 1.5 → 8 / 4, 8.1e-7 / 2.9e-6;
+/// 2.0 → 7 / 4, 2.6e-6 / 1.3e-5 (worse than pyamg). Accuracy first: 1.0.
+const FLOOR_FACTOR: f64 = 1.0;
+
 /// `iterations` red-black Gauss–Seidel sweeps on level 0 (the paper's solver).
-pub(crate) fn gauss_seidel(h: &Level, f: &[f32], x: &mut [f32], iterations: usize) {
+/// Returns the final ‖f − A x‖ / ‖f‖ (0 when f = 0 and x solves it).
+pub(crate) fn gauss_seidel(h: &Level, f: &[f32], x: &mut [f32], iterations: usize) -> f64 {
     for _ in 0..iterations {
-        half_sweep(h, x, f, 0);
-        half_sweep(h, x, f, 1);
+        sweep_pair(h, x, f, 0);
+    }
+    let mut r = vec![0.0f32; h.n()];
+    let (rr, _) = residual64(h, x, f, &mut r);
+    let fnorm = dot(f, f).sqrt();
+    if fnorm > 0.0 {
+        rr.sqrt() / fnorm
+    } else if rr == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
     }
 }

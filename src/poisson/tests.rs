@@ -199,11 +199,19 @@ fn matches_independent_f64_reference_on_irregular_masks() {
         ];
         for (name, mask) in &masks {
             for lambda in [0.0, 0.05] {
-                let (x, st) = solve_screened(&b, &g, mask, lambda, MG, None).unwrap();
+                // Error ≤ κ(A)·residual: the border mask at λ = 0 (Neumann on three
+                // sides) is ill-conditioned enough that 1e-6 leaves ~1e-5 of error,
+                // so ask for 1e-7 (the solver stops at the f32 floor if it is higher).
+                let tight = Solver::Multigrid { tolerance: 1e-7, max_cycles: 100 };
+                let (x, st) = solve_screened(&b, &g, mask, lambda, tight, None).unwrap();
                 let r = reference(&b, &g, mask, lambda);
                 let e = max_diff(&x, &r);
                 assert!(e < 1e-5, "{name} {w}x{h} λ={lambda}: max err {e}, {st:?}");
                 assert!(st.relative_residual < 5e-6, "{name} {w}x{h} λ={lambda}: {st:?}");
+                // The solver's own f64 residual is that of the formula (up to the f32
+                // rounding of its rhs, ~6e-8 relative).
+                let indep = relative_residual(&x, &b, &g, mask, lambda);
+                assert!((indep - st.relative_residual).abs() <= 1e-7 + 0.02 * indep, "{indep} vs {st:?}");
                 assert!(st.iterations <= 30, "{name} {w}x{h} λ={lambda}: {st:?}");
                 assert_outside_is_b(&x, &b, mask);
             }
@@ -226,6 +234,52 @@ fn multigrid_and_converged_gauss_seidel_agree() {
             assert_eq!(sg.iterations, 4000);
             assert_outside_is_b(&xg, &b, &mask);
         }
+    }
+}
+
+#[test]
+fn fused_sweep_equals_two_half_sweeps_bit_for_bit() {
+    // Large enough for several parallel bands (multigrid::PARALLEL_CELLS), and small.
+    for (w, h) in [(203, 151), (17, 9), (5, 1), (1, 6), (30, 2)] {
+        let mask = two_blobs(w, h);
+        let active: Vec<bool> = mask.data().iter().map(|&v| is_masked(v)).collect();
+        let count: Vec<u8> = (0..w * h)
+            .map(|p| {
+                let (x, y) = (p % w, p / w);
+                u8::from(x > 0) + u8::from(x + 1 < w) + u8::from(y > 0) + u8::from(y + 1 < h)
+            })
+            .collect();
+        let (lv, _) = multigrid::fine_level(w, h, &active, &count, 0.05);
+        let f: Vec<f32> =
+            noise(w, h, 5).data().iter().zip(&active).map(|(&v, &a)| if a { v } else { 0.0 }).collect();
+        let x0: Vec<f32> =
+            noise(w, h, 6).data().iter().zip(&active).map(|(&v, &a)| if a { v } else { 0.0 }).collect();
+        for c0 in [0, 1] {
+            let (mut a, mut b) = (x0.clone(), x0.clone());
+            multigrid::half_sweep(&lv, &mut a, &f, c0);
+            multigrid::half_sweep(&lv, &mut a, &f, 1 - c0);
+            multigrid::sweep_pair(&lv, &mut b, &f, c0);
+            assert!(a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits()), "{w}x{h} c0={c0}");
+        }
+    }
+}
+
+#[test]
+fn result_does_not_depend_on_thread_count() {
+    // Large enough for parallel bands and parallel reductions.
+    let (w, h) = (260, 190);
+    let b = smooth(w, h, 0.3);
+    let g = noise(w, h, 12);
+    let mask = ring(w, h);
+    let run = |threads: usize, solver: Solver| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| solve_screened(&b, &g, &mask, 0.05, solver, None).unwrap())
+    };
+    for solver in [MG, Solver::GaussSeidel { iterations: 7 }] {
+        let (x1, s1) = run(1, solver);
+        let (x3, s3) = run(3, solver);
+        assert_eq!(x1, x3, "{solver:?}");
+        assert_eq!(s1, s3);
     }
 }
 
