@@ -256,15 +256,15 @@ pub fn regions_of_interest(inst: &Instance, in_args: Option<Props>, out_args: Op
         out.set_doubles(&prop, &[r.x1, r.y1, r.x2, r.y2])
     };
     // The whole of Source, Before and After: warp and Poisson solve are global.
-    for clip in [Some(&inst.source), inst.before.as_ref(), inst.after.as_ref()].into_iter().flatten() {
-        if clip.connected() {
+    let whole = [
+        (CLIP_SOURCE, Some(&inst.source)),
+        (CLIP_BEFORE, inst.before.as_ref()),
+        (CLIP_AFTER, inst.after.as_ref()),
+    ];
+    for (name, clip) in whole {
+        if let Some(clip) = clip.filter(|c| c.connected()) {
             if let Ok(r) = clip.rod(time) {
-                let name = clip.props.get_string(kOfxPropName, 0).unwrap_or_default();
-                if let Ok(n) = CString::new(name) {
-                    if !n.is_empty() {
-                        set(&n, r)?;
-                    }
-                }
+                set(name, r)?;
             }
         }
     }

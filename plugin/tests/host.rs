@@ -1,0 +1,564 @@
+//! Host-loader tests: the built `cosmetic_ofx` cdylib driven through its C ABI by the
+//! fake host in `harness/`, as Nuke or Natron would drive it.
+//!
+//! Compiled only where the harness's fixed-arity stand-ins for the C-variadic suite
+//! members are ABI-compatible (see `harness/mod.rs`).
+#![cfg(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")))]
+
+mod harness;
+
+use cosmetic::colour::ColourSpace;
+use cosmetic::Image;
+use cosmetic_ofx::ffi::*;
+use cosmetic_ofx::params::{Kind, Values, PARAMS};
+use cosmetic_ofx::pixels::premult_mask_mix;
+use cosmetic_ofx::process::{process, Example, Inputs};
+use harness::*;
+use std::ffi::CStr;
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+
+const SENTINEL: f32 = -1234.5;
+/// Source/Before/After bounds: not starting at 0.
+const GRID: OfxRectI = OfxRectI { x1: 10, y1: 5, x2: 50, y2: 35 };
+/// A render window strictly inside the bounds.
+const WINDOW: OfxRectI = OfxRectI { x1: 15, y1: 10, x2: 40, y2: 30 };
+/// The Mask covers only the left part of the grid.
+const MASK_BOUNDS: OfxRectI = OfxRectI { x1: 10, y1: 5, x2: 30, y2: 35 };
+
+fn rod(r: OfxRectI) -> OfxRectD {
+    OfxRectD { x1: r.x1 as f64, y1: r.y1 as f64, x2: r.x2 as f64, y2: r.y2 as f64 }
+}
+
+fn rect_args(p: &PropSet, name: &CStr, r: [f64; 4]) {
+    p.set(name, r.iter().map(|v| Value::Double(*v)).collect());
+}
+
+/// Unpremultiplied source colour and alpha at (x, y).
+fn source_pixel(x: i32, y: i32) -> ([f32; 3], f32) {
+    let fx = (x - GRID.x1) as f32 / 40.0;
+    let fy = (y - GRID.y1) as f32 / 30.0;
+    let a = if x < 30 { 1.0 } else { 0.5 };
+    ([0.1 + 0.6 * fx, 0.2 + 0.5 * fy, 0.3 + 0.2 * fx * fy], a)
+}
+fn before_pixel(x: i32, y: i32) -> [f32; 3] {
+    let f = ((x * 7 + y * 3) % 11) as f32 / 11.0;
+    [0.3 + 0.2 * f, 0.25 + 0.1 * f, 0.2 + 0.05 * f]
+}
+fn after_pixel(x: i32, y: i32) -> [f32; 3] {
+    let b = before_pixel(x, y);
+    [b[0] * 1.3, b[1] * 0.8, b[2] * 0.9]
+}
+fn mask_value(x: i32, y: i32) -> f32 {
+    if x < MASK_BOUNDS.x2 {
+        0.25 + 0.5 * ((y - GRID.y1) as f32 / 30.0)
+    } else {
+        0.0
+    }
+}
+
+/// A loaded, described plugin with one instance in the general context, its clips
+/// holding the scene's images (Source premultiplied RGBA, padded rows; Before/After
+/// RGBA; Mask alpha-only over part of the frame; Output with a negative row stride,
+/// filled with a sentinel).
+struct Scene {
+    plugin: Plugin,
+    desc: Box<EffectObj>,
+    inst: Box<EffectObj>,
+    output: Arc<Buffer>,
+}
+
+impl Scene {
+    fn new() -> Scene {
+        let plugin = Plugin::load();
+        let desc = plugin.described(kOfxImageEffectContextGeneral);
+        let inst = EffectObj::instance_of(&desc, kOfxImageEffectContextGeneral);
+        let src = Buffer::new(GRID, 4, 3, false, 0.0);
+        let before = Buffer::new(GRID, 4, 0, true, 0.0);
+        let after = Buffer::new(GRID, 4, 1, false, 0.0);
+        let mask = Buffer::new(MASK_BOUNDS, 1, 0, false, 0.0);
+        for y in GRID.y1..GRID.y2 {
+            for x in GRID.x1..GRID.x2 {
+                let (c, a) = source_pixel(x, y);
+                src.set(x, y, &[c[0] * a, c[1] * a, c[2] * a, a]);
+                let b = before_pixel(x, y);
+                before.set(x, y, &[b[0], b[1], b[2], 1.0]);
+                let s = after_pixel(x, y);
+                after.set(x, y, &[s[0], s[1], s[2], 1.0]);
+                if x < MASK_BOUNDS.x2 {
+                    mask.set(x, y, &[mask_value(x, y)]);
+                }
+            }
+        }
+        let output = Buffer::new(GRID, 4, 5, true, SENTINEL);
+        for (name, buf, premult) in [
+            ("Source", &src, true),
+            ("Before", &before, false),
+            ("After", &after, false),
+            ("Mask", &mask, false),
+        ] {
+            let c = inst.clip(name).unwrap();
+            c.set_image(None, ClipImage::float(buf.clone(), premult));
+            *c.rod.lock().unwrap() = rod(buf.bounds);
+        }
+        let out = inst.clip("Output").unwrap();
+        out.set_image(None, ClipImage::float(output.clone(), true));
+        *out.rod.lock().unwrap() = rod(GRID);
+        let st = plugin.action(kOfxActionCreateInstance, inst.handle(), std::ptr::null(), std::ptr::null());
+        assert_eq!(st, kOfxStatOK);
+        inst.set_param("preAligned", Value::Int(1));
+        inst.set_param("skinAmount", Value::Double(0.8));
+        Scene { plugin, desc, inst, output }
+    }
+
+    fn render(&self, time: f64, window: OfxRectI) -> OfxStatus {
+        let args = PropSet::new();
+        args.set(kOfxPropTime, vec![Value::Double(time)]);
+        args.set(
+            kOfxImageEffectPropRenderWindow,
+            vec![Value::Int(window.x1), Value::Int(window.y1), Value::Int(window.x2), Value::Int(window.y2)],
+        );
+        args.set(kOfxImageEffectPropRenderScale, vec![Value::Double(1.0), Value::Double(1.0)]);
+        args.set(kOfxImageEffectPropFieldToRender, vec![Value::string("OfxFieldNone")]);
+        self.plugin.action(kOfxImageEffectActionRender, self.inst.handle(), &*args, std::ptr::null())
+    }
+
+    fn live_images(&self) -> isize {
+        self.inst.clip_names().iter().map(|n| self.inst.clip(n).unwrap().live.load(Ordering::SeqCst)).sum()
+    }
+
+    fn persistent_message(&self) -> Option<String> {
+        messages_for(self.inst.handle()).into_iter().rev().find(|m| m.persistent).map(|m| m.text)
+    }
+
+    fn destroy(self) {
+        let st = self.plugin.action(
+            kOfxActionDestroyInstance,
+            self.inst.handle(),
+            std::ptr::null(),
+            std::ptr::null(),
+        );
+        assert_eq!(st, kOfxStatOK);
+    }
+}
+
+/// The output the scene should produce, from the core's `process` on the same
+/// inputs built independently here (top-down, unpremultiplied), then the documented
+/// premultiply → mask mix.
+fn expected(values: &Values) -> impl Fn(i32, i32) -> [f32; 4] {
+    let (w, h) = (40usize, 30usize);
+    let at = |f: &dyn Fn(i32, i32) -> [f32; 3]| {
+        Image::from_fn(w, h, ColourSpace::LinRec709, |c, r| f(GRID.x1 + c as i32, GRID.y2 - 1 - r as i32))
+    };
+    let mut source = at(&|x, y| source_pixel(x, y).0);
+    let alpha = (0..h)
+        .flat_map(|r| (0..w).map(move |c| (c, r)))
+        .map(|(c, r)| source_pixel(GRID.x1 + c as i32, GRID.y2 - 1 - r as i32).1);
+    source.set_alpha(Some(alpha.collect())).unwrap();
+    let inputs = Inputs {
+        source,
+        example: Example::Aligned {
+            before: at(&before_pixel),
+            after: at(&after_pixel),
+            source_landmarks: None,
+        },
+        params: values.clone(),
+    };
+    let result = process(&inputs).expect("interim transfer on aligned inputs");
+    move |x, y| {
+        let (c, a) = source_pixel(x, y);
+        let src = [c[0] * a, c[1] * a, c[2] * a, a];
+        let r = result.get((x - GRID.x1) as usize, (GRID.y2 - 1 - y) as usize);
+        premult_mask_mix(src, true, r, mask_value(x, y))
+    }
+}
+
+fn scene_values() -> Values {
+    let mut v = Values::defaults();
+    v.pre_aligned = true;
+    v.skin.amount = 0.8;
+    v
+}
+
+fn inside(r: OfxRectI, x: i32, y: i32) -> bool {
+    x >= r.x1 && x < r.x2 && y >= r.y1 && y < r.y2
+}
+
+/// Checks every pixel of the output buffer: `f` inside the window, the sentinel
+/// everywhere else.
+fn check_output(out: &Buffer, window: OfxRectI, f: impl Fn(i32, i32) -> [f32; 4]) {
+    for y in out.bounds.y1..out.bounds.y2 {
+        for x in out.bounds.x1..out.bounds.x2 {
+            let got = out.get(x, y);
+            if inside(window, x, y) {
+                let want = f(x, y);
+                for c in 0..4 {
+                    assert!(
+                        (got[c] - want[c]).abs() <= 1e-6,
+                        "pixel ({x},{y}) ch {c}: got {got:?}, want {want:?}"
+                    );
+                }
+            } else {
+                assert!(
+                    got.iter().all(|v| *v == SENTINEL),
+                    "pixel ({x},{y}) outside the window was written: {got:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn exports_symbols_and_plugin_record() {
+    let plugin = Plugin::load();
+    let rec = plugin.record();
+    // Safety: the record's strings are static C strings in the loaded library.
+    let api = unsafe { CStr::from_ptr(rec.pluginApi) };
+    assert_eq!(api, c"OfxImageEffectPluginAPI");
+    assert_eq!(rec.apiVersion, 1);
+    // Safety: as above.
+    assert_eq!(unsafe { CStr::from_ptr(rec.pluginIdentifier) }, c"org.cosmetic.CosmeticTransfer");
+    assert_eq!((rec.pluginVersionMajor, rec.pluginVersionMinor), (1, 0));
+    assert!(rec.setHost.is_some() && rec.mainEntry.is_some());
+    plugin.unload();
+}
+
+#[test]
+fn load_fetches_suites_and_unknown_actions_reply_default() {
+    let plugin = Plugin::load();
+    let desc = plugin.described(kOfxImageEffectContextGeneral);
+    let fetched = fetched_suites().lock().unwrap().clone();
+    for s in ["OfxPropertySuite", "OfxImageEffectSuite", "OfxParameterSuite"] {
+        assert!(fetched.iter().any(|(n, v)| n == s && *v == 1), "{s} fetched");
+    }
+    assert!(fetched.iter().any(|(n, v)| n == "OfxMessageSuite" && *v == 2));
+    let st = plugin.action(c"OfxActionNobodyKnows", desc.handle(), std::ptr::null(), std::ptr::null());
+    assert_eq!(st, kOfxStatReplyDefault);
+    // NULL handles and arguments are refused, not dereferenced.
+    assert_eq!(
+        plugin.action(kOfxActionDescribe, std::ptr::null(), std::ptr::null(), std::ptr::null()),
+        kOfxStatErrBadHandle
+    );
+    let inst = EffectObj::instance_of(&desc, kOfxImageEffectContextGeneral);
+    assert_eq!(
+        plugin.action(kOfxActionCreateInstance, inst.handle(), std::ptr::null(), std::ptr::null()),
+        kOfxStatOK
+    );
+    let st = plugin.action(kOfxImageEffectActionRender, inst.handle(), std::ptr::null(), std::ptr::null());
+    assert_eq!(st, kOfxStatErrBadHandle);
+    let st = plugin.action(
+        kOfxImageEffectActionGetRegionOfDefinition,
+        inst.handle(),
+        std::ptr::null(),
+        std::ptr::null(),
+    );
+    assert_eq!(st, kOfxStatErrBadHandle);
+    assert_eq!(
+        plugin.action(kOfxActionDestroyInstance, inst.handle(), std::ptr::null(), std::ptr::null()),
+        kOfxStatOK
+    );
+}
+
+#[test]
+fn describe_declares_the_table() {
+    let plugin = Plugin::load();
+    let desc = plugin.described(kOfxImageEffectContextGeneral);
+    let p = &desc.props;
+    assert_eq!(p.string("OfxPropLabel", 0).as_deref(), Some("CosmeticTransfer"));
+    assert_eq!(p.string("OfxImageEffectPluginPropGrouping", 0).as_deref(), Some("Cosmetic"));
+    assert_eq!(
+        p.strings("OfxImageEffectPropSupportedContexts"),
+        ["OfxImageEffectContextGeneral", "OfxImageEffectContextFilter"]
+    );
+    assert_eq!(p.strings("OfxImageEffectPropSupportedPixelDepths"), ["OfxBitDepthFloat"]);
+    assert_eq!(
+        p.string("OfxImageEffectPluginRenderThreadSafety", 0).as_deref(),
+        Some("OfxImageEffectRenderFullySafe")
+    );
+    assert_eq!(p.int("OfxImageEffectPropSupportsMultiResolution", 0), Some(1));
+    assert_eq!(p.int("OfxPropVersion", 0), Some(1));
+    assert_eq!(p.int("OfxPropVersion", 1), Some(0));
+
+    assert_eq!(desc.clip_names(), ["Source", "Before", "After", "Mask", "Output"]);
+    let mask = desc.clip("Mask").unwrap();
+    assert_eq!(mask.props.int("OfxImageClipPropOptional", 0), Some(1));
+    assert_eq!(mask.props.int("OfxImageClipPropIsMask", 0), Some(1));
+    assert_eq!(
+        desc.clip("Source").unwrap().props.strings("OfxImageEffectPropSupportedComponents"),
+        ["OfxImageComponentRGBA", "OfxImageComponentRGB"]
+    );
+
+    let ids: Vec<String> = PARAMS.iter().map(|d| d.id.to_string_lossy().into_owned()).collect();
+    assert_eq!(desc.param_names(), ids);
+    for d in PARAMS {
+        let id = d.id.to_str().unwrap();
+        let q = desc.param(id).unwrap();
+        assert_eq!(q.props.string("OfxPropLabel", 0).as_deref(), d.label.to_str().ok(), "{id}");
+        assert_eq!(q.props.string("OfxParamPropHint", 0).as_deref(), d.hint.to_str().ok(), "{id}");
+        assert_eq!(q.props.string("OfxParamPropScriptName", 0).as_deref(), Some(id));
+        match d.kind {
+            Kind::Double { default, range, display } => {
+                assert_eq!(q.kind, "OfxParamTypeDouble");
+                assert_eq!(q.props.double("OfxParamPropDefault", 0), Some(default), "{id}");
+                assert_eq!(q.props.double("OfxParamPropMin", 0), Some(range.0), "{id}");
+                assert_eq!(q.props.double("OfxParamPropMax", 0), Some(range.1), "{id}");
+                assert_eq!(q.props.double("OfxParamPropDisplayMin", 0), Some(display.0), "{id}");
+                assert_eq!(q.props.double("OfxParamPropDisplayMax", 0), Some(display.1), "{id}");
+            }
+            Kind::Bool { default } => {
+                assert_eq!(q.kind, "OfxParamTypeBoolean");
+                assert_eq!(q.props.int("OfxParamPropDefault", 0), Some(default as i32));
+            }
+            Kind::Path { .. } => {
+                assert_eq!(q.kind, "OfxParamTypeString");
+                assert_eq!(
+                    q.props.string("OfxParamPropStringMode", 0).as_deref(),
+                    Some("OfxParamStringIsFilePath")
+                );
+            }
+        }
+    }
+    // β has a display range narrower than its range (hosts clamp to the range).
+    let t = desc.param("skinTexture").unwrap();
+    assert_eq!(
+        (t.props.double("OfxParamPropMax", 0), t.props.double("OfxParamPropDisplayMax", 0)),
+        (Some(2.0), Some(1.5))
+    );
+
+    // Filter context: no Before/After clips.
+    let filter = EffectObj::new();
+    assert_eq!(
+        plugin.action(kOfxActionDescribe, filter.handle(), std::ptr::null(), std::ptr::null()),
+        kOfxStatOK
+    );
+    let args = PropSet::new();
+    args.set(kOfxImageEffectPropContext, vec![Value::s(kOfxImageEffectContextFilter)]);
+    let st = plugin.action(kOfxImageEffectActionDescribeInContext, filter.handle(), &*args, std::ptr::null());
+    assert_eq!(st, kOfxStatOK);
+    assert_eq!(filter.clip_names(), ["Source", "Mask", "Output"]);
+}
+
+#[test]
+fn full_lifecycle_render_writes_only_the_window() {
+    let scene = Scene::new();
+    let (plugin, inst) = (&scene.plugin, &scene.inst);
+
+    // Region of definition = Source's.
+    let args = PropSet::new();
+    args.set(kOfxPropTime, vec![Value::Double(1001.0)]);
+    args.set(kOfxImageEffectPropRenderScale, vec![Value::Double(1.0), Value::Double(1.0)]);
+    let out = PropSet::new();
+    let st = plugin.action(kOfxImageEffectActionGetRegionOfDefinition, inst.handle(), &*args, &*out);
+    assert_eq!(st, kOfxStatOK);
+    assert_eq!(out.doubles("OfxImageEffectPropRegionOfDefinition"), [10.0, 5.0, 50.0, 35.0]);
+
+    // Regions of interest: whole Before/After/Source, the Mask only where asked.
+    rect_args(&args, kOfxImageEffectPropRegionOfInterest, [15.0, 10.0, 40.0, 30.0]);
+    let out = PropSet::new();
+    let st = plugin.action(kOfxImageEffectActionGetRegionsOfInterest, inst.handle(), &*args, &*out);
+    assert_eq!(st, kOfxStatOK);
+    for clip in ["Source", "Before", "After"] {
+        assert_eq!(out.doubles(&format!("OfxImageClipPropRoI_{clip}")), [10.0, 5.0, 50.0, 35.0], "{clip}");
+    }
+    assert_eq!(out.doubles("OfxImageClipPropRoI_Mask"), [15.0, 10.0, 40.0, 30.0]);
+
+    // Not an identity while an amount is non-zero.
+    let out = PropSet::new();
+    assert_eq!(
+        plugin.action(kOfxImageEffectActionIsIdentity, inst.handle(), &*args, &*out),
+        kOfxStatReplyDefault
+    );
+
+    // Render: negative row stride on the Output, padded rows on the inputs, bounds not
+    // starting at 0, a window smaller than the bounds.
+    assert_eq!(scene.render(1001.0, WINDOW), kOfxStatOK);
+    assert_eq!(scene.persistent_message(), None);
+    check_output(&scene.output, WINDOW, expected(&scene_values()));
+    // The transfer did something inside the mask, and nothing where the mask is 0.
+    let (c, a) = source_pixel(20, 20);
+    assert!((scene.output.get(20, 20)[0] - c[0] * a).abs() > 1e-3, "the effect changed the masked area");
+    let (c, a) = source_pixel(35, 20);
+    assert_eq!(scene.output.get(35, 20), [c[0] * a, c[1] * a, c[2] * a, a], "mask 0 keeps Source");
+    assert_eq!(scene.live_images(), 0, "every fetched image released");
+    let fetched: usize = ["Source", "Before", "After", "Mask", "Output"]
+        .iter()
+        .map(|n| inst.clip(n).unwrap().fetched.load(Ordering::SeqCst))
+        .sum();
+    assert_eq!(fetched, 5);
+
+    // All amounts 0: identity to Source, and a render copies Source into the window.
+    for p in ["skinAmount", "eyesAmount", "lipsAmount"] {
+        inst.set_param(p, Value::Double(0.0));
+    }
+    let out = PropSet::new();
+    assert_eq!(plugin.action(kOfxImageEffectActionIsIdentity, inst.handle(), &*args, &*out), kOfxStatOK);
+    assert_eq!(out.string("OfxPropName", 0).as_deref(), Some("Source"));
+    scene.output.fill(SENTINEL);
+    let small = OfxRectI { x1: 11, y1: 6, x2: 13, y2: 34 };
+    assert_eq!(scene.render(1001.0, small), kOfxStatOK);
+    check_output(&scene.output, small, |x, y| {
+        let (c, a) = source_pixel(x, y);
+        [c[0] * a, c[1] * a, c[2] * a, a]
+    });
+    assert_eq!(scene.live_images(), 0);
+
+    // Destroy clears the instance data; unload ends the session.
+    let inst_ptr = inst.handle();
+    let Scene { plugin, inst, .. } = scene;
+    assert_eq!(
+        plugin.action(kOfxActionDestroyInstance, inst_ptr, std::ptr::null(), std::ptr::null()),
+        kOfxStatOK
+    );
+    assert_eq!(inst.props.get("OfxPropInstanceData"), Some(vec![Value::Ptr(0)]));
+    plugin.unload();
+}
+
+#[test]
+fn missing_before_clip_is_an_error_with_a_message() {
+    let scene = Scene::new();
+    scene.inst.clip("Before").unwrap().set_connected(false);
+    assert_eq!(scene.render(1001.0, WINDOW), kOfxStatFailed);
+    let msg = scene.persistent_message().expect("a persistent message");
+    assert!(msg.contains("Before"), "{msg}");
+    assert_eq!(scene.live_images(), 0, "images released on the error path");
+    assert!(scene.output.get(20, 20).iter().all(|v| *v == SENTINEL));
+
+    // Reconnected: renders, and the message is cleared.
+    scene.inst.clip("Before").unwrap().set_connected(true);
+    assert_eq!(scene.render(1001.0, WINDOW), kOfxStatOK);
+    assert_eq!(scene.persistent_message(), None);
+    scene.destroy();
+}
+
+#[test]
+fn missing_landmarks_name_the_frame_and_path() {
+    let scene = Scene::new();
+    scene.inst.set_param("preAligned", Value::Int(0));
+    assert_eq!(scene.render(1004.0, WINDOW), kOfxStatFailed);
+    let msg = scene.persistent_message().unwrap();
+    assert!(msg.contains("Source Landmarks") && msg.contains("sourceLandmarks"), "{msg}");
+
+    let dir = temp_dir("lm");
+    let template = dir.0.join("face.####.pts");
+    scene.inst.set_param("sourceLandmarks", Value::string(template.to_str().unwrap()));
+    assert_eq!(scene.render(1004.0, WINDOW), kOfxStatFailed);
+    let want = format!("missing source landmarks for frame 1004: {}", dir.0.join("face.1004.pts").display());
+    assert_eq!(scene.persistent_message().as_deref(), Some(want.as_str()));
+    assert_eq!(scene.live_images(), 0);
+    scene.destroy();
+}
+
+#[test]
+fn unsupported_depth_is_refused_with_a_message() {
+    let scene = Scene::new();
+    let src = scene.inst.clip("Source").unwrap();
+    let mut img = src.images.lock().unwrap().get(&None).unwrap().clone();
+    img.depth = kOfxBitDepthByte.to_owned();
+    src.set_image(None, img);
+    assert_eq!(scene.render(1001.0, WINDOW), kOfxStatErrImageFormat);
+    let msg = scene.persistent_message().unwrap();
+    assert!(msg.contains("32-bit float") && msg.contains("OfxBitDepthByte"), "{msg}");
+    assert_eq!(scene.live_images(), 0);
+    scene.destroy();
+}
+
+#[test]
+fn panics_never_escape_into_the_host() {
+    if !cfg!(debug_assertions) {
+        eprintln!("the panic hook exists in debug builds only; skipped");
+        return;
+    }
+    let scene = Scene::new();
+    scene.inst.props.set(c"CosmeticDebugPanicAction", vec![Value::s(kOfxImageEffectActionRender)]);
+    assert_eq!(scene.render(1001.0, WINDOW), kOfxStatFailed);
+    let msg = scene.persistent_message().unwrap();
+    assert!(msg.contains("internal error"), "{msg}");
+    assert_eq!(scene.live_images(), 0);
+    // The plugin keeps working after a caught panic.
+    scene.inst.props.set(c"CosmeticDebugPanicAction", vec![Value::string("none")]);
+    assert_eq!(scene.render(1001.0, WINDOW), kOfxStatOK);
+    check_output(&scene.output, WINDOW, expected(&scene_values()));
+    scene.destroy();
+}
+
+#[test]
+fn concurrent_renders_match_single_threaded() {
+    let scene = Scene::new();
+    let second = EffectObj::instance_of(&scene.desc, kOfxImageEffectContextGeneral);
+    for name in scene.inst.clip_names() {
+        let from = scene.inst.clip(&name).unwrap();
+        let to = second.clip(&name).unwrap();
+        *to.rod.lock().unwrap() = *from.rod.lock().unwrap();
+        for (k, v) in from.images.lock().unwrap().iter() {
+            to.images.lock().unwrap().insert(*k, v.clone());
+        }
+    }
+    let st =
+        scene.plugin.action(kOfxActionCreateInstance, second.handle(), std::ptr::null(), std::ptr::null());
+    assert_eq!(st, kOfxStatOK);
+    second.set_param("preAligned", Value::Int(1));
+    second.set_param("skinAmount", Value::Double(0.8));
+    let instances = [&scene.inst, &second];
+
+    // Reference: one thread, the whole frame.
+    let full = GRID;
+    assert_eq!(scene.render(1001.0, full), kOfxStatOK);
+    let reference: Vec<Vec<f32>> = (full.y1..full.y2)
+        .flat_map(|y| (full.x1..full.x2).map(move |x| (x, y)))
+        .map(|(x, y)| scene.output.get(x, y))
+        .collect();
+
+    // Four threads, two per instance, each into its own output buffer (by time).
+    let outputs: Vec<Arc<Buffer>> = (0..4).map(|_| Buffer::new(GRID, 4, 2, true, SENTINEL)).collect();
+    for (t, buf) in outputs.iter().enumerate() {
+        instances[t % 2]
+            .clip("Output")
+            .unwrap()
+            .set_image(Some(2000.0 + t as f64), ClipImage::float(buf.clone(), true));
+    }
+    let plugin = &scene.plugin;
+    std::thread::scope(|s| {
+        for t in 0..4 {
+            let inst = instances[t % 2];
+            s.spawn(move || {
+                for _ in 0..3 {
+                    let args = PropSet::new();
+                    args.set(kOfxPropTime, vec![Value::Double(2000.0 + t as f64)]);
+                    args.set(
+                        kOfxImageEffectPropRenderWindow,
+                        vec![
+                            Value::Int(full.x1),
+                            Value::Int(full.y1),
+                            Value::Int(full.x2),
+                            Value::Int(full.y2),
+                        ],
+                    );
+                    args.set(kOfxImageEffectPropRenderScale, vec![Value::Double(1.0), Value::Double(1.0)]);
+                    let st =
+                        plugin.action(kOfxImageEffectActionRender, inst.handle(), &*args, std::ptr::null());
+                    assert_eq!(st, kOfxStatOK);
+                }
+            });
+        }
+    });
+    for (t, buf) in outputs.iter().enumerate() {
+        let got: Vec<Vec<f32>> = (full.y1..full.y2)
+            .flat_map(|y| (full.x1..full.x2).map(move |x| (x, y)))
+            .map(|(x, y)| buf.get(x, y))
+            .collect();
+        assert!(got == reference, "thread {t} differs from the single-threaded render");
+    }
+    assert_eq!(scene.live_images(), 0);
+    assert_eq!(
+        second
+            .clip_names()
+            .iter()
+            .map(|n| second.clip(n).unwrap().live.load(Ordering::SeqCst))
+            .sum::<isize>(),
+        0
+    );
+    let st =
+        scene.plugin.action(kOfxActionDestroyInstance, second.handle(), std::ptr::null(), std::ptr::null());
+    assert_eq!(st, kOfxStatOK);
+    scene.destroy();
+}
