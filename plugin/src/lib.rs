@@ -17,9 +17,15 @@
 //! are processed at the scale the host gives and landmark files, written at full
 //! resolution, are mapped by it.
 
+// Every entry point relies on `catch_unwind`; with `panic = "abort"` a bug would take
+// the host down instead of failing one action.
+#[cfg(panic = "abort")]
+compile_error!("cosmetic-ofx must be built with panic = \"unwind\" (see STYLE.md, plugin entry points)");
+
 pub mod effect;
 pub mod ffi;
 pub mod host;
+pub mod icon;
 pub mod params;
 pub mod pixels;
 pub mod process;

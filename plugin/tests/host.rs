@@ -562,3 +562,53 @@ fn concurrent_renders_match_single_threaded() {
     assert_eq!(st, kOfxStatOK);
     scene.destroy();
 }
+
+#[test]
+fn abort_stops_the_render_and_releases_images() {
+    let scene = Scene::new();
+    scene.inst.abort.store(true, Ordering::SeqCst);
+    assert_eq!(scene.render(1001.0, WINDOW), kOfxStatOK);
+    assert!(scene.output.get(20, 20).iter().all(|v| *v == SENTINEL), "nothing written after abort");
+    assert_eq!(scene.live_images(), 0);
+    assert_eq!(scene.persistent_message(), None);
+    scene.inst.abort.store(false, Ordering::SeqCst);
+    scene.destroy();
+}
+
+#[test]
+fn style_file_is_refused_clearly_until_styles_exist() {
+    let scene = Scene::new();
+    scene.inst.set_param("styleFile", Value::string("/styles/red.style.exr"));
+    assert_eq!(scene.render(1001.0, WINDOW), kOfxStatFailed);
+    let msg = scene.persistent_message().unwrap();
+    assert!(msg.contains("/styles/red.style.exr") && msg.contains("Style File"), "{msg}");
+    scene.destroy();
+}
+
+#[test]
+fn rgb_source_and_render_scale_are_accepted() {
+    let scene = Scene::new();
+    // An RGB Source (no alpha: alpha 1, nothing to unpremultiply) at half render scale.
+    let rgb = Buffer::new(GRID, 3, 1, true, 0.0);
+    for y in GRID.y1..GRID.y2 {
+        for x in GRID.x1..GRID.x2 {
+            let (c, _) = source_pixel(x, y);
+            rgb.set(x, y, &c);
+        }
+    }
+    scene.inst.clip("Source").unwrap().set_image(None, ClipImage::float(rgb, false));
+    let args = PropSet::new();
+    args.set(kOfxPropTime, vec![Value::Double(1.0)]);
+    args.set(
+        kOfxImageEffectPropRenderWindow,
+        vec![Value::Int(10), Value::Int(5), Value::Int(50), Value::Int(35)],
+    );
+    args.set(kOfxImageEffectPropRenderScale, vec![Value::Double(0.5), Value::Double(0.5)]);
+    let st = scene.plugin.action(kOfxImageEffectActionRender, scene.inst.handle(), &*args, std::ptr::null());
+    assert_eq!(st, kOfxStatOK, "{:?}", scene.persistent_message());
+    // Where the mask is 0 the output is the RGB source with alpha 1.
+    let (c, _) = source_pixel(45, 12);
+    assert_eq!(scene.output.get(45, 12), [c[0], c[1], c[2], 1.0]);
+    assert_eq!(scene.live_images(), 0);
+    scene.destroy();
+}
