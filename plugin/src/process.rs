@@ -4,24 +4,22 @@
 //!
 //! Everything host-shaped (clips, premultiplication, masks, render windows, render
 //! scale) is done before and after this function, in [`crate::pixels`] and
-//! [`crate::effect`], so adapting to the core's pipeline API touches only this file.
+//! [`crate::effect`], so the core's pipeline API is met only in this file.
 
-use crate::params::Values;
+use crate::params::{Region, Values};
 use cosmetic::landmarks::Landmarks;
-use cosmetic::{Error, Image, Result};
+use cosmetic::pipeline::{transfer, transfer_aligned, Params};
+use cosmetic::transfer::RegionParams;
+use cosmetic::{Image, Result};
 
-/// A face image with its 68 landmarks, in that image's own pixel frame.
-#[derive(Clone, Debug)]
-pub struct Face {
-    pub image: Image,
-    pub landmarks: Landmarks,
-}
+pub use cosmetic::pipeline::Face;
 
 /// Where the example (A, A*) comes from.
 #[derive(Clone, Debug)]
 pub enum Example {
     /// Before/After already in the Source's geometry (same size as the Source);
-    /// Source landmarks, when given, drive the region masks.
+    /// Source landmarks, when given, drive the region masks (without them the whole
+    /// frame counts as skin).
     Aligned { before: Image, after: Image, source_landmarks: Option<Landmarks> },
     /// Before/After with their own landmarks, warped into the Source's frame.
     Warped { before: Face, after: Face, source_landmarks: Landmarks },
@@ -36,49 +34,26 @@ pub struct Inputs {
     pub params: Values,
 }
 
-/// Computes B* (same size as `inputs.source`, unpremultiplied RGB).
-///
-/// **Interim**: the core's `pipeline` module (`transfer`, `transfer_aligned`) is not in
-/// this build yet. Until it is, pre-aligned inputs get the paper's Eq. 1 alone —
-/// `b* = b · (γ (C − 1) + 1)`, `C = (a* + ε)/(a + ε)` per channel, with the skin amount
-/// as γ everywhere (no region masks, texture, cover, specular or feature handling) —
-/// and landmark-driven inputs are refused with a message saying so.
-pub fn process(inputs: &Inputs) -> Result<Image> {
-    match &inputs.example {
-        Example::Aligned { before, after, .. } => {
-            ratio_transfer(&inputs.source, before, after, inputs.params.skin.amount)
-        }
-        Example::Warped { .. } => Err(Error::parameter(
-            "landmark-driven transfer needs the core pipeline, which this build of CosmeticTransfer \
-             does not have yet: tick Pre-aligned and give Before/After in the Source's geometry",
-        )),
-    }
+/// The core's parameters for the effect's values. `specularSensitivity` and
+/// `keepFeatures` have no counterpart in `cosmetic::pipeline::Params` yet: they are
+/// read and validated but do not change the result until the core grows them.
+pub fn core_params(v: &Values) -> Params {
+    let r = |g: &Region| RegionParams { amount: g.amount, texture: g.texture, cover: g.cover };
+    Params { skin: r(&v.skin), eyes: r(&v.eyes), lips: r(&v.lips), ..Default::default() }
 }
 
-/// Paper Eq. 1 on aligned images (the interim stand-in, see [`process`]).
-fn ratio_transfer(b: &Image, a: &Image, a_star: &Image, gamma: f32) -> Result<Image> {
-    if a.dimensions() != b.dimensions() || a_star.dimensions() != b.dimensions() {
-        return Err(Error::parameter(format!(
-            "pre-aligned Before ({}x{}) and After ({}x{}) must match the Source ({}x{})",
-            a.width(),
-            a.height(),
-            a_star.width(),
-            a_star.height(),
-            b.width(),
-            b.height()
-        )));
-    }
-    // ε: a small fraction of the example's mean luminance, so dark pixels cannot blow
-    // the ratio up (DESIGN.md "Mapping").
-    let n = a.len().max(1) as f64;
-    let mean = a.pixels().iter().map(|p| cosmetic::colour::luminance(*p) as f64).sum::<f64>() / n;
-    let eps = (0.02 * mean).max(1e-4) as f32;
-    let mut out = b.clone();
-    for ((o, pa), ps) in out.pixels_mut().iter_mut().zip(a.pixels()).zip(a_star.pixels()) {
-        for c in 0..3 {
-            let ratio = ((ps[c].max(0.0) + eps) / (pa[c].max(0.0) + eps)).clamp(0.125, 8.0);
-            o[c] *= gamma * (ratio - 1.0) + 1.0;
+/// Computes B* (same size as `inputs.source`, unpremultiplied RGB) with the core's
+/// pipeline: [`transfer_aligned`] for pre-aligned examples, [`transfer`] (warp A and
+/// A* into B's frame by their landmarks) otherwise.
+pub fn process(inputs: &Inputs) -> Result<Image> {
+    let params = core_params(&inputs.params);
+    match &inputs.example {
+        Example::Aligned { before, after, source_landmarks } => {
+            transfer_aligned(before, after, &inputs.source, source_landmarks.as_ref(), &params)
+        }
+        Example::Warped { before, after, source_landmarks } => {
+            let target = Face { image: inputs.source.clone(), landmarks: source_landmarks.clone() };
+            transfer(before, after, &target, &params)
         }
     }
-    Ok(out)
 }
