@@ -186,7 +186,7 @@ fn inside(r: OfxRectI, x: i32, y: i32) -> bool {
 
 /// Checks every pixel of the output buffer: `f` inside the window, the sentinel
 /// everywhere else.
-fn check_output(out: &Buffer, window: OfxRectI, f: impl Fn(i32, i32) -> [f32; 4]) {
+fn check_output(out: &Buffer, window: OfxRectI, mut f: impl FnMut(i32, i32) -> [f32; 4]) {
     for y in out.bounds.y1..out.bounds.y2 {
         for x in out.bounds.x1..out.bounds.x2 {
             let got = out.get(x, y);
@@ -611,4 +611,110 @@ fn rgb_source_and_render_scale_are_accepted() {
     assert_eq!(scene.output.get(45, 12), [c[0], c[1], c[2], 1.0]);
     assert_eq!(scene.live_images(), 0);
     scene.destroy();
+}
+
+/// Reads a test face (PNG, sRGB) as scene-linear with its landmarks.
+fn test_face(name: &str) -> (Image, cosmetic::landmarks::Landmarks, std::path::PathBuf) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data");
+    let img = cosmetic::io::read_image(&dir.join(format!("{name}.png")), &Default::default()).unwrap();
+    let img = cosmetic::colour::converted(&img, ColourSpace::LinRec709);
+    let pts = dir.join(format!("{name}.pts"));
+    let lm = cosmetic::landmarks::read_landmarks(&pts, cosmetic::landmarks::Origin::ZeroBased, None).unwrap();
+    (img, lm, pts)
+}
+
+/// An OFX buffer (bounds from (x0, y0)) holding a top-down core image as RGBA, alpha 1.
+fn buffer_of(img: &Image, x0: i32, y0: i32, flip: bool) -> Arc<Buffer> {
+    let (w, h) = (img.width() as i32, img.height() as i32);
+    let b = Buffer::new(OfxRectI { x1: x0, y1: y0, x2: x0 + w, y2: y0 + h }, 4, 2, flip, 0.0);
+    for r in 0..h {
+        for c in 0..w {
+            let p = img.get(c as usize, r as usize);
+            b.set(x0 + c, y0 + h - 1 - r, &[p[0], p[1], p[2], 1.0]);
+        }
+    }
+    b
+}
+
+#[test]
+fn landmark_driven_transfer_through_the_host() {
+    let (b_img, b_lm, b_pts) = test_face("eileen_collins_nasa");
+    let (a_img, a_lm, a_pts) = test_face("obama_official_2012");
+    let a_star = cosmetic::synth::paint(&a_img, &a_lm, &cosmetic::synth::Look::EVENING).unwrap();
+
+    let plugin = Plugin::load();
+    let desc = plugin.described(kOfxImageEffectContextGeneral);
+    let inst = EffectObj::instance_of(&desc, kOfxImageEffectContextGeneral);
+    // The Source plate's frame starts at (100, 50); the examples at the origin.
+    let (bw, bh) = (b_img.width() as i32, b_img.height() as i32);
+    let src = buffer_of(&b_img, 100, 50, false);
+    let out = Buffer::new(src.bounds, 4, 0, true, SENTINEL);
+    for (name, buf) in [
+        ("Source", &src),
+        ("Before", &buffer_of(&a_img, 0, 0, true)),
+        ("After", &buffer_of(&a_star, 0, 0, false)),
+    ] {
+        let c = inst.clip(name).unwrap();
+        c.set_image(None, ClipImage::float(buf.clone(), false));
+        *c.rod.lock().unwrap() = rod(buf.bounds);
+    }
+    inst.clip("Mask").unwrap().set_connected(false);
+    inst.clip("Output").unwrap().set_image(None, ClipImage::float(out.clone(), false));
+    assert_eq!(
+        plugin.action(kOfxActionCreateInstance, inst.handle(), std::ptr::null(), std::ptr::null()),
+        kOfxStatOK
+    );
+
+    // Per-frame landmark files: `####` for Source and After, `%04d` for Before.
+    let dir = temp_dir("faces");
+    std::fs::copy(&b_pts, dir.0.join("source.1007.pts")).unwrap();
+    std::fs::copy(&a_pts, dir.0.join("before.1007.pts")).unwrap();
+    std::fs::copy(&a_pts, dir.0.join("after.1007.pts")).unwrap();
+    let p = |f: &str| Value::string(dir.0.join(f).to_str().unwrap());
+    inst.set_param("sourceLandmarks", p("source.####.pts"));
+    inst.set_param("beforeLandmarks", p("before.%04d.pts"));
+    inst.set_param("afterLandmarks", p("after.####.pts"));
+
+    let args = PropSet::new();
+    args.set(kOfxPropTime, vec![Value::Double(1007.0)]);
+    let win = OfxRectI { x1: 100, y1: 50 + bh / 4, x2: 100 + bw, y2: 50 + bh / 2 };
+    args.set(
+        kOfxImageEffectPropRenderWindow,
+        vec![Value::Int(win.x1), Value::Int(win.y1), Value::Int(win.x2), Value::Int(win.y2)],
+    );
+    args.set(kOfxImageEffectPropRenderScale, vec![Value::Double(1.0), Value::Double(1.0)]);
+    let st = plugin.action(kOfxImageEffectActionRender, inst.handle(), &*args, std::ptr::null());
+    let msg = messages_for(inst.handle()).into_iter().rev().find(|m| m.persistent).map(|m| m.text);
+    assert_eq!(st, kOfxStatOK, "{msg:?}");
+
+    // The same transfer in-process, on the same pixels and landmarks (the Source's
+    // frame starts at its RoD, so landmarks map unchanged).
+    let mut values = Values::defaults();
+    values.source_landmarks = "set".into();
+    let a_face = cosmetic_ofx::process::Face { image: a_img.clone(), landmarks: a_lm.clone() };
+    let as_face = cosmetic_ofx::process::Face { image: a_star.clone(), landmarks: a_lm.clone() };
+    let want = process(&Inputs {
+        source: b_img.clone(),
+        example: Example::Warped { before: a_face, after: as_face, source_landmarks: b_lm.clone() },
+        params: values,
+    })
+    .unwrap();
+    let mut changed = 0;
+    check_output(&out, win, |x, y| {
+        let (c, r) = ((x - 100) as usize, (50 + bh - 1 - y) as usize);
+        let w = want.get(c, r);
+        if (w[0] - b_img.get(c, r)[0]).abs() > 1e-3 {
+            changed += 1;
+        }
+        [w[0], w[1], w[2], 1.0]
+    });
+    assert!(changed > 100, "the make-up changed the face ({changed} pixels)");
+    assert_eq!(
+        inst.clip_names().iter().map(|n| inst.clip(n).unwrap().live.load(Ordering::SeqCst)).sum::<isize>(),
+        0
+    );
+    assert_eq!(
+        plugin.action(kOfxActionDestroyInstance, inst.handle(), std::ptr::null(), std::ptr::null()),
+        kOfxStatOK
+    );
 }
