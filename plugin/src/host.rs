@@ -487,6 +487,10 @@ impl Components {
     }
 }
 
+/// Largest image accepted (16384 × 16384): the transfer holds several float copies of
+/// the Source, so anything bigger fails with a message instead of exhausting memory.
+pub const MAX_PIXELS: usize = 1 << 28;
+
 /// A fetched host image: float pixels with bounds and a (possibly negative) row
 /// stride, released on drop.
 pub struct HostImage {
@@ -536,11 +540,23 @@ impl HostImage {
         let data = NonNull::new(data as *mut u8)
             .ok_or_else(|| Failure::user("the host gave an image with no pixels"))?;
         let width = (bounds.x2 as i64 - bounds.x1 as i64) as usize;
+        let height = (bounds.y2 as i64 - bounds.y1 as i64) as usize;
+        if width.saturating_mul(height) > MAX_PIXELS {
+            return Err(Failure::with(
+                kOfxStatErrMemory,
+                format!(
+                    "a {width}x{height} image is larger than CosmeticTransfer handles ({MAX_PIXELS} pixels)"
+                ),
+            ));
+        }
         let min_row = width * components.count() * 4;
         if (row_bytes.unsigned_abs()) < min_row {
             return Err(Failure::user(format!(
                 "the host gave an image whose rows ({row_bytes} bytes) are shorter than {width} pixels"
             )));
+        }
+        if data.as_ptr() as usize % std::mem::align_of::<f32>() != 0 || row_bytes % 4 != 0 {
+            return Err(Failure::user("the host gave float pixels that are not 4-byte aligned"));
         }
         Ok(HostImage {
             _guard: guard,

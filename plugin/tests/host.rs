@@ -463,9 +463,23 @@ fn unsupported_depth_is_refused_with_a_message() {
 }
 
 #[test]
+fn absurd_image_sizes_fail_with_a_message() {
+    let scene = Scene::new();
+    let src = scene.inst.clip("Source").unwrap();
+    let mut img = src.images.lock().unwrap().get(&None).unwrap().clone();
+    img.claimed_bounds = Some(OfxRectI { x1: -100_000, y1: -100_000, x2: 100_000, y2: 100_000 });
+    src.set_image(None, img);
+    assert_eq!(scene.render(1001.0, WINDOW), kOfxStatErrMemory);
+    let msg = scene.persistent_message().unwrap();
+    assert!(msg.contains("200000x200000"), "{msg}");
+    assert_eq!(scene.live_images(), 0);
+    scene.destroy();
+}
+
+#[test]
 fn panics_never_escape_into_the_host() {
-    if !cfg!(debug_assertions) {
-        eprintln!("the panic hook exists in debug builds only; skipped");
+    if !cfg!(debug_assertions) || std::env::var_os("COSMETIC_OFX_PLUGIN").is_some() {
+        eprintln!("the panic hook exists in debug builds of the plugin only; skipped");
         return;
     }
     let scene = Scene::new();

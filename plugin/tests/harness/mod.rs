@@ -30,13 +30,18 @@ use std::sync::{Arc, Condvar, Mutex, OnceLock};
 // Locating and loading the plugin binary.
 // ---------------------------------------------------------------------------
 
-/// The built cdylib. Cargo builds it together with the rlib this test links, into
-/// the target profile directory (`deps/` and its parent); when it is not there (a
-/// custom runner), it is built with `cargo build -p cosmetic-ofx` into a separate
-/// target directory, so no lock is shared with the running `cargo test`.
+/// The plugin binary under test: `$COSMETIC_OFX_PLUGIN` when set (e.g. the bundle's
+/// `Contents/Linux-x86-64/CosmeticTransfer.ofx`), else the cdylib cargo builds
+/// together with the rlib this test links, in the target profile directory (`deps/`
+/// and its parent). When it is not there (a custom runner), it is built with
+/// `cargo build -p cosmetic-ofx` into a separate target directory, so no lock is
+/// shared with the running `cargo test`.
 pub fn plugin_path() -> PathBuf {
     static PATH: OnceLock<PathBuf> = OnceLock::new();
     PATH.get_or_init(|| {
+        if let Some(p) = std::env::var_os("COSMETIC_OFX_PLUGIN") {
+            return PathBuf::from(p);
+        }
         let name = format!("{}cosmetic_ofx{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
         let exe = std::env::current_exe().expect("test executable path");
         for dir in exe.ancestors().skip(1).take(2) {
@@ -96,7 +101,7 @@ pub fn temp_dir(tag: &str) -> TempDir {
 impl Plugin {
     pub fn load() -> Plugin {
         let dir = temp_dir("lib");
-        let copy = dir.0.join(plugin_path().file_name().unwrap());
+        let copy = dir.0.join("CosmeticTransfer.ofx");
         std::fs::copy(plugin_path(), &copy).expect("copy plugin binary");
         // Safety: loading our own plugin binary; its initialisers are Rust statics only.
         let lib = unsafe { libloading::Library::new(&copy) }.expect("dlopen plugin");
@@ -630,6 +635,8 @@ pub struct ClipImage {
     pub depth: CString,
     pub components: CString,
     pub premult: CString,
+    /// Bounds to report instead of the buffer's (a misbehaving host).
+    pub claimed_bounds: Option<OfxRectI>,
 }
 
 impl ClipImage {
@@ -644,6 +651,7 @@ impl ClipImage {
             depth: kOfxBitDepthFloat.to_owned(),
             components: components.to_owned(),
             premult: if premultiplied { kOfxImagePreMultiplied } else { kOfxImageUnPreMultiplied }.to_owned(),
+            claimed_bounds: None,
         }
     }
 }
@@ -868,7 +876,7 @@ unsafe extern "C" fn clipGetImage(
     };
     let ip = Box::new(ImageProps { props: PropSet::default(), clip: c });
     let p = &ip.props;
-    let b = img.buf.bounds;
+    let b = img.claimed_bounds.unwrap_or(img.buf.bounds);
     p.set(kOfxPropType, vec![Value::s(kOfxTypeImage)]);
     p.set(kOfxImagePropData, vec![Value::Ptr(img.buf.data() as usize)]);
     p.set(kOfxImagePropBounds, vec![Value::Int(b.x1), Value::Int(b.y1), Value::Int(b.x2), Value::Int(b.y2)]);
