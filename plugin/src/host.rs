@@ -555,7 +555,7 @@ impl HostImage {
                 "the host gave an image whose rows ({row_bytes} bytes) are shorter than {width} pixels"
             )));
         }
-        if data.as_ptr() as usize % std::mem::align_of::<f32>() != 0 || row_bytes % 4 != 0 {
+        if !(data.as_ptr() as *const f32).is_aligned() || row_bytes % 4 != 0 {
             return Err(Failure::user("the host gave float pixels that are not 4-byte aligned"));
         }
         Ok(HostImage {
