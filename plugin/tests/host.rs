@@ -732,3 +732,99 @@ fn landmark_driven_transfer_through_the_host() {
         kOfxStatOK
     );
 }
+
+/// 2×2 box downsampling (odd last rows/columns dropped): the image a host hands over
+/// at render scale ½.
+fn half(img: &Image) -> Image {
+    let (w, h) = (img.width() / 2, img.height() / 2);
+    Image::from_fn(w, h, img.space, |x, y| {
+        let mut s = [0.0f32; 3];
+        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            let p = img.get(2 * x + dx, 2 * y + dy);
+            for c in 0..3 {
+                s[c] += p[c] / 4.0;
+            }
+        }
+        s
+    })
+}
+
+#[test]
+fn render_scale_maps_landmarks_into_the_scaled_grid() {
+    let (b_img, b_lm, b_pts) = test_face("eileen_collins_nasa");
+    let (a_img, a_lm, a_pts) = test_face("obama_official_2012");
+    let a_star = cosmetic::synth::paint(&a_img, &a_lm, &cosmetic::synth::Look::EVENING).unwrap();
+    let (b_half, a_half, as_half) = (half(&b_img), half(&a_img), half(&a_star));
+
+    let plugin = Plugin::load();
+    let desc = plugin.described(kOfxImageEffectContextGeneral);
+    let inst = EffectObj::instance_of(&desc, kOfxImageEffectContextGeneral);
+    // Full-resolution frames: Source at (100, 50), examples at the origin; the images
+    // are at scale ½, so their bounds are the frames halved.
+    let src_rod =
+        OfxRectD { x1: 100.0, y1: 50.0, x2: 100.0 + b_img.width() as f64, y2: 50.0 + b_img.height() as f64 };
+    let (bx, by) = (50, 25 + (b_img.height() as i32 / 2 - b_half.height() as i32));
+    let src = buffer_of(&b_half, bx, by, true);
+    assert_eq!(src.bounds.y2 as f64, src_rod.y2 / 2.0, "top edges line up");
+    let out = Buffer::new(src.bounds, 4, 0, false, SENTINEL);
+    let a_rod = OfxRectD { x1: 0.0, y1: 0.0, x2: a_img.width() as f64, y2: a_img.height() as f64 };
+    let a_y0 = a_img.height() as i32 / 2 - a_half.height() as i32;
+    for (name, buf, r) in [
+        ("Source", src.clone(), src_rod),
+        ("Before", buffer_of(&a_half, 0, a_y0, false), a_rod),
+        ("After", buffer_of(&as_half, 0, a_y0, true), a_rod),
+    ] {
+        let c = inst.clip(name).unwrap();
+        c.set_image(None, ClipImage::float(buf, false));
+        *c.rod.lock().unwrap() = r;
+    }
+    inst.clip("Mask").unwrap().set_connected(false);
+    inst.clip("Output").unwrap().set_image(None, ClipImage::float(out.clone(), false));
+    assert_eq!(
+        plugin.action(kOfxActionCreateInstance, inst.handle(), std::ptr::null(), std::ptr::null()),
+        kOfxStatOK
+    );
+    let p = |f: &std::path::Path| Value::string(f.to_str().unwrap());
+    inst.set_param("sourceLandmarks", p(&b_pts));
+    inst.set_param("beforeLandmarks", p(&a_pts));
+    inst.set_param("afterLandmarks", p(&a_pts));
+
+    let args = PropSet::new();
+    args.set(kOfxPropTime, vec![Value::Double(1.0)]);
+    let win = out.bounds;
+    args.set(
+        kOfxImageEffectPropRenderWindow,
+        vec![Value::Int(win.x1), Value::Int(win.y1), Value::Int(win.x2), Value::Int(win.y2)],
+    );
+    args.set(kOfxImageEffectPropRenderScale, vec![Value::Double(0.5), Value::Double(0.5)]);
+    let st = plugin.action(kOfxImageEffectActionRender, inst.handle(), &*args, std::ptr::null());
+    let msg = messages_for(inst.handle()).into_iter().rev().find(|m| m.persistent).map(|m| m.text);
+    assert_eq!(st, kOfxStatOK, "{msg:?}");
+
+    // Independent oracle: at scale ½ a full-resolution pixel centre l lands on
+    // ½·l − ¼ in the half-resolution grid (both frames' top-left corners map to the
+    // grids' top-left corners here).
+    let scaled = |lm: &cosmetic::landmarks::Landmarks| lm.map(|q| q * 0.5 - glam::Vec2::splat(0.25));
+    let face = |image: &Image| cosmetic_ofx::process::Face { image: image.clone(), landmarks: scaled(&a_lm) };
+    let mut values = Values::defaults();
+    values.source_landmarks = "set".into();
+    let want = process(&Inputs {
+        source: b_half.clone(),
+        example: Example::Warped {
+            before: face(&a_half),
+            after: face(&as_half),
+            source_landmarks: scaled(&b_lm),
+        },
+        params: values,
+    })
+    .unwrap();
+    let top = src.bounds.y2;
+    check_output(&out, win, |x, y| {
+        let w = want.get((x - bx) as usize, (top - 1 - y) as usize);
+        [w[0], w[1], w[2], 1.0]
+    });
+    assert_eq!(
+        plugin.action(kOfxActionDestroyInstance, inst.handle(), std::ptr::null(), std::ptr::null()),
+        kOfxStatOK
+    );
+}
