@@ -327,13 +327,14 @@ pub fn render(effect: Effect, inst: &Instance, in_args: Option<Props>) -> Action
             "the Source clip must be RGBA or RGB, not alpha only",
         ));
     }
-    let mask = match &inst.mask {
-        Some(m) if m.connected() => m.image(time)?,
-        _ => None,
-    };
+    // No Mask clip: the effect applies everywhere. A connected Mask is 0 outside its
+    // image, and a connected Mask without an image is "black and transparent" (spec).
+    let masked = inst.mask.as_ref().is_some_and(|m| m.connected());
+    let mask = if masked { inst.mask.as_ref().map(|m| m.image(time)).transpose()?.flatten() } else { None };
     let mask_at = |x: i32, y: i32| -> f32 {
         match &mask {
             Some(m) => m.rgba(x, y)[3].clamp(0.0, 1.0),
+            None if masked => 0.0,
             None => 1.0,
         }
     };

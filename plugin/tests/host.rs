@@ -463,6 +463,50 @@ fn unsupported_depth_is_refused_with_a_message() {
 }
 
 #[test]
+fn missing_optional_host_properties_are_tolerated() {
+    let scene = Scene::new();
+    // A sparse host: no "connected" flags, no render scale, no field.
+    for n in scene.inst.clip_names() {
+        scene.inst.clip(&n).unwrap().props.remove("OfxImageClipPropConnected");
+    }
+    let args = PropSet::new();
+    args.set(kOfxPropTime, vec![Value::Double(1001.0)]);
+    args.set(
+        kOfxImageEffectPropRenderWindow,
+        vec![Value::Int(WINDOW.x1), Value::Int(WINDOW.y1), Value::Int(WINDOW.x2), Value::Int(WINDOW.y2)],
+    );
+    let st = scene.plugin.action(kOfxImageEffectActionRender, scene.inst.handle(), &*args, std::ptr::null());
+    assert_eq!(st, kOfxStatOK, "{:?}", scene.persistent_message());
+    check_output(&scene.output, WINDOW, expected(&scene_values()));
+    // RoD without a time.
+    let out = PropSet::new();
+    let st = scene.plugin.action(
+        kOfxImageEffectActionGetRegionOfDefinition,
+        scene.inst.handle(),
+        &*PropSet::new(),
+        &*out,
+    );
+    assert_eq!(st, kOfxStatOK);
+    // A Mask clip that says it is connected but has no image is black (spec: "assume
+    // black and transparent"), so the output is Source.
+    scene.inst.clip("Mask").unwrap().props.set(c"HarnessNoImage", vec![Value::Int(1)]);
+    scene.output.fill(SENTINEL);
+    let st = scene.plugin.action(kOfxImageEffectActionRender, scene.inst.handle(), &*args, std::ptr::null());
+    assert_eq!(st, kOfxStatOK);
+    check_output(&scene.output, WINDOW, |x, y| {
+        let (c, a) = source_pixel(x, y);
+        [c[0] * a, c[1] * a, c[2] * a, a]
+    });
+    // Disconnected Mask: the effect applies everywhere, so the right half changes too.
+    scene.inst.clip("Mask").unwrap().set_connected(false);
+    assert_eq!(scene.render(1001.0, WINDOW), kOfxStatOK);
+    let (c, a) = source_pixel(35, 20);
+    assert!((scene.output.get(35, 20)[0] - c[0] * a).abs() > 1e-4);
+    assert_eq!(scene.live_images(), 0);
+    scene.destroy();
+}
+
+#[test]
 fn absurd_image_sizes_fail_with_a_message() {
     let scene = Scene::new();
     let src = scene.inst.clip("Source").unwrap();

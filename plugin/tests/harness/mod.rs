@@ -211,6 +211,9 @@ impl PropSet {
     pub fn set_str(&self, name: &str, v: Vec<Value>) {
         self.map.lock().unwrap().insert(name.to_string(), v);
     }
+    pub fn remove(&self, name: &str) {
+        self.map.lock().unwrap().remove(name);
+    }
     pub fn get(&self, name: &str) -> Option<Vec<Value>> {
         self.map.lock().unwrap().get(name).cloned()
     }
@@ -864,7 +867,7 @@ unsafe extern "C" fn clipGetImage(
 ) -> OfxStatus {
     // Safety: clip handle from us.
     let Some(c) = (unsafe { (clip as *const ClipObj).as_ref() }) else { return kOfxStatErrBadHandle };
-    if c.props.int("OfxImageClipPropConnected", 0) == Some(0) {
+    if c.props.int("OfxImageClipPropConnected", 0) == Some(0) || c.props.int("HarnessNoImage", 0) == Some(1) {
         return kOfxStatFailed;
     }
     let img = {
