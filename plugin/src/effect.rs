@@ -398,7 +398,7 @@ fn gather_example(
         }));
     }
     let fetch = |clip: Option<&Clip>, what: &str| -> HostResult<HostImage> {
-        let missing = || Failure::user(format!("connect the {what} clip, or set a Style File"));
+        let missing = || Failure::user(format!("connect the {what} clip"));
         let c = clip.filter(|c| c.connected()).ok_or_else(missing)?;
         c.image(time)?.ok_or_else(|| Failure::user(format!("the {what} clip has no image at frame {frame}")))
     };
