@@ -872,3 +872,43 @@ fn render_scale_maps_landmarks_into_the_scaled_grid() {
         kOfxStatOK
     );
 }
+
+#[test]
+fn filter_context_asks_for_a_style_file_and_unknown_contexts_are_refused() {
+    let plugin = Plugin::load();
+    let desc = plugin.described(kOfxImageEffectContextFilter);
+    assert_eq!(desc.clip_names(), ["Source", "Mask", "Output"]);
+    let inst = EffectObj::instance_of(&desc, kOfxImageEffectContextFilter);
+    let src = Buffer::new(GRID, 4, 0, false, 0.5);
+    inst.clip("Source").unwrap().set_image(None, ClipImage::float(src, false));
+    inst.clip("Output")
+        .unwrap()
+        .set_image(None, ClipImage::float(Buffer::new(GRID, 4, 0, false, SENTINEL), false));
+    inst.clip("Mask").unwrap().set_connected(false);
+    assert_eq!(
+        plugin.action(kOfxActionCreateInstance, inst.handle(), std::ptr::null(), std::ptr::null()),
+        kOfxStatOK
+    );
+    let args = PropSet::new();
+    args.set(kOfxPropTime, vec![Value::Double(1.0)]);
+    args.set(
+        kOfxImageEffectPropRenderWindow,
+        vec![Value::Int(10), Value::Int(5), Value::Int(50), Value::Int(35)],
+    );
+    assert_eq!(
+        plugin.action(kOfxImageEffectActionRender, inst.handle(), &*args, std::ptr::null()),
+        kOfxStatFailed
+    );
+    let msg = messages_for(inst.handle()).into_iter().rev().find(|m| m.persistent).map(|m| m.text).unwrap();
+    assert!(msg.contains("Style File"), "{msg}");
+    assert_eq!(
+        plugin.action(kOfxActionDestroyInstance, inst.handle(), std::ptr::null(), std::ptr::null()),
+        kOfxStatOK
+    );
+
+    let other = EffectObj::new();
+    let args = PropSet::new();
+    args.set(kOfxImageEffectPropContext, vec![Value::string("OfxImageEffectContextGenerator")]);
+    let st = plugin.action(kOfxImageEffectActionDescribeInContext, other.handle(), &*args, std::ptr::null());
+    assert_eq!(st, kOfxStatErrUnsupported);
+}
