@@ -29,6 +29,13 @@
 //! xorshift generator, so the result is a function of (image, hole, source, seed).
 //! Scaling the image by a power of two scales the result exactly (every quantity is
 //! a ratio or an arg-min of scaled sums).
+//!
+//! Limits (measured on the peers' inputs, 1024², default source): PSNR in the hole
+//! is 26.5 dB on the smooth synthetic image and 16.6 dB on the astronaut's forehead
+//! (membrane fill 30.0 / 21.1 dB, biharmonic 30.1 / 24.4 dB): PSNR rewards the
+//! conditional mean, which a copied texture is not. The astronaut's hole straddles
+//! the hair line, and the fill copies a few eye-lash patches (with catch-lights)
+//! into it: pass a skin-only `source` mask, as the pipeline does for brows.
 
 use crate::image::{Image, Plane};
 use crate::specular::membrane_fill;

@@ -23,6 +23,13 @@
 //!
 //! Colours are divided by the mean of the known pixels before solving and F, B are
 //! scaled back, so α is exposure invariant and F, B scale with the image.
+//!
+//! Measured on the peers' own inputs (`shared/peers/gen_data.py`, soft disk over
+//! noise; 2-core box, release build): 512², 40 548 unknown px: SAD/1000 0.81, MSE
+//! 1.1e-3 in 4.6 s; 1024²: 3.57, 1.3e-3 in 17.5 s. pymatting (peers README):
+//! closed-form 0.92 / 1.4e-3 and 4.44 / 2.2e-3, shared matting 0.56 / 6.3e-4 and
+//! 2.39 / 6.2e-4. So: more accurate than closed-form here, less than shared
+//! matting, and 3–8× slower than either.
 
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};

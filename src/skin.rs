@@ -54,6 +54,12 @@
 //! is lifted to its reference's elevation above the plane. [`SkinDirections::lift`]
 //! says which was used.
 //!
+//! Measured on the `ica.py` peer's synthetic patch (256², same file): in-plane
+//! errors 0.15° (melanin) and 1.80° (hemoglobin), peer 0.14° / 1.03°; full
+//! directions after step 3: 0.03° / 2.35°. On the synthetic real-face cases with
+//! moles (`c03`, `c04`, B), removal brought moles from 0.26–0.45 of their
+//! surroundings' green to 0.71–1.0 at `scale_px` = 0.08·iod.
+//!
 //! Exposure: scaling the image adds `−ln k` along `(1,1,1)`, which only moves the
 //! shading coordinate, so directions, densities and features are unchanged, and
 //! removing or applying features commutes with exposure.

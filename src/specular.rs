@@ -27,7 +27,11 @@
 //! Choices were measured on the project's synthetic cases
 //! (`shared/data/synthetic/c0{2,4,5,7}`, highlights of known layer `spec_*.exr`
 //! added to real faces): a Gaussian (mean) local estimate, or a chromaticity test
-//! without the brightness gate, flagged the whole lit half of a face.
+//! without the brightness gate, flagged the whole lit half of a face (10–34 k false
+//! pixels per face). This version, over the skin mask of the 8 faces: 45–5 600
+//! pixels flagged (mask > 0.5) outside the added highlights, much of it the photos'
+//! own shine (oily noses and foreheads), and 31–100 % (median ~80 %) of the added
+//! highlights' energy recovered in the specular layer.
 //!
 //! Exposure: `D̂` (a percentile), `a` and `s` are linear in the image and `q`, `ρ`
 //! are ratios, so scaling the image by k leaves the mask unchanged and scales both
