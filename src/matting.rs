@@ -25,8 +25,9 @@
 //! scaled back, so α is exposure invariant and F, B scale with the image.
 //!
 //! Measured on the peers' own inputs (`shared/peers/gen_data.py`, soft disk over
-//! noise; 2-core box, release build): 512², 40 548 unknown px: SAD/1000 0.81, MSE
-//! 1.1e-3 in 4.6 s; 1024²: 3.57, 1.3e-3 in 17.5 s. pymatting (peers README):
+//! noise; 2-core box shared with other builds, release build): 512², 40 548
+//! unknown px: SAD/1000 0.81, MSE 1.1e-3, 1.8 s CPU (3.5–5 s wall under load);
+//! 1024²: 3.57, 1.3e-3, 17.5 s wall. pymatting (peers README):
 //! closed-form 0.92 / 1.4e-3 and 4.44 / 2.2e-3, shared matting 0.56 / 6.3e-4 and
 //! 2.39 / 6.2e-4. So: more accurate than closed-form here, less than shared
 //! matting, and 3–8× slower than either.
@@ -369,6 +370,15 @@ pub fn bayesian_matte(img: &Image, trimap: &Plane, opts: &MattingOptions) -> Res
         }
     }
     let g2 = 2.0 * (opts.falloff_sigma as f64).powi(2);
+    // Spatial falloff g = exp(−d²/2σ²) (Chuang §2), tabulated over the largest window.
+    let rmax = opts.max_window_radius.max(opts.window_radius).max(1);
+    let falloff: Vec<f64> = (0..(2 * rmax + 1).pow(2))
+        .map(|k| {
+            let (dx, dy) =
+                ((k % (2 * rmax + 1)) as f64 - rmax as f64, (k / (2 * rmax + 1)) as f64 - rmax as f64);
+            (-(dx * dx + dy * dy) / g2).exp()
+        })
+        .collect();
     let reg = (0.25 * sigma_c).powi(2);
     let min_var = sc2;
     for layer in by_ring.iter().skip(1) {
@@ -378,7 +388,7 @@ pub fn bayesian_matte(img: &Image, trimap: &Plane, opts: &MattingOptions) -> Res
                 let (x, y) = (i % w, i / w);
                 let c = px(img.pixels()[i]);
                 let c = if c.is_finite() { c } else { DVec3::ZERO };
-                let mut radius = opts.window_radius.max(1);
+                let mut radius = opts.window_radius.max(1).min(rmax);
                 loop {
                     let (x0, x1) = (x.saturating_sub(radius), (x + radius).min(w - 1));
                     let (y0, y1) = (y.saturating_sub(radius), (y + radius).min(h - 1));
@@ -390,9 +400,7 @@ pub fn bayesian_matte(img: &Image, trimap: &Plane, opts: &MattingOptions) -> Res
                             if !solved[j] {
                                 continue;
                             }
-                            let d2 = ((xx as f64 - x as f64).powi(2) + (yy as f64 - y as f64).powi(2)) / g2;
-                            // Spatial falloff g = exp(−d²/2σ²) (Chuang §2).
-                            let g = (-d2).exp();
+                            let g = falloff[(yy + rmax - y) * (2 * rmax + 1) + xx + rmax - x];
                             let a = alpha[j] as f64;
                             asum += a * g;
                             gsum += g;
@@ -406,8 +414,8 @@ pub fn bayesian_matte(img: &Image, trimap: &Plane, opts: &MattingOptions) -> Res
                         }
                     }
                     let enough = fs.len() >= opts.min_samples && bs.len() >= opts.min_samples;
-                    if !enough && radius < opts.max_window_radius {
-                        radius = (radius * 2).min(opts.max_window_radius);
+                    if !enough && radius < rmax {
+                        radius = (radius * 2).min(rmax);
                         continue;
                     }
                     let a0 = if gsum > 0.0 { asum / gsum } else { 0.5 };
