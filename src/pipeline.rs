@@ -148,7 +148,7 @@ const A_NAME: &str = "before image (A)";
 const ASTAR_NAME: &str = "after image (A*)";
 const B_NAME: &str = "target image (B)";
 
-fn check_pixels(img: &Image, name: &str) -> Result<()> {
+pub(crate) fn check_pixels(img: &Image, name: &str) -> Result<()> {
     if let Some((x, y, c)) = img.find_nonfinite() {
         return Err(Error::pixels(
             name,
@@ -179,24 +179,125 @@ pub fn transfer_detailed(before: &Face, after: &Face, target: &Face, params: &Pa
     }
     check_pixels(&before.image, A_NAME)?;
     check_pixels(&after.image, ASTAR_NAME)?;
-    check_pixels(&target.image, B_NAME)?;
     let ws = params.working_space;
     let a = converted(&before.image, ws);
     let a_star = converted(&after.image, ws);
-    let b = converted(&target.image, ws);
-    let (w, h) = b.dimensions();
-
     let mesh_a = FaceMesh::new(&before.landmarks, Path::new("before landmarks (A)"))?;
     let mesh_as = FaceMesh::new(&after.landmarks, Path::new("after landmarks (A*)"))?;
-    let mesh_b = FaceMesh::new(&target.landmarks, Path::new("target landmarks (B)"))?;
-    let warp_a = Warp::new(&mesh_b.points, &mesh_a.points, w, h);
-    let warp_as = Warp::new(&mesh_b.points, &mesh_as.points, w, h);
-    let a_w = warp_a.apply(&a, params.interpolation);
-    let as_w = warp_as.apply(&a_star, params.interpolation);
-    let coverage = warp_a.coverage();
-    let iod = target.landmarks.iod();
-    let masks = region_masks(&mesh_b.points, &coverage, iod);
-    correct_and_finish(&b, &a_w, &as_w, masks, &target.image, iod, params)
+    let target_frame = TargetFrame::new(target, params)?;
+    let (w, h) = target_frame.b.dimensions();
+    let a_w = Warp::new(&target_frame.mesh.points, &mesh_a.points, w, h).apply(&a, params.interpolation);
+    let as_w =
+        Warp::new(&target_frame.mesh.points, &mesh_as.points, w, h).apply(&a_star, params.interpolation);
+    let example = Example::in_target(&target_frame, &a_w, &as_w, params);
+    target_frame.finish(&example, params)
+}
+
+/// B prepared for the downstream steps (DESIGN.md "Warp": B is never resampled): in the
+/// working space, with its extended mesh, mesh coverage, region masks and IOD. Shared
+/// by [`transfer`] and style application ([`crate::style`]), so both run the same
+/// steps after the warp.
+#[derive(Clone, Debug)]
+pub struct TargetFrame<'a> {
+    /// The target as given (its colour space, alpha, attributes are restored at the end).
+    pub original: &'a Image,
+    /// The target in the working space.
+    pub b: Image,
+    pub mesh: FaceMesh,
+    pub masks: RegionMasks,
+    pub iod: f32,
+}
+
+impl<'a> TargetFrame<'a> {
+    /// Checks B's pixels and landmarks and builds its masks.
+    pub fn new(target: &'a Face, params: &Params) -> Result<TargetFrame<'a>> {
+        params.validate()?;
+        check_pixels(&target.image, B_NAME)?;
+        let b = converted(&target.image, params.working_space);
+        let (w, h) = b.dimensions();
+        let mesh = FaceMesh::new(&target.landmarks, Path::new("target landmarks (B)"))?;
+        // Coverage depends on the target mesh only (DESIGN.md "Warp").
+        let coverage = Warp::new(&mesh.points, &mesh.points, w, h).coverage();
+        let iod = target.landmarks.iod();
+        let masks = region_masks(&mesh.points, &coverage, iod);
+        Ok(TargetFrame { original: &target.image, b, mesh, masks, iod })
+    }
+
+    /// Amount, cover, appearance correction and output from one example (mixed or not).
+    pub fn finish(&self, example: &Example, params: &Params) -> Result<Detailed> {
+        finish_with(&self.b, example, self.masks.clone(), self.original, self.iod, params)
+    }
+}
+
+/// What the transfer takes from one example pair once warped into B's frame (paper
+/// §3.2; DESIGN.md "Cosmetic map", "Cover"): the cosmetic map C, warped A*, the
+/// illumination ratio S, and the warped A and A* for inspection.
+#[derive(Clone, Debug)]
+pub struct Example {
+    pub map: Image,
+    pub after: Image,
+    pub illumination: Plane,
+    pub before_warped: Image,
+    pub after_warped: Image,
+}
+
+impl Example {
+    /// C and S from warped A, A* (working space, B's frame).
+    pub fn in_target(frame: &TargetFrame, a_w: &Image, as_w: &Image, params: &Params) -> Example {
+        let face = &frame.masks.face;
+        let map = cosmetic_map(a_w, as_w, face, &params.map);
+        let illumination = illumination_ratio(&frame.b, a_w, face, params.illumination_sigma * frame.iod);
+        Example {
+            map,
+            after: as_w.clone(),
+            illumination,
+            before_warped: a_w.clone(),
+            after_warped: as_w.clone(),
+        }
+    }
+
+    /// Mix and match (paper §4): per-pixel blend of examples with weights that sum to 1
+    /// where any is positive. C and the lit paint a*·S are blended (both enter Eq. 1 and
+    /// the corrected Eq. 3 linearly), so a region weighted 1 gets exactly its own
+    /// example's C and paint. Outside every weight the first example is used.
+    pub fn blend(examples: &[(&Example, &Plane)]) -> Example {
+        let first = examples[0].0;
+        let n = first.map.len();
+        let mut out = Example {
+            map: first.map.clone(),
+            after: first.after.clone(),
+            illumination: Plane::filled(first.map.width(), first.map.height(), 1.0),
+            before_warped: first.before_warped.clone(),
+            after_warped: first.after_warped.clone(),
+        };
+        for i in 0..n {
+            let total: f32 = examples.iter().map(|(_, w)| w.data()[i]).sum();
+            if total <= 0.0 {
+                let s = first.illumination.data()[i];
+                out.after.pixels_mut()[i] = first.after.pixels()[i].map(|v| v * s);
+                continue;
+            }
+            let (mut c, mut p, mut a, mut s) = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
+            for (ex, w) in examples {
+                let k = w.data()[i] / total;
+                if k == 0.0 {
+                    continue;
+                }
+                let sv = ex.illumination.data()[i];
+                for ch in 0..3 {
+                    c[ch] += k * ex.map.pixels()[i][ch];
+                    p[ch] += k * ex.after.pixels()[i][ch] * sv;
+                    a[ch] += k * ex.before_warped.pixels()[i][ch];
+                    s[ch] += k * ex.after_warped.pixels()[i][ch];
+                }
+            }
+            out.map.pixels_mut()[i] = c;
+            out.after.pixels_mut()[i] = p;
+            out.before_warped.pixels_mut()[i] = a;
+            out.after_warped.pixels_mut()[i] = s;
+        }
+        out
+    }
 }
 
 /// B* when A and A* are already in B's geometry (no warp). Region masks come from
@@ -261,11 +362,31 @@ fn correct_and_finish(
     iod: f32,
     params: &Params,
 ) -> Result<Detailed> {
+    let map = cosmetic_map(a_w, as_w, &masks.face, &params.map);
+    let illumination = illumination_ratio(b, a_w, &masks.face, params.illumination_sigma * iod);
+    let example = Example {
+        map,
+        after: as_w.clone(),
+        illumination,
+        before_warped: a_w.clone(),
+        after_warped: as_w.clone(),
+    };
+    finish_with(b, &example, masks, original, iod, params)
+}
+
+/// The downstream steps shared by every entry point: fields from the masks, Eq. 1 and
+/// the corrected Eq. 3, the appearance correction (Eq. 2), back to B's space.
+fn finish_with(
+    b: &Image,
+    example: &Example,
+    masks: RegionMasks,
+    original: &Image,
+    iod: f32,
+    params: &Params,
+) -> Result<Detailed> {
     let (w, h) = b.dimensions();
     let fields = Fields::blend(&masks.weights(), &params.regions());
-    let map = cosmetic_map(a_w, as_w, &masks.face, &params.map);
-    let s = illumination_ratio(b, a_w, &masks.face, params.illumination_sigma * iod);
-    let t = apply(b, &map, as_w, &s, &fields);
+    let t = apply(b, &example.map, &example.after, &example.illumination, &fields);
     let unknown =
         Plane::from_vec(w, h, fields.amount.data().iter().map(|g| (*g > 0.0) as u8 as f32).collect())
             .expect("size");
@@ -298,10 +419,10 @@ fn correct_and_finish(
     out.windows = original.windows;
     Ok(Detailed {
         image: out,
-        map,
+        map: example.map.clone(),
         masks,
-        before_warped: a_w.clone(),
-        after_warped: as_w.clone(),
+        before_warped: example.before_warped.clone(),
+        after_warped: example.after_warped.clone(),
         amount: fields.amount,
     })
 }

@@ -209,3 +209,18 @@ pub(crate) fn check_size(path: &Path, width: usize, height: usize, max_pixels: O
     }
     Ok(())
 }
+
+/// Writes a file through `write` (given a temporary path beside `path`) and renames it
+/// into place (DESIGN.md "Interfaces": output written atomically); on error the
+/// temporary file is removed and errors name `path`.
+pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    let tmp = temporary_path(path)?;
+    if let Err(e) = write(&tmp) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(relabel(e, &tmp, path));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
+}
