@@ -1,7 +1,9 @@
 //! The `cosmetic` command-line interface: argument parsing (clap), loading inputs with
 //! file-naming errors, and one exit code per error category.
 
+mod batch;
 mod compare;
+mod style;
 mod transfer;
 
 use crate::colour::ColourSpace;
@@ -23,6 +25,11 @@ pub enum Command {
     Transfer(Box<transfer::TransferArgs>),
     /// CIEDE2000 statistics of an image against a reference over the face.
     Compare(compare::CompareArgs),
+    /// Styles: extract a before/after pair into canonical space, apply styles (mix and
+    /// match per region) to a face.
+    Style(style::StyleArgs),
+    /// One look over an image sequence (####/%04d patterns, frame ranges, chunks).
+    Batch(Box<batch::BatchArgs>),
 }
 
 /// Runs the CLI on `args` and returns the process exit code.
@@ -42,6 +49,8 @@ where
     let result = match cli.command {
         Command::Transfer(a) => transfer::run(&a),
         Command::Compare(a) => compare::run(&a),
+        Command::Style(a) => style::run(&a),
+        Command::Batch(a) => batch::run(&a),
     };
     match result {
         Ok(()) => 0,

@@ -1,0 +1,329 @@
+//! `cosmetic batch`: one look over an image sequence (DESIGN.md "Interfaces",
+//! "Scale-out").
+//!
+//! A frame's output is a pure function of (inputs, parameters, frame): frames run in
+//! parallel on a rayon pool of `--jobs` threads, each of the `jobs` workers taking the
+//! next frame when it is done with one (so at most `jobs` frames are in memory), and
+//! the result does not depend on the thread count or on `--chunk` (landmark smoothing
+//! reads neighbours outside the chunk). One bad frame is reported and the batch goes
+//! on; the exit code is non-zero when any frame failed. Outputs are written atomically,
+//! so `--skip-existing` can resume an interrupted batch.
+
+use super::style::{Resolved, StyleSelect};
+use super::transfer::{provenance, IoArgs, LookArgs};
+use crate::error::{Error, Result};
+use crate::image::{AttrValue, Image};
+use crate::io::{self, Format};
+use crate::landmarks::{read_landmarks, Landmarks};
+use crate::mesh::FaceMesh;
+use crate::pipeline::{self, Face, Params};
+use crate::sequence::{parse_frames, smooth_landmarks, Chunk, FramePattern};
+use crate::style::apply_mixed;
+use clap::Args;
+use rayon::prelude::*;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct BatchArgs {
+    #[command(flatten)]
+    pub styles: StyleSelect,
+    /// A (instead of a style): the example before make-up; with --after and
+    /// --before-landmarks every frame is a plain `transfer`.
+    #[arg(long, conflicts_with_all = ["style", "skin_style", "eyes_style", "lips_style", "preset"])]
+    pub before: Option<PathBuf>,
+    /// A*: the example after make-up.
+    #[arg(long, requires = "before")]
+    pub after: Option<PathBuf>,
+    /// Landmarks of A.
+    #[arg(long, requires = "before")]
+    pub before_landmarks: Option<PathBuf>,
+    /// Landmarks of A* (default: A's).
+    #[arg(long, requires = "before")]
+    pub after_landmarks: Option<PathBuf>,
+    /// Target frames: a pattern with #### (4 digits, zero-padded) or %04d.
+    #[arg(long)]
+    pub target: String,
+    /// Landmarks of each target frame (pattern; a plain path is the same file every frame).
+    #[arg(long)]
+    pub target_landmarks: String,
+    /// Frames: FIRST-LAST[xSTEP], a frame, or a comma-separated list (e.g. 1001-1100x2).
+    #[arg(long)]
+    pub frames: String,
+    /// Only chunk I of N (1-based) of the frame list, cut into N contiguous chunks whose
+    /// sizes differ by at most one: for render-farm fan-out (a job array runs 1/N … N/N).
+    #[arg(long)]
+    pub chunk: Option<String>,
+    /// Output frames (pattern with #### or %04d).
+    #[arg(short, long)]
+    pub output: String,
+    /// Frames processed at once (threads; default: the number of cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Leave frames whose output already exists (resume an interrupted batch).
+    #[arg(long)]
+    pub skip_existing: bool,
+    /// Average each frame's landmarks with up to N frames on each side (centred moving
+    /// average, clipped at the sequence ends) so that landmark jitter does not make the
+    /// make-up crawl; 0 = off.
+    #[arg(long, default_value_t = 0)]
+    pub smooth_landmarks: usize,
+    #[command(flatten)]
+    pub look: LookArgs,
+    #[command(flatten)]
+    pub io: IoArgs,
+}
+
+/// Where the make-up comes from.
+enum Source {
+    Styles(Box<Resolved>),
+    Pair { before: Face, after: Face, paths: Vec<PathBuf> },
+}
+
+enum Outcome {
+    Written,
+    Skipped,
+}
+
+pub fn run(args: &BatchArgs) -> Result<()> {
+    let target = FramePattern::parse(&args.target)?;
+    let target_lm = FramePattern::parse(&args.target_landmarks)?;
+    let output = FramePattern::parse(&args.output)?;
+    if !target.has_token() {
+        return Err(Error::parameter(format!(
+            "--target '{}' has no frame token: write the frame number as #### or %04d",
+            args.target
+        )));
+    }
+    if !output.has_token() {
+        return Err(Error::parameter(format!(
+            "-o '{}' has no frame token: every frame would overwrite the same file; use #### or %04d",
+            args.output
+        )));
+    }
+    Format::from_path(&output.path(0))?;
+    let all_frames = parse_frames(&args.frames)?;
+    let range = match &args.chunk {
+        Some(c) => Chunk::parse(c)?.range(all_frames.len()),
+        None => 0..all_frames.len(),
+    };
+    let frames = &all_frames[range.clone()];
+    if frames.is_empty() {
+        eprintln!(
+            "cosmetic batch: chunk {} has no frames of {}; nothing to do",
+            args.chunk.as_deref().unwrap_or(""),
+            args.frames
+        );
+        return Ok(());
+    }
+    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if jobs == 0 {
+        return Err(Error::parameter("--jobs must be at least 1"));
+    }
+    let source = load_source(args)?;
+    let params = match &source {
+        Source::Styles(r) => r.params.clone(),
+        Source::Pair { .. } => args.look.params()?,
+    };
+
+    // Landmarks smoothed over the whole frame list (not just this chunk), so a chunked
+    // run writes the same bytes as a whole one (DESIGN.md "Scale-out": pure function of
+    // the frame).
+    let r = args.smooth_landmarks;
+    let smoothed: Option<Vec<Option<Landmarks>>> = (r > 0).then(|| {
+        let lo = range.start.saturating_sub(r);
+        let hi = (range.end + r).min(all_frames.len());
+        let raw: Vec<Option<Landmarks>> = all_frames[lo..hi]
+            .iter()
+            .map(|f| read_landmarks(&target_lm.path(*f), args.io.landmark_origin, None).ok())
+            .collect();
+        let s = smooth_landmarks(&raw, r);
+        s[range.start - lo..range.end - lo].to_vec()
+    });
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| Error::parameter(format!("cannot start {jobs} threads: {e}")))?;
+    let progress = Progress::new(frames.len());
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<(usize, Result<Outcome>)>> = Mutex::new(Vec::new());
+    pool.install(|| {
+        // `jobs` workers, each one frame at a time: a bounded number of frames in flight
+        // even when a worker steals inner (per-pixel) work while it waits.
+        (0..jobs.min(frames.len())).into_par_iter().for_each(|_| loop {
+            let k = next.fetch_add(1, Ordering::Relaxed);
+            if k >= frames.len() {
+                break;
+            }
+            let frame = frames[k];
+            let smooth = smoothed.as_ref().map(|s| s[k].clone());
+            let result = process(args, &source, &params, &target, &target_lm, &output, frame, smooth);
+            progress.done(frame, &result);
+            results.lock().expect("results").push((k, result));
+        });
+    });
+    progress.finish();
+    let mut results = results.into_inner().expect("results");
+    results.sort_by_key(|(k, _)| *k);
+    let (mut written, mut skipped) = (0usize, 0usize);
+    let mut failed: Vec<(i64, Error)> = Vec::new();
+    for (k, r) in results {
+        match r {
+            Ok(Outcome::Written) => written += 1,
+            Ok(Outcome::Skipped) => skipped += 1,
+            Err(e) => failed.push((frames[k], e)),
+        }
+    }
+    eprintln!(
+        "cosmetic batch: {} frames: {written} written, {skipped} skipped (existing), {} failed",
+        frames.len(),
+        failed.len()
+    );
+    for (f, e) in &failed {
+        eprintln!("  failed frame {f}: {e}");
+    }
+    match failed.into_iter().next() {
+        Some((_, e)) => Err(e),
+        None => Ok(()),
+    }
+}
+
+fn load_source(args: &BatchArgs) -> Result<Source> {
+    let Some(before) = &args.before else {
+        if !args.styles.any() {
+            return Err(Error::parameter(
+                "say where the make-up comes from: --style FILE (or a --preset), or --before/--after/--before-landmarks",
+            ));
+        }
+        return Ok(Source::Styles(Box::new(args.styles.resolve(&args.look)?)));
+    };
+    let (Some(after), Some(before_lm)) = (&args.after, &args.before_landmarks) else {
+        return Err(Error::parameter("--before needs --after and --before-landmarks too"));
+    };
+    let after_lm = args.after_landmarks.clone().unwrap_or_else(|| before_lm.clone());
+    let a = args.io.read(before, "before image (A)")?;
+    let a_star = args.io.read(after, "after image (A*)")?;
+    let la = args.io.read_landmarks(before_lm, &a)?;
+    let las = args.io.read_landmarks(&after_lm, &a_star)?;
+    FaceMesh::new(&la, before_lm)?;
+    FaceMesh::new(&las, &after_lm)?;
+    Ok(Source::Pair {
+        before: Face { image: a, landmarks: la },
+        after: Face { image: a_star, landmarks: las },
+        paths: vec![before.clone(), after.clone(), before_lm.clone(), after_lm],
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn process(
+    args: &BatchArgs,
+    source: &Source,
+    params: &Params,
+    target: &FramePattern,
+    target_lm: &FramePattern,
+    output: &FramePattern,
+    frame: i64,
+    smoothed: Option<Option<Landmarks>>,
+) -> Result<Outcome> {
+    let out = output.path(frame);
+    if args.skip_existing && out.is_file() {
+        return Ok(Outcome::Skipped);
+    }
+    let b_path = target.path(frame);
+    let lm_path = target_lm.path(frame);
+    let mut inputs: Vec<&Path> = vec![&b_path, &lm_path];
+    match source {
+        Source::Styles(r) => inputs.extend(r.inputs()),
+        Source::Pair { paths, .. } => inputs.extend(paths.iter().map(PathBuf::as_path)),
+    }
+    io::check_not_input(&out, &inputs)?;
+    let b = args.io.read(&b_path, "target frame")?;
+    // The frame's own file is always read with the bounds check, smoothed or not.
+    let own = args.io.read_landmarks(&lm_path, &b)?;
+    let lb = match smoothed {
+        Some(Some(s)) => s,
+        _ => own,
+    };
+    FaceMesh::new(&lb, &lm_path)?;
+    let face = Face { image: b, landmarks: lb };
+    let (image, mut prov): (Image, _) = match source {
+        Source::Styles(r) => {
+            let d = apply_mixed(&r.region_styles(), &face, params)?;
+            let mut p = provenance(params, &[("target", &b_path)]);
+            p.extend(r.provenance());
+            (d.image, p)
+        }
+        Source::Pair { before, after, paths } => {
+            let img = pipeline::transfer(before, after, &face, params)?;
+            (img, provenance(params, &[("before", &paths[0]), ("after", &paths[1]), ("target", &b_path)]))
+        }
+    };
+    prov.push(("cosmetic/frame".to_string(), AttrValue::Int(frame)));
+    if args.smooth_landmarks > 0 {
+        prov.push(("cosmetic/smoothLandmarks".to_string(), AttrValue::Int(args.smooth_landmarks as i64)));
+    }
+    args.io.write(&out, &image, &inputs, prov)?;
+    Ok(Outcome::Written)
+}
+
+/// A progress bar (frames/s, ETA) on a terminal, plain lines otherwise.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    total: usize,
+    done: AtomicUsize,
+    start: Instant,
+}
+
+impl Progress {
+    fn new(total: usize) -> Progress {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new(total as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{elapsed_precise} [{wide_bar}] {pos}/{len} frames, {per_sec}, ETA {eta}",
+                )
+                .expect("template")
+                .progress_chars("=> "),
+            );
+            bar
+        });
+        Progress { bar, total, done: AtomicUsize::new(0), start: Instant::now() }
+    }
+
+    fn done(&self, frame: i64, result: &Result<Outcome>) {
+        let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        let what = match result {
+            Ok(Outcome::Written) => "written".to_string(),
+            Ok(Outcome::Skipped) => "skipped (output exists)".to_string(),
+            Err(e) => format!("FAILED: {e}"),
+        };
+        match &self.bar {
+            Some(bar) => {
+                if result.is_err() {
+                    bar.println(format!("frame {frame}: {what}"));
+                }
+                bar.inc(1);
+            }
+            None => {
+                let secs = self.start.elapsed().as_secs_f64().max(1e-9);
+                let rate = n as f64 / secs;
+                let eta = (self.total - n) as f64 / rate.max(1e-9);
+                eprintln!(
+                    "cosmetic batch: frame {frame} {what} ({n}/{}, {rate:.2} frames/s, ETA {eta:.0}s)",
+                    self.total
+                );
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
