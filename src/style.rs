@@ -245,10 +245,13 @@ impl Style {
                 white: v(c.white),
             }
         });
-        image.write().to_file(path).map_err(|e| match e {
+        let mut buf = std::io::Cursor::new(Vec::new());
+        image.write().to_buffered(&mut buf).map_err(|e| match e {
             x::Error::Io(io) => Error::io(path, io),
             other => Error::encoding(path, other.to_string()),
-        })
+        })?;
+        // Attributes in name order: the same style, the same bytes.
+        crate::io::exr_file::write_sorted(path, buf.into_inner())
     }
 
     fn mask_planes(&self) -> [&Plane; 6] {

@@ -241,8 +241,90 @@ pub fn write(path: &Path, img: &Image, options: &WriteOptions) -> Result<()> {
         let v = |p: [f64; 2]| x::Vec2(p[0] as f32, p[1] as f32);
         x::attribute::Chromaticities { red: v(c.red), green: v(c.green), blue: v(c.blue), white: v(c.white) }
     });
-    image.write().to_file(path).map_err(|e| match e {
+    let mut buf = std::io::Cursor::new(Vec::new());
+    image.write().to_buffered(&mut buf).map_err(|e| match e {
         x::Error::Io(io) => Error::io(path, io),
         other => Error::encoding(path, other.to_string()),
-    })
+    })?;
+    write_sorted(path, buf.into_inner())
+}
+
+/// Writes EXR bytes whose header attributes are put in name order first: the `exr`
+/// crate writes custom attributes in `HashMap` order, which changes from run to run,
+/// and a batch must write the same bytes every time (DESIGN.md "Scale-out": a pure
+/// function of its inputs; issue 5: byte-identical whatever the thread count). The
+/// header keeps its length, so the chunk offsets after it stay valid.
+pub(crate) fn write_sorted(path: &Path, mut bytes: Vec<u8>) -> Result<()> {
+    sort_header_attributes(&mut bytes);
+    std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
+}
+
+/// Sorts the attributes of a single-part EXR header in place (multi-part and
+/// unparsable headers are left as they are).
+fn sort_header_attributes(bytes: &mut [u8]) {
+    const MULTIPART: u32 = 0x1000;
+    if bytes.len() < 8 || bytes[..4] != [0x76, 0x2f, 0x31, 0x01] {
+        return;
+    }
+    let flags = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
+    if flags & MULTIPART != 0 {
+        return;
+    }
+    let cstr_end = |from: usize| bytes[from..].iter().position(|b| *b == 0).map(|n| from + n);
+    let mut attrs: Vec<std::ops::Range<usize>> = Vec::new();
+    let mut pos = 8;
+    loop {
+        let Some(name_end) = cstr_end(pos) else { return };
+        if name_end == pos {
+            break; // the empty name ends the header
+        }
+        let Some(type_end) = cstr_end(name_end + 1) else { return };
+        let size_at = type_end + 1;
+        if size_at + 4 > bytes.len() {
+            return;
+        }
+        let size =
+            i32::from_le_bytes([bytes[size_at], bytes[size_at + 1], bytes[size_at + 2], bytes[size_at + 3]]);
+        let Ok(size) = usize::try_from(size) else { return };
+        let end = size_at + 4 + size;
+        if end > bytes.len() {
+            return;
+        }
+        attrs.push(pos..end);
+        pos = end;
+    }
+    let start = 8;
+    let name = |r: &std::ops::Range<usize>, b: &[u8]| {
+        let e = b[r.start..].iter().position(|c| *c == 0).unwrap_or(0);
+        b[r.start..r.start + e].to_vec()
+    };
+    let mut order: Vec<(Vec<u8>, std::ops::Range<usize>)> =
+        attrs.into_iter().map(|r| (name(&r, bytes), r)).collect();
+    order.sort_by(|a, b| a.0.cmp(&b.0));
+    let sorted: Vec<u8> = order.iter().flat_map(|(_, r)| bytes[r.clone()].to_vec()).collect();
+    bytes[start..start + sorted.len()].copy_from_slice(&sorted);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn attribute_order_does_not_depend_on_the_hash_map() {
+        let mut img = Image::from_fn(8, 4, ColourSpace::LinRec709, |x, y| [x as f32, y as f32, 0.5]);
+        for k in 0..20 {
+            img.attributes.push((format!("custom/k{k}"), AttrValue::Int(k)));
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let mut files = Vec::new();
+        for i in 0..4 {
+            let p = dir.path().join(format!("{i}.exr"));
+            write(&p, &img, &WriteOptions::default()).unwrap();
+            files.push(std::fs::read(&p).unwrap());
+            let back = read(&p, None).unwrap();
+            assert_eq!(back.pixels(), img.pixels());
+            assert!(back.attributes.iter().any(|(k, v)| k == "custom/k7" && *v == AttrValue::Int(7)));
+        }
+        assert!(files.windows(2).all(|w| w[0] == w[1]));
+    }
 }
