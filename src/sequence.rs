@@ -258,7 +258,7 @@ mod tests {
         assert_eq!(parse_frames("1001-1005").unwrap(), vec![1001, 1002, 1003, 1004, 1005]);
         assert_eq!(parse_frames("1-10x3").unwrap(), vec![1, 4, 7, 10]);
         assert_eq!(parse_frames("5").unwrap(), vec![5]);
-        assert_eq!(parse_frames("1-3,2-5x2,9").unwrap(), vec![1, 2, 3, 5, 9]);
+        assert_eq!(parse_frames("1-3,2-5x2,9").unwrap(), vec![1, 2, 3, 4, 9]);
         assert_eq!(parse_frames("-3--1").unwrap(), vec![-3, -2, -1]);
         assert_eq!(parse_frames("-2-1").unwrap(), vec![-2, -1, 0, 1]);
         for bad in ["", "10-1", "1-5x0", "a-b", "1-5x", "1,,2", "1-2-3", "5x2"] {

@@ -346,7 +346,7 @@ impl Style {
                 .channel_data
                 .list
                 .iter()
-                .find(|c| c.name == Text::from(name))
+                .find(|c| c.name == *name)
                 .map(|c| c.sample_data.values_as_f32().collect())
                 .ok_or_else(|| damaged(format!("channel {name} is missing")))
         };

@@ -80,8 +80,15 @@ pub struct BatchArgs {
 
 /// Where the make-up comes from.
 enum Source {
-    Styles(Box<Resolved>),
-    Pair { before: Face, after: Face, paths: Vec<PathBuf> },
+    Styles(Resolved),
+    Pair(Box<Pair>),
+}
+
+/// An example pair used directly (every frame a plain `transfer`).
+struct Pair {
+    before: Face,
+    after: Face,
+    paths: Vec<PathBuf>,
 }
 
 enum Outcome {
@@ -127,7 +134,7 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     let source = load_source(args)?;
     let params = match &source {
         Source::Styles(r) => r.params.clone(),
-        Source::Pair { .. } => args.look.params()?,
+        Source::Pair(_) => args.look.params()?,
     };
 
     // Landmarks smoothed over the whole frame list (not just this chunk), so a chunked
@@ -200,7 +207,7 @@ fn load_source(args: &BatchArgs) -> Result<Source> {
                 "say where the make-up comes from: --style FILE (or a --preset), or --before/--after/--before-landmarks",
             ));
         }
-        return Ok(Source::Styles(Box::new(args.styles.resolve(&args.look)?)));
+        return Ok(Source::Styles(args.styles.resolve(&args.look)?));
     };
     let (Some(after), Some(before_lm)) = (&args.after, &args.before_landmarks) else {
         return Err(Error::parameter("--before needs --after and --before-landmarks too"));
@@ -212,11 +219,11 @@ fn load_source(args: &BatchArgs) -> Result<Source> {
     let las = args.io.read_landmarks(&after_lm, &a_star)?;
     FaceMesh::new(&la, before_lm)?;
     FaceMesh::new(&las, &after_lm)?;
-    Ok(Source::Pair {
+    Ok(Source::Pair(Box::new(Pair {
         before: Face { image: a, landmarks: la },
         after: Face { image: a_star, landmarks: las },
         paths: vec![before.clone(), after.clone(), before_lm.clone(), after_lm],
-    })
+    })))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -239,7 +246,7 @@ fn process(
     let mut inputs: Vec<&Path> = vec![&b_path, &lm_path];
     match source {
         Source::Styles(r) => inputs.extend(r.inputs()),
-        Source::Pair { paths, .. } => inputs.extend(paths.iter().map(PathBuf::as_path)),
+        Source::Pair(p) => inputs.extend(p.paths.iter().map(PathBuf::as_path)),
     }
     io::check_not_input(&out, &inputs)?;
     let b = args.io.read(&b_path, "target frame")?;
@@ -258,9 +265,9 @@ fn process(
             p.extend(r.provenance());
             (d.image, p)
         }
-        Source::Pair { before, after, paths } => {
-            let img = pipeline::transfer(before, after, &face, params)?;
-            (img, provenance(params, &[("before", &paths[0]), ("after", &paths[1]), ("target", &b_path)]))
+        Source::Pair(p) => {
+            let img = pipeline::transfer(&p.before, &p.after, &face, params)?;
+            (img, provenance(params, &[("before", &p.paths[0]), ("after", &p.paths[1]), ("target", &b_path)]))
         }
     };
     prov.push(("cosmetic/frame".to_string(), AttrValue::Int(frame)));
