@@ -25,6 +25,7 @@ pub mod pipeline;
 pub mod poisson;
 pub mod preset;
 pub mod sequence;
+pub mod sheet;
 pub mod style;
 pub mod synth;
 pub mod transfer;

@@ -394,3 +394,43 @@ fn style_extract_and_apply_with_presets() {
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.contains("--style"), "{}", r.stderr);
 }
+
+#[test]
+fn a_contact_sheet_shows_the_face_in_every_style() {
+    let shot = Shot::new(1, 0.0);
+    let (b, bpts) = (shot.p("plates/b.1001.exr"), shot.p("plates/b.1001.pts"));
+    let (ev, nat) = (shot.p("evening.style.exr"), shot.p("natural.style.exr"));
+    let out = shot.p("sheet.png");
+    let r = cosmetic(&[
+        "sheet",
+        "--target",
+        &b,
+        "--target-landmarks",
+        &bpts,
+        "--style",
+        &ev,
+        "--style",
+        &nat,
+        "--cell",
+        "128",
+        "-o",
+        &out,
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let img = read_image(&shot.path("sheet.png"), &ReadOptions::default()).unwrap();
+    // Three tiles (B, evening, natural) in a 2 x 2 grid: 128 px cells, 4 px gaps, 11 px labels.
+    assert_eq!(img.dimensions(), (2 * 128 + 3 * 4, 2 * (128 + 11) + 3 * 4));
+    assert_eq!(img.space, cosmetic::colour::ColourSpace::Srgb);
+    // The evening tile differs from the original tile; labels are drawn.
+    let tile = |k: usize, x: usize, y: usize| img.get(4 + (k % 2) * 132 + x, 4 + (k / 2) * 143 + y);
+    let differs = (0..128)
+        .flat_map(|y| (0..128).map(move |x| (x, y)))
+        .filter(|&(x, y)| tile(0, x, y) != tile(1, x, y))
+        .count();
+    assert!(differs > 1000, "{differs}");
+    let label_lit = (0..11)
+        .flat_map(|y| (0..128).map(move |x| (x, y)))
+        .filter(|&(x, y)| tile(1, x, 128 + y)[0] > 0.5)
+        .count();
+    assert!(label_lit > 30, "{label_lit}");
+}

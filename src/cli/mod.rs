@@ -3,6 +3,7 @@
 
 mod batch;
 mod compare;
+mod sheet;
 mod style;
 mod transfer;
 
@@ -30,6 +31,8 @@ pub enum Command {
     Style(style::StyleArgs),
     /// One look over an image sequence (####/%04d patterns, frame ranges, chunks).
     Batch(Box<batch::BatchArgs>),
+    /// A contact sheet: one face in many styles, a labelled grid (sRGB PNG).
+    Sheet(Box<sheet::SheetArgs>),
 }
 
 /// Runs the CLI on `args` and returns the process exit code.
@@ -51,6 +54,7 @@ where
         Command::Compare(a) => compare::run(&a),
         Command::Style(a) => style::run(&a),
         Command::Batch(a) => batch::run(&a),
+        Command::Sheet(a) => sheet::run(&a),
     };
     match result {
         Ok(()) => 0,
