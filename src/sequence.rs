@@ -189,6 +189,7 @@ impl Chunk {
 
     /// The index range of this chunk in a list of `len` frames.
     pub fn range(&self, len: usize) -> std::ops::Range<usize> {
+        // DESIGN.md "Scale-out": contiguous, balanced, so a job array covers each frame once.
         let (q, r) = (len / self.count, len % self.count);
         let k = self.index - 1;
         let start = k * q + k.min(r);
@@ -208,6 +209,7 @@ impl Chunk {
 pub fn smooth_landmarks(frames: &[Option<Landmarks>], radius: usize) -> Vec<Option<Landmarks>> {
     (0..frames.len())
         .map(|i| {
+            // Issue 5: centred moving average, clipped (not padded) at the ends.
             frames[i].as_ref()?;
             let lo = i.saturating_sub(radius);
             let hi = (i + radius).min(frames.len() - 1);

@@ -48,7 +48,8 @@ pub const VERSION: u32 = 1;
 pub const DEFAULT_RESOLUTION: usize = 1024;
 /// Accepted canonical resolutions.
 pub const RESOLUTION_RANGE: std::ops::RangeInclusive<usize> = 64..=8192;
-/// Empty border around the canonical face's ring, as a fraction of the resolution.
+/// Empty border around the canonical face's ring, as a fraction of the resolution
+/// (DESIGN.md "Warp": bicubic taps at the ring must stay inside the frame).
 const MARGIN: f32 = 0.02;
 
 const MASK_NAMES: [&str; 6] = ["face", "skin", "eyes", "lips", "brows", "excluded"];
@@ -162,7 +163,9 @@ impl Style {
         let before_c = warp_a.apply(&a, options.interpolation);
         let after_c = Warp::new(&points, &mesh_as.points, r, r).apply(&a_star, options.interpolation);
         let lm = Landmarks::new(points[..68].to_vec()).expect("68 finite points");
+        // DESIGN.md "Soft region masks", feathered by the canonical face's own IOD.
         let masks = region_masks(&points, &warp_a.coverage(), lm.iod());
+        // DESIGN.md "Cosmetic map": C = (a* + ε)/(a + ε), for inspection only.
         let map = cosmetic_map(&before_c, &after_c, &masks.face, &options.map);
         Ok(Style {
             resolution: r,

@@ -127,6 +127,8 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         );
         return Ok(());
     }
+    // DESIGN.md "Interfaces": an input is never overwritten; say so before any work.
+    io::check_not_input(&output.path(frames[0]), &[&target.path(frames[0]), &target_lm.path(frames[0])])?;
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if jobs == 0 {
         return Err(Error::parameter("--jobs must be at least 1"));
