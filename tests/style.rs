@@ -208,3 +208,28 @@ fn mix_and_match_takes_each_region_from_its_own_style() {
         (mean_abs(&mixed, &all_natural, &skin_far), mean_abs(&mixed, &all_evening, &skin_far));
     assert!(n_skin < 0.05 * e_skin.max(1e-9) + 1e-6, "skin: {n_skin} to natural vs {e_skin} to evening");
 }
+
+/// An EXR reader we did not write (OpenImageIO's `oiiotool`, when installed) sees the
+/// documented layers and attributes.
+#[test]
+fn oiiotool_reads_a_style_file() {
+    let Ok(out) = std::process::Command::new("oiiotool").arg("--version").output() else {
+        eprintln!("skipped: oiiotool is not installed (apt-get install openimageio-tools)");
+        return;
+    };
+    assert!(out.status.success());
+    let a = face("eileen_collins_nasa");
+    let style = Style::extract(&a, &painted(&a, &Look::EVENING), &options(64), ["a", "b"]).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("look.style.exr");
+    style.write(&path).unwrap();
+    let info = std::process::Command::new("oiiotool").arg("--info").arg("-v").arg(&path).output().unwrap();
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(info.status.success(), "{text}");
+    assert!(text.contains("64 x   64, 15 channel"), "{text}");
+    for needle in
+        ["before.R", "after.G", "map.B", "mask.face", "mask.lips", "cosmetic/format: \"cosmetic-style 1\""]
+    {
+        assert!(text.contains(needle), "{needle} not in {text}");
+    }
+}
