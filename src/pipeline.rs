@@ -220,7 +220,9 @@ pub fn transfer_with_trimaps(
     let as_w = warp_as.apply(&pair.after.image, params.interpolation);
     // A's and A*'s highlights in B's frame: where the map is filled, not taken from the ratio.
     let holes = match (&pair.before.specular, &pair.after.specular) {
-        (Some(sa), Some(sas)) => Some(max_plane(&warp_a.apply_plane(&sa.mask), &warp_as.apply_plane(&sas.mask))),
+        (Some(sa), Some(sas)) => {
+            Some(max_plane(&warp_a.apply_plane(&sa.mask), &warp_as.apply_plane(&sas.mask)))
+        }
         _ => None,
     };
     let example = Example::in_target(&target_frame, &a_w, &as_w, params).with_holes(holes);
@@ -277,7 +279,15 @@ impl<'a> TargetFrame<'a> {
 
     /// Amount, cover, appearance correction and output from one example (mixed or not).
     pub fn finish(&self, example: &Example, params: &Params) -> Result<Detailed> {
-        finish_with(&self.b, example, self.masks.clone(), self.original, self.iod, params, Some(&self.prepared))
+        finish_with(
+            &self.b,
+            example,
+            self.masks.clone(),
+            self.original,
+            self.iod,
+            params,
+            Some(&self.prepared),
+        )
     }
 }
 

@@ -48,14 +48,26 @@ pub struct PrepParams {
 
 impl Default for PrepParams {
     fn default() -> Self {
-        PrepParams { specular: Some(0.5), hair: false, remove_features: false, keep_features: 1.0, match_exposure: true }
+        PrepParams {
+            specular: Some(0.5),
+            hair: false,
+            remove_features: false,
+            keep_features: 1.0,
+            match_exposure: true,
+        }
     }
 }
 
 impl PrepParams {
     /// Everything off: the paper's pipeline without pre-processing.
     pub fn off() -> Self {
-        PrepParams { specular: None, hair: false, remove_features: false, keep_features: 1.0, match_exposure: false }
+        PrepParams {
+            specular: None,
+            hair: false,
+            remove_features: false,
+            keep_features: 1.0,
+            match_exposure: false,
+        }
     }
 
     pub fn validate(&self) -> Result<()> {
@@ -118,7 +130,13 @@ fn check_trimap(t: &Plane, img: &Image, label: &str) -> Result<()> {
 }
 
 /// Matting and hole repair (paper §3.1 "Eyes", "Hole Repair").
-fn dehair(img: &Image, lm: &Landmarks, masks: &RegionMasks, trimap: Option<&Plane>, label: &str) -> Result<(Image, Matte)> {
+fn dehair(
+    img: &Image,
+    lm: &Landmarks,
+    masks: &RegionMasks,
+    trimap: Option<&Plane>,
+    label: &str,
+) -> Result<(Image, Matte)> {
     let (w, h) = img.dimensions();
     let auto;
     let trimap = match trimap {
@@ -143,14 +161,27 @@ fn dehair(img: &Image, lm: &Landmarks, masks: &RegionMasks, trimap: Option<&Plan
     let source = Plane::from_vec(
         w,
         h,
-        masks.face.data().iter().zip(hole.data()).map(|(f, hl)| if *f > 0.5 && *hl < 0.5 { 1.0 } else { 0.0 }).collect(),
+        masks
+            .face
+            .data()
+            .iter()
+            .zip(hole.data())
+            .map(|(f, hl)| if *f > 0.5 && *hl < 0.5 { 1.0 } else { 0.0 })
+            .collect(),
     )
     .expect("size");
     Ok((inpaint(img, &hole, Some(&source), INPAINT_SEED), matte))
 }
 
 /// Pre-processes one face. `label` names it in errors.
-pub fn prepare(img: &Image, lm: &Landmarks, params: &PrepParams, trimap: Option<&Plane>, remove: bool, label: &str) -> Result<Prepared> {
+pub fn prepare(
+    img: &Image,
+    lm: &Landmarks,
+    params: &PrepParams,
+    trimap: Option<&Plane>,
+    remove: bool,
+    label: &str,
+) -> Result<Prepared> {
     let masks = masks_of(img, lm, label)?;
     let (mut image, hair) = if params.hair {
         let (i, m) = dehair(img, lm, &masks, trimap, label)?;
@@ -204,21 +235,30 @@ pub fn prepare_pair(
     if params.match_exposure && a.dimensions() == a_star.dimensions() {
         // Untouched by make-up: everything outside A's face mesh (DESIGN.md, issue 3.4).
         let masks = masks_of(a, la, "before landmarks (A)")?;
-        let untouched =
-            Plane::from_vec(a.width(), a.height(), masks.face.data().iter().map(|f| (*f <= 0.0) as u8 as f32).collect())
-                .expect("size");
+        let untouched = Plane::from_vec(
+            a.width(),
+            a.height(),
+            masks.face.data().iter().map(|f| (*f <= 0.0) as u8 as f32).collect(),
+        )
+        .expect("size");
         if let Ok(est) = gain_estimate(a, a_star, &untouched) {
             gain = est.gain;
             a_star_m = apply_gain(a_star, gain.map(|g| 1.0 / g));
         }
     }
     let before = prepare(a, la, params, trimaps.before.as_ref(), params.remove_features, "before image (A)")?;
-    let after = prepare(&a_star_m, las, params, trimaps.after.as_ref(), params.remove_features, "after image (A*)")?;
+    let after =
+        prepare(&a_star_m, las, params, trimaps.after.as_ref(), params.remove_features, "after image (A*)")?;
     Ok(PreparedPair { before, after, gain })
 }
 
 /// Pre-processes B: hair, highlights and features are taken out to be put back.
-pub fn prepare_target(b: &Image, lb: &Landmarks, params: &PrepParams, trimap: Option<&Plane>) -> Result<Prepared> {
+pub fn prepare_target(
+    b: &Image,
+    lb: &Landmarks,
+    params: &PrepParams,
+    trimap: Option<&Plane>,
+) -> Result<Prepared> {
     prepare(b, lb, params, trimap, true, "target image (B)")
 }
 

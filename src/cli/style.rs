@@ -247,6 +247,7 @@ fn extract(args: &ExtractArgs) -> Result<()> {
             InterpArg::Bicubic => Interpolation::Bicubic,
         },
         map: MapParams::default(),
+        prep: crate::prepare::PrepParams::default(),
     };
     let style = Style::extract(
         &Face { image: a, landmarks: la },
