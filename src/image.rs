@@ -81,6 +81,13 @@ pub enum AttrValue {
     Rational(i32, u32),
     /// A list of strings.
     TextList(Vec<String>),
+    /// Integer arrays of a type the other variants do not cover (SMPTE time and key
+    /// codes, integer vectors), with the type's name as OpenImageIO spells it
+    /// (`timecode`, `keycode`, `int[2]`, ...) so they are written back as they were read.
+    Ints {
+        type_name: String,
+        values: Vec<i64>,
+    },
 }
 
 /// Attributes of an image, in file order.

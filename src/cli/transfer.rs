@@ -134,16 +134,16 @@ impl LookArgs {
 #[derive(Args, Debug, Clone)]
 pub struct IoArgs {
     /// Colour space of every input (default: from the file; PNG/JPEG/TIFF srgb, EXR lin_rec709
-    /// or aces2065-1 by its chromaticities).
-    #[arg(long, value_parser = parse_space)]
-    pub input_space: Option<ColourSpace>,
+    /// or acescg/aces2065-1 by its chromaticities). With --ocio, any name, alias or role of the config.
+    #[arg(long, value_parser = parse_space_name)]
+    pub input_space: Option<String>,
     /// Colour space of the output (default: the target's space for EXR, srgb otherwise).
-    #[arg(long, value_parser = parse_space)]
-    pub output_space: Option<ColourSpace>,
+    #[arg(long, value_parser = parse_space_name)]
+    pub output_space: Option<String>,
     /// Write EXR as half floats (default 32-bit float).
     #[arg(long)]
     pub half: bool,
-    /// EXR compression: none, rle, zips, zip, piz, pxr24, b44.
+    /// EXR compression: none, rle, zips, zip, piz, pxr24, b44, b44a (and dwaa, dwab through OpenImageIO).
     #[arg(long, default_value = "zip", value_parser = |s: &str| ExrCompression::from_name(s).map_err(|e| e.to_string()))]
     pub compression: ExrCompression,
     /// Bits per channel of PNG/TIFF output (8 or 16; JPEG is 8).
@@ -158,6 +158,37 @@ pub struct IoArgs {
     /// Refuse images with more pixels than this.
     #[arg(long, default_value_t = 268_435_456)]
     pub max_pixels: usize,
+    /// Image library: auto (native for EXR/PNG/JPEG/TIFF, OpenImageIO for other formats
+    /// and for --layer), native, or oiio (OpenImageIO for every file).
+    #[cfg(feature = "oiio")]
+    #[arg(long = "io", value_enum, default_value = "auto")]
+    pub io: IoBackend,
+    /// EXR part or channel layer of every EXR input (e.g. `diffuse` for diffuse.R/G/B).
+    #[cfg(feature = "oiio")]
+    #[arg(long, value_name = "NAME")]
+    pub layer: Option<String>,
+    /// OpenColorIO config (default: $OCIO; neither: the built-in spaces). Colour-space
+    /// names come from it and the working space is its scene_linear role.
+    #[cfg(feature = "ocio")]
+    #[arg(long, value_name = "CONFIG")]
+    pub ocio: Option<PathBuf>,
+}
+
+/// `--io` values (the studio build only).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum IoBackend {
+    Auto,
+    Native,
+    Oiio,
+}
+
+/// A colour-space flag: a built-in name, checked now; with the `ocio` feature any
+/// name, checked against the config (or the built-ins) when a file is read.
+fn parse_space_name(s: &str) -> std::result::Result<String, String> {
+    if cfg!(feature = "ocio") {
+        return if s.trim().is_empty() { Err("empty colour-space name".into()) } else { Ok(s.to_string()) };
+    }
+    parse_space(s).map(|_| s.to_string())
 }
 
 fn parse_depth(s: &str) -> std::result::Result<u8, String> {
@@ -169,12 +200,51 @@ fn parse_depth(s: &str) -> std::result::Result<u8, String> {
 }
 
 impl IoArgs {
+    fn backend(&self) -> io::Backend {
+        #[cfg(feature = "oiio")]
+        return match self.io {
+            IoBackend::Auto => io::Backend::Auto,
+            IoBackend::Native => io::Backend::Native,
+            IoBackend::Oiio => io::Backend::Oiio,
+        };
+        #[cfg(not(feature = "oiio"))]
+        io::Backend::Native
+    }
+
+    /// The OCIO config in effect (`--ocio` > `$OCIO`), if any.
+    #[cfg(feature = "ocio")]
+    pub fn colour_config(&self) -> Result<Option<std::sync::Arc<crate::colour::ocio::OcioColour>>> {
+        crate::colour::ocio::OcioColour::selected(self.ocio.as_deref())
+    }
+
+    fn layer_for(&self, path: &Path) -> Option<String> {
+        #[cfg(feature = "oiio")]
+        if Format::from_path(path).ok() == Some(Format::Exr) || self.io == IoBackend::Oiio {
+            return self.layer.clone();
+        }
+        let _ = path;
+        None
+    }
+
     pub fn read(&self, path: &Path, what: &str) -> Result<Image> {
         check_exists(path, what)?;
-        let mut img = io::read_image(
-            path,
-            &ReadOptions { space: self.input_space, max_pixels: Some(self.max_pixels) },
-        )?;
+        #[cfg(feature = "ocio")]
+        let config = self.colour_config()?;
+        #[cfg(not(feature = "ocio"))]
+        let config: Option<()> = None;
+        // Built-in names are checked here; with a config, by the config below.
+        let space = match (&self.input_space, &config) {
+            (Some(s), None) => Some(ColourSpace::from_name(s)?),
+            (Some(s), Some(_)) => Some(ColourSpace::from_name(s).unwrap_or(ColourSpace::LinRec709)),
+            (None, _) => None,
+        };
+        let options = ReadOptions {
+            space,
+            max_pixels: Some(self.max_pixels),
+            backend: self.backend(),
+            layer: self.layer_for(path),
+        };
+        let mut img = io::read_image(path, &options)?;
         if self.fix_nonfinite {
             let n = img.fix_nonfinite();
             if n > 0 {
@@ -190,6 +260,21 @@ impl IoArgs {
                 ),
             ));
         }
+        #[cfg(feature = "ocio")]
+        if let Some(cfg) = config {
+            // Input edge (src/colour/ocio.rs): into the config's scene_linear.
+            let src = match &self.input_space {
+                Some(s) => s.clone(),
+                None => cfg.name_of(img.space)?,
+            };
+            cfg.to_working(&mut img, &src)?;
+            // Only an EXR target's space is the EXR output's default (as the built-in rule).
+            if Format::from_path(path).ok() != Some(Format::Exr) {
+                img.attributes.retain(|(k, _)| k != crate::colour::ocio::SPACE_ATTRIBUTE);
+            }
+        }
+        #[cfg(not(feature = "ocio"))]
+        let _ = config;
         Ok(img)
     }
 
@@ -208,18 +293,39 @@ impl IoArgs {
     ) -> Result<()> {
         io::check_not_input(path, inputs)?;
         let format = Format::from_path(path)?;
-        let space = self.output_space.unwrap_or(match format {
-            Format::Exr if image.space.is_linear() => image.space,
-            Format::Exr => ColourSpace::LinRec709,
-            _ => ColourSpace::Srgb,
-        });
-        let out = crate::colour::converted(image, space);
         let options = WriteOptions {
             half: self.half,
             compression: self.compression,
             eight_bit: self.depth == 8,
             extra_attributes: provenance,
+            backend: self.backend(),
         };
+        #[cfg(feature = "ocio")]
+        if let Some(cfg) = self.colour_config()? {
+            // Output edge (src/colour/ocio.rs): scene_linear → the output space.
+            let dst = match (&self.output_space, format) {
+                (Some(s), _) => s.clone(),
+                (None, Format::Exr) => {
+                    match image.attributes.iter().find(|(k, _)| k == crate::colour::ocio::SPACE_ATTRIBUTE) {
+                        Some((_, AttrValue::Text(s))) => s.clone(),
+                        _ => cfg.working_space().to_string(),
+                    }
+                }
+                (None, _) => cfg.display_default()?,
+            };
+            let mut out = image.clone();
+            cfg.from_working(&mut out, &dst)?;
+            return io::write_image(path, &out, &options);
+        }
+        let space = match &self.output_space {
+            Some(s) => ColourSpace::from_name(s)?,
+            None => match format {
+                Format::Exr if image.space.is_linear() => image.space,
+                Format::Exr => ColourSpace::LinRec709,
+                _ => ColourSpace::Srgb,
+            },
+        };
+        let out = crate::colour::converted(image, space);
         io::write_image(path, &out, &options)
     }
 }

@@ -9,6 +9,8 @@
 
 pub mod ciede2000;
 mod matrices;
+#[cfg(feature = "ocio")]
+pub mod ocio;
 
 use crate::error::{Error, Result};
 use crate::image::Image;

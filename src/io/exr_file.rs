@@ -129,6 +129,8 @@ fn attr_to_exr(v: &AttrValue) -> Option<AttributeValue> {
         AttrValue::Float(f) => A::F32(*f as f32),
         AttrValue::Int(i) => A::I32(i32::try_from(*i).ok()?),
         AttrValue::Rational(n, d) => A::Rational((*n, *d)),
+        // Written only by the OpenImageIO backend (`src/io/oiio.rs`), which knows the types.
+        AttrValue::Ints { .. } => return None,
         AttrValue::Floats(f) => match f.len() {
             2 => A::FloatVec2(x::Vec2(f[0] as f32, f[1] as f32)),
             3 => A::FloatVec3((f[0] as f32, f[1] as f32, f[2] as f32)),
@@ -192,6 +194,17 @@ pub fn write(path: &Path, img: &Image, options: &WriteOptions) -> Result<()> {
         ExrCompression::Piz => x::Compression::PIZ,
         ExrCompression::Pxr24 => x::Compression::PXR24,
         ExrCompression::B44 => x::Compression::B44,
+        ExrCompression::B44a => x::Compression::B44A,
+        ExrCompression::Dwaa | ExrCompression::Dwab => {
+            return Err(Error::unsupported(
+                path,
+                format!(
+                    "{} compression is written only through OpenImageIO: build with --features oiio \
+                     and pass --io oiio, or choose zip/piz",
+                    options.compression.name()
+                ),
+            ))
+        }
     };
     let encoding =
         x::Encoding { compression, blocks: x::Blocks::ScanLines, line_order: x::LineOrder::Increasing };

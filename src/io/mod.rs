@@ -1,11 +1,16 @@
 //! Image files in and out (DESIGN.md "Interfaces", "Bad input").
 //!
 //! One backend per module: [`exr_file`] (the `exr` crate) for OpenEXR, [`raster`]
-//! (the `image` crate) for PNG, JPEG and TIFF. Every write goes to a temporary file in
-//! the destination folder and is renamed into place, so a reader never sees a partial
-//! file and a failed write leaves nothing behind.
+//! (the `image` crate) for PNG, JPEG and TIFF — together the "native" path, pure Rust —
+//! and, with the `oiio` feature, `oiio` (OpenImageIO through `cosmetic-oiio`) for every
+//! format OIIO reads (DPX, Cineon, HDR, TGA, multi-layer EXR, ...). [`Backend`] picks
+//! one per file. Every write goes to a temporary file in the destination folder and is
+//! renamed into place, so a reader never sees a partial file and a failed write leaves
+//! nothing behind.
 
 pub mod exr_file;
+#[cfg(feature = "oiio")]
+pub mod oiio;
 pub mod raster;
 
 use crate::colour::ColourSpace;
@@ -13,13 +18,65 @@ use crate::error::{Error, Result};
 use crate::image::Image;
 use std::path::{Path, PathBuf};
 
-/// File formats the pure-Rust path reads and writes.
+/// File formats the pure-Rust path reads and writes, plus [`Format::Other`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
     Exr,
     Png,
     Jpeg,
     Tiff,
+    /// A format only OpenImageIO handles (DPX, Cineon, HDR, TGA, ...); produced by
+    /// [`Format::from_path`] only when the crate is built with the `oiio` feature.
+    Other,
+}
+
+/// Extensions of the formats OpenImageIO 2.4 reads beyond the native four (its
+/// `--list-formats`, `oiiotool --help`); writing needs OIIO to have a writer for them.
+#[cfg(feature = "oiio")]
+pub const OIIO_EXTENSIONS: [&str; 14] =
+    ["dpx", "cin", "hdr", "tga", "bmp", "sgi", "rgb", "jp2", "j2k", "webp", "psd", "fits", "pnm", "ppm"];
+
+/// Which library reads or writes a file (`--io`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Backend {
+    /// The native path for the formats it handles (EXR, PNG, JPEG, TIFF) when no layer
+    /// is asked for; OpenImageIO for everything else (when built with `oiio`).
+    #[default]
+    Auto,
+    /// Only the pure-Rust `exr` / `image` crates.
+    Native,
+    /// OpenImageIO for every file (needs the `oiio` feature).
+    Oiio,
+}
+
+impl Backend {
+    /// The backend that handles `format` (with `layer`, if any): `true` = OpenImageIO.
+    fn use_oiio(self, path: &Path, format: Format, layer: Option<&str>) -> Result<bool> {
+        let native_ok = format != Format::Other && layer.is_none();
+        match self {
+            Backend::Native if !native_ok => Err(Error::unsupported(
+                path,
+                if layer.is_some() {
+                    "--layer needs OpenImageIO: pass --io oiio (or leave --io at its default)"
+                } else {
+                    "this format is read only through OpenImageIO: pass --io oiio"
+                },
+            )),
+            Backend::Native => Ok(false),
+            Backend::Auto => Ok(!native_ok),
+            Backend::Oiio => Ok(true),
+        }
+        .and_then(|oiio| {
+            if oiio && !cfg!(feature = "oiio") {
+                Err(Error::unsupported(
+                    path,
+                    "needs OpenImageIO: rebuild with `cargo build --features oiio` (or studio)",
+                ))
+            } else {
+                Ok(oiio)
+            }
+        })
+    }
 }
 
 impl Format {
@@ -31,6 +88,18 @@ impl Format {
             Some("png") => Ok(Format::Png),
             Some("jpg" | "jpeg") => Ok(Format::Jpeg),
             Some("tif" | "tiff") => Ok(Format::Tiff),
+            #[cfg(feature = "oiio")]
+            Some(e) if OIIO_EXTENSIONS.contains(&e) => Ok(Format::Other),
+            #[cfg(feature = "oiio")]
+            _ => Err(Error::unsupported(
+                path,
+                format!(
+                    "unknown image format: use a .exr, .png, .jpg/.jpeg or .tif/.tiff file name, or one \
+                     OpenImageIO handles (.{})",
+                    OIIO_EXTENSIONS.join(", .")
+                ),
+            )),
+            #[cfg(not(feature = "oiio"))]
             _ => Err(Error::unsupported(
                 path,
                 "unknown image format: use a .exr, .png, .jpg/.jpeg or .tif/.tiff file name",
@@ -55,6 +124,11 @@ pub struct ReadOptions {
     pub space: Option<ColourSpace>,
     /// Largest number of pixels accepted (a guard against plates too large for memory).
     pub max_pixels: Option<usize>,
+    /// Which library reads the file.
+    pub backend: Backend,
+    /// The EXR part or channel layer to read (`diffuse` for `diffuse.R/G/B`); needs
+    /// OpenImageIO. `None`: the first part with R, G, B (or Y).
+    pub layer: Option<String>,
 }
 
 /// EXR compression on output.
@@ -68,6 +142,10 @@ pub enum ExrCompression {
     Piz,
     Pxr24,
     B44,
+    B44a,
+    /// DWA (lossy DCT, 32 / 256 scan lines): written only through OpenImageIO.
+    Dwaa,
+    Dwab,
 }
 
 impl ExrCompression {
@@ -80,12 +158,37 @@ impl ExrCompression {
             "piz" => ExrCompression::Piz,
             "pxr24" => ExrCompression::Pxr24,
             "b44" => ExrCompression::B44,
+            "b44a" => ExrCompression::B44a,
+            "dwaa" => ExrCompression::Dwaa,
+            "dwab" => ExrCompression::Dwab,
             _ => {
                 return Err(Error::parameter(format!(
-                    "unknown EXR compression '{s}': use none, rle, zips, zip, piz, pxr24 or b44"
+                    "unknown EXR compression '{s}': use none, rle, zips, zip, piz, pxr24, b44, b44a, \
+                     dwaa or dwab"
                 )))
             }
         })
+    }
+
+    /// The name as OpenEXR and OpenImageIO spell it (`compression` attribute values).
+    pub fn name(self) -> &'static str {
+        match self {
+            ExrCompression::None => "none",
+            ExrCompression::Rle => "rle",
+            ExrCompression::Zips => "zips",
+            ExrCompression::Zip => "zip",
+            ExrCompression::Piz => "piz",
+            ExrCompression::Pxr24 => "pxr24",
+            ExrCompression::B44 => "b44",
+            ExrCompression::B44a => "b44a",
+            ExrCompression::Dwaa => "dwaa",
+            ExrCompression::Dwab => "dwab",
+        }
+    }
+
+    /// Whether the native `exr` crate writes it (DWA is OpenImageIO only).
+    pub fn native(self) -> bool {
+        !matches!(self, ExrCompression::Dwaa | ExrCompression::Dwab)
     }
 }
 
@@ -100,12 +203,21 @@ pub struct WriteOptions {
     pub eight_bit: bool,
     /// Attributes added to those the image carries (provenance).
     pub extra_attributes: crate::image::Attributes,
+    /// Which library writes the file ([`Backend::Auto`]: native for EXR/PNG/JPEG/TIFF
+    /// unless the compression needs OpenImageIO, OpenImageIO for the other formats).
+    pub backend: Backend,
 }
 
 /// Reads an image file, tagging it with its colour space (file metadata, then the
 /// format default, unless `options.space` overrides).
 pub fn read_image(path: &Path, options: &ReadOptions) -> Result<Image> {
-    let format = Format::from_path(path)?;
+    let layer = options.layer.as_deref();
+    let format = match Format::from_path(path) {
+        // An explicit `--io oiio` reads whatever OIIO recognises by content.
+        Err(_) if options.backend == Backend::Oiio && cfg!(feature = "oiio") => Format::Other,
+        r => r?,
+    };
+    let oiio = options.backend.use_oiio(path, format, layer)?;
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.is_dir() {
         return Err(Error::io(
@@ -114,7 +226,11 @@ pub fn read_image(path: &Path, options: &ReadOptions) -> Result<Image> {
         ));
     }
     let mut image = match format {
+        #[cfg(feature = "oiio")]
+        _ if oiio => oiio::read(path, layer, options.max_pixels, options.space.is_some())?,
+        _ if oiio => unreachable!("use_oiio refuses OpenImageIO without the oiio feature"),
         Format::Exr => exr_file::read(path, options.max_pixels)?,
+        Format::Other => unreachable!("Format::Other always goes to OpenImageIO"),
         _ => raster::read(path, format, options.max_pixels)?,
     };
     if let Some(space) = options.space {
@@ -126,9 +242,20 @@ pub fn read_image(path: &Path, options: &ReadOptions) -> Result<Image> {
 /// Writes `image` atomically (temporary file + rename). Refuses to overwrite `inputs`.
 pub fn write_image(path: &Path, image: &Image, options: &WriteOptions) -> Result<()> {
     let format = Format::from_path(path)?;
+    let oiio = match options.backend {
+        // DWA compression has no native writer: Auto sends it to OIIO (when built in).
+        Backend::Auto if format == Format::Exr && !options.compression.native() => {
+            Backend::Oiio.use_oiio(path, format, None)?
+        }
+        b => b.use_oiio(path, format, None)?,
+    };
     let tmp = temporary_path(path)?;
     let result = match format {
+        #[cfg(feature = "oiio")]
+        _ if oiio => oiio::write(&tmp, path, image, options),
+        _ if oiio => unreachable!("use_oiio refuses OpenImageIO without the oiio feature"),
         Format::Exr => exr_file::write(&tmp, image, options),
+        Format::Other => unreachable!("Format::Other always goes to OpenImageIO"),
         _ => raster::write(&tmp, image, format, options),
     };
     if let Err(e) = result {
@@ -185,9 +312,14 @@ fn temporary_path(path: &Path) -> Result<PathBuf> {
 /// Errors from writing the temporary file name the real destination.
 fn relabel(e: Error, tmp: &Path, path: &Path) -> Error {
     let fix = |p: PathBuf| if p == tmp { path.to_path_buf() } else { p };
+    // OpenImageIO's messages quote the file they wrote: name the real destination.
+    let text = |m: String| m.replace(&tmp.display().to_string(), &path.display().to_string());
     match e {
         Error::Io { path: p, source } => Error::Io { path: fix(p), source },
-        Error::Encoding { path: p, message } => Error::Encoding { path: fix(p), message },
+        Error::Encoding { path: p, message } => Error::Encoding { path: fix(p), message: text(message) },
+        Error::Unsupported { path: p, message } => {
+            Error::Unsupported { path: fix(p), message: text(message) }
+        }
         other => other,
     }
 }

@@ -52,7 +52,7 @@ pub fn write(path: &Path, img: &Image, format: Format, options: &WriteOptions) -
         Format::Png => image::ImageFormat::Png,
         Format::Jpeg => image::ImageFormat::Jpeg,
         Format::Tiff => image::ImageFormat::Tiff,
-        Format::Exr => unreachable!("EXR is written by exr_file"),
+        Format::Exr | Format::Other => unreachable!("EXR is written by exr_file, other formats by oiio"),
     };
     let alpha = img.alpha().filter(|_| format != Format::Jpeg);
     if eight {

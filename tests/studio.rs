@@ -1,0 +1,2 @@
+//! Studio build tests (placeholder).
+#![cfg(all(feature = "oiio", feature = "ocio"))]
