@@ -399,6 +399,10 @@ pub struct WriteOptions {
     /// picks it from the extension. Lets a temporary file (`out.exr.tmp`) be written
     /// as EXR before it is renamed.
     pub format: Option<String>,
+    /// Store samples as 8- or 16-bit unsigned integers (`Some(8)`, `Some(16)`: PNG,
+    /// TIFF, DPX, JPEG output of the core's `--depth`); overrides `half`. `None`: float
+    /// or half, which OIIO converts to the nearest type the format supports.
+    pub bits: Option<u8>,
 }
 
 fn check_exists(path: &Path) -> Result<()> {
@@ -621,7 +625,13 @@ fn make_spec(image: &ImageData, opts: &WriteOptions) -> Result<Spec> {
     let (dw, fw) = (image.data_window, image.display_window);
     let to_i = |v: u32| i32::try_from(v).map_err(|_| Error::InvalidData("window too large".into()));
     spec.set_windows(dw.x, dw.y, fw.x, fw.y, to_i(fw.width)?, to_i(fw.height)?).map_err(e)?;
-    let base = if opts.half { raw::COSMETIC_OIIO_BASE_HALF } else { raw::COSMETIC_OIIO_BASE_FLOAT };
+    let base = match opts.bits {
+        Some(8) => raw::COSMETIC_OIIO_BASE_UINT8,
+        Some(16) => raw::COSMETIC_OIIO_BASE_UINT16,
+        Some(b) => return Err(Error::InvalidData(format!("{b} bits per sample: use 8 or 16"))),
+        None if opts.half => raw::COSMETIC_OIIO_BASE_HALF,
+        None => raw::COSMETIC_OIIO_BASE_FLOAT,
+    };
     spec.set_format(base).map_err(e)?;
     for (i, c) in image.channels.iter().enumerate() {
         spec.set_channel_name(i, c).map_err(e)?;
@@ -636,6 +646,10 @@ fn make_spec(image: &ImageData, opts: &WriteOptions) -> Result<Spec> {
             AttrValue::Float(v) => spec.set_attr_floats(name, "float", &[*v]),
             AttrValue::Double(v) => spec.set_attr_doubles(name, "double", &[*v]),
             AttrValue::String(v) => spec.set_attr_strings(name, "string", std::slice::from_ref(v)),
+            // OIIO prints TypeRational as "rational2i" but parses only "rational".
+            AttrValue::Ints { type_name, values } if type_name == "rational2i" => {
+                spec.set_attr_ints(name, "rational", values, false)
+            }
             AttrValue::Ints { type_name, values } => spec.set_attr_ints(name, type_name, values, false),
             AttrValue::UInts { type_name, values } => {
                 let v: Vec<i32> = values.iter().map(|&u| u as i32).collect();

@@ -17,7 +17,7 @@ fn float_and_half_round_trip_for_each_compression() {
     for half in [false, true] {
         for comp in COMPRESSIONS {
             let path = dir.path().join(format!("rt_{comp}_{half}.exr"));
-            let opts = WriteOptions { half, compression: Some(comp.into()), format: None };
+            let opts = WriteOptions { half, compression: Some(comp.into()), format: None, bits: None };
             write_image(&path, &img, &opts).unwrap();
             let back = read_image(&path, None).unwrap();
             assert_eq!((back.width, back.height), (37, 23));

@@ -36,8 +36,12 @@ fn exr_crate_reads_what_oiio_wrote_pixel_identical() {
     for half in [false, true] {
         for comp in ["none", "zip", "piz"] {
             let path = dir.path().join(format!("x_{comp}_{half}.exr"));
-            write_image(&path, &img, &WriteOptions { half, compression: Some(comp.into()), format: None })
-                .unwrap();
+            write_image(
+                &path,
+                &img,
+                &WriteOptions { half, compression: Some(comp.into()), format: None, bits: None },
+            )
+            .unwrap();
             let ours = read_image(&path, None).unwrap();
             let (w, h, theirs) = exr_channels(&path);
             assert_eq!((w, h), (41, 29));

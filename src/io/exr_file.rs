@@ -164,6 +164,14 @@ fn collect_attributes(shared: &x::ImageAttributes, own: &x::LayerAttributes) -> 
         ("aperture", float(&own.aperture)),
         ("isoSpeed", float(&own.iso_speed)),
         ("framesPerSecond", own.frames_per_second.map(|(n, d)| AttrValue::Rational(n, d))),
+        (
+            "worldToCamera",
+            own.world_to_camera.map(|m| AttrValue::Floats(m.iter().map(|f| *f as f64).collect())),
+        ),
+        (
+            "worldToNDC",
+            own.world_to_normalized_device.map(|m| AttrValue::Floats(m.iter().map(|f| *f as f64).collect())),
+        ),
     ];
     out.extend(named.into_iter().filter_map(|(k, v)| Some((k.to_string(), v?))));
     out
@@ -232,10 +240,23 @@ pub fn write(path: &Path, img: &Image, options: &WriteOptions) -> Result<()> {
                     layer_attrs.frames_per_second = Some((*n, *d));
                 }
             }
+            "worldToCamera" | "worldToNDC" => {
+                if let AttrValue::Floats(f) = v {
+                    let m: Option<[f32; 16]> = (f.len() == 16).then(|| std::array::from_fn(|i| f[i] as f32));
+                    if k == "worldToCamera" {
+                        layer_attrs.world_to_camera = m;
+                    } else {
+                        layer_attrs.world_to_normalized_device = m;
+                    }
+                }
+            }
             // Written from the image's own fields.
             "chromaticities" | "displayWindow" | "dataWindow" | "channels" | "compression" | "lineOrder"
             | "pixelAspectRatio" | "screenWindowCenter" | "screenWindowWidth" | "name" | "type"
             | "version" | "chunkCount" | "tiles" => {}
+            // Other standard names the crate types itself (timeCode, keyCode, ...): the
+            // crate refuses them as custom attributes ("reserved"), so they are dropped.
+            _ if exr::meta::header::standard_names::ALL.contains(&k.as_bytes()) => {}
             _ => {
                 if let (Some(name), Some(value)) = (Text::new_or_none(k), attr_to_exr(v)) {
                     layer_attrs.other.insert(name, value);

@@ -6,7 +6,7 @@
 //! [`Image::windows`]; attributes into [`Image::attributes`] under the names the native
 //! `exr` backend uses (`owner`, `comments`, `capDate`, `framesPerSecond`, ...: OIIO
 //! renames the standard EXR header attributes on read — `Copyright`,
-//! `ImageDescription`, `DateTime`, `FramesPerSecond` — and back on write, so the table
+//! `ImageDescription`, `DateTime` — and back on write, so the table
 //! [`NAMES`] maps between the two), so an image read by either backend can be written
 //! by either. Colour space as DESIGN.md "Pixels and colour": integer samples `srgb`;
 //! float samples `lin_rec709`, or by the `chromaticities` attribute (AP1 `acescg`, AP0
@@ -29,15 +29,13 @@ use std::path::Path;
 /// Standard EXR header attributes: (the core's name = the OpenEXR spelling, OIIO's
 /// name), from OIIO 2.4 `exrinput.cpp` `exr_tag_to_oiio_std` and checked by
 /// `tests/studio.rs` against files written by the `exr` crate.
-pub const NAMES: [(&str, &str); 12] = [
+pub const NAMES: [(&str, &str); 10] = [
     ("owner", "Copyright"),
     ("comments", "ImageDescription"),
     ("capDate", "DateTime"),
     ("software", "Software"),
     ("expTime", "ExposureTime"),
     ("aperture", "FNumber"),
-    ("isoSpeed", "Exif:ISOSpeedRatings"),
-    ("framesPerSecond", "FramesPerSecond"),
     ("worldToCamera", "worldtocamera"),
     ("worldToNDC", "worldtoscreen"),
     ("keyCode", "smpte:KeyCode"),
@@ -138,8 +136,8 @@ fn attr_from_oiio(v: &o::AttrValue) -> Option<AttrValue> {
         A::UInt(u) => AttrValue::Int(i64::from(*u)),
         A::Float(f) => AttrValue::Float(f64::from(*f)),
         A::Double(f) => AttrValue::Float(*f),
-        // OIIO's `rational2i` is EXR's Rational (numerator, denominator).
-        A::Ints { type_name, values } if type_name == "rational2i" && values.len() == 2 => {
+        // OIIO's `rational2i` (TypeRational) is EXR's Rational (numerator, denominator).
+        A::Ints { type_name, values } if type_name.starts_with("rational") && values.len() == 2 => {
             AttrValue::Rational(values[0], u32::try_from(values[1]).ok()?)
         }
         A::Ints { type_name, values } => AttrValue::Ints {
@@ -166,7 +164,8 @@ fn attr_to_oiio(v: &AttrValue) -> Option<o::AttrValue> {
         AttrValue::Int(i) => A::Int(i32::try_from(*i).ok()?),
         AttrValue::Float(f) => A::Float(*f as f32),
         AttrValue::Rational(n, d) => {
-            A::Ints { type_name: "rational2i".into(), values: vec![*n, i32::try_from(*d).ok()?] }
+            // TypeDesc::fromstring spells TypeRational "rational" (it prints as "rational2i").
+            A::Ints { type_name: "rational".into(), values: vec![*n, i32::try_from(*d).ok()?] }
         }
         AttrValue::Floats(f) => {
             let type_name = match f.len() {
@@ -210,6 +209,11 @@ pub fn read(path: &Path, layer: Option<&str>, max_pixels: Option<usize>, space_g
         check_size(path, s.data_window.width as usize, s.data_window.height as usize, max_pixels)?;
     }
     let is_exr = subs.first().is_some_and(|s| s.format_name == "openexr");
+    // `--layer` applies to files that have layers or named parts; a plain single-layer
+    // file (a still A/A* beside a multi-layer plate B) is read as it is.
+    let layered = subs.len() > 1
+        || subs.iter().any(|s| s.name.is_some() || s.layers().iter().any(|l| !l.name.is_empty()));
+    let layer = layer.filter(|_| layered);
     let d = o::read_image(path, layer).map_err(map_error)?;
     let (w, h) = (d.width as usize, d.height as usize);
     let n = d.channels.len();
@@ -304,6 +308,8 @@ pub fn write(tmp: &Path, dest: &Path, img: &Image, options: &WriteOptions) -> Re
         half: options.half,
         compression: (format == super::Format::Exr).then(|| options.compression.name().to_string()),
         format: None,
+        // Integer formats get the --depth they were asked for (JPEG: 8).
+        bits: (!float_file).then_some(if max == 255.0 { 8 } else { 16 }),
     };
     o::write_image(tmp, &d, &opts).map_err(map_error)
 }
