@@ -268,10 +268,10 @@ fn layer_picks_a_part_of_a_multi_layer_file() {
         &["R", "G", "B", "diffuse.R", "diffuse.G", "diffuse.B", "spec.R", "spec.G", "spec.B"],
     );
     for (i, p) in face.pixels().iter().enumerate() {
-        for c in 0..3 {
+        for (c, v) in p.iter().enumerate() {
             d.data[i * 9 + c] = 0.5;
-            d.data[i * 9 + 3 + c] = p[c];
-            d.data[i * 9 + 6 + c] = p[c] * 0.1;
+            d.data[i * 9 + 3 + c] = *v;
+            d.data[i * 9 + 6 + c] = v * 0.1;
         }
     }
     let p = dir.path().join("aovs.exr");
@@ -432,7 +432,7 @@ fn acescg_plate_keeps_space_attributes_chromaticities_and_windows() {
     let s = Scratch::new();
     let src = plate(ColourSpace::AcesCg);
     // The landmarks are in the data window's pixel coordinates (B is never resampled).
-    cosmetic_oiio::write_image(&s.path("plate.exr"), &to_oiio(&src), &Default::default()).unwrap();
+    cosmetic_oiio::write_image(s.path("plate.exr"), &to_oiio(&src), &Default::default()).unwrap();
     let run = s.transfer(&[("--target", &s.p("plate.exr"))], &["--io", "oiio", "--ocio", CONFIG, "--half"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let out = cosmetic_oiio::read_image(s.path("out.exr"), None).unwrap();
