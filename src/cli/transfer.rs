@@ -144,7 +144,7 @@ pub struct IoArgs {
     #[arg(long)]
     pub half: bool,
     /// EXR compression: none, rle, zips, zip, piz, pxr24, b44, b44a (and dwaa, dwab through OpenImageIO).
-    #[arg(long, default_value = "zip", value_parser = |s: &str| ExrCompression::from_name(s).map_err(|e| e.to_string()))]
+    #[arg(long, default_value = "zip", value_parser = parse_compression)]
     pub compression: ExrCompression,
     /// Bits per channel of PNG/TIFF output (8 or 16; JPEG is 8).
     #[arg(long, default_value_t = 16, value_parser = parse_depth)]
@@ -163,7 +163,8 @@ pub struct IoArgs {
     #[cfg(feature = "oiio")]
     #[arg(long = "io", value_enum, default_value = "auto")]
     pub io: IoBackend,
-    /// EXR part or channel layer of every EXR input (e.g. `diffuse` for diffuse.R/G/B).
+    /// EXR part or channel layer to read (e.g. `diffuse` for diffuse.R/G/B), in every
+    /// input that has layers; single-layer files are read as they are.
     #[cfg(feature = "oiio")]
     #[arg(long, value_name = "NAME")]
     pub layer: Option<String>,
@@ -189,6 +190,17 @@ fn parse_space_name(s: &str) -> std::result::Result<String, String> {
         return if s.trim().is_empty() { Err("empty colour-space name".into()) } else { Ok(s.to_string()) };
     }
     parse_space(s).map(|_| s.to_string())
+}
+
+/// `--compression`: DWA is refused up front when no OpenImageIO is built in to write it.
+fn parse_compression(s: &str) -> std::result::Result<ExrCompression, String> {
+    let c = ExrCompression::from_name(s).map_err(|e| e.to_string())?;
+    if !c.native() && !cfg!(feature = "oiio") {
+        return Err(format!(
+            "{s} compression is written only through OpenImageIO: build with --features oiio"
+        ));
+    }
+    Ok(c)
 }
 
 fn parse_depth(s: &str) -> std::result::Result<u8, String> {
