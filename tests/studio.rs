@@ -258,6 +258,31 @@ fn formats_only_oiio_handles() {
 }
 
 #[test]
+fn oiio_errors_map_to_the_core_categories() {
+    use cosmetic::Error;
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.exr");
+    write_image(&good, &plate(ColourSpace::LinRec709), &WriteOptions::default()).unwrap();
+    let bytes = std::fs::read(&good).unwrap();
+    std::fs::write(dir.path().join("cut.exr"), &bytes[..bytes.len() / 2]).unwrap();
+    std::fs::write(dir.path().join("junk.dpx"), b"not a dpx at all").unwrap();
+    let e = read_image(&dir.path().join("nope.dpx"), &oiio()).unwrap_err();
+    assert!(matches!(e, Error::Io { .. }) && e.exit_code() == 3, "{e:?}");
+    let e = read_image(&dir.path().join("cut.exr"), &oiio()).unwrap_err();
+    assert!(matches!(e, Error::Decoding { .. }) && e.to_string().contains("cut.exr"), "{e:?}");
+    let e = read_image(&dir.path().join("junk.dpx"), &ReadOptions::default()).unwrap_err();
+    assert!(matches!(e, Error::Decoding { .. }) && e.to_string().contains("junk.dpx"), "{e:?}");
+    let e = read_image(&good, &ReadOptions { max_pixels: Some(1000), ..oiio() }).unwrap_err();
+    assert!(matches!(e, Error::Limits { .. }) && e.to_string().contains("--max-pixels"), "{e:?}");
+    // A failed OIIO write leaves nothing behind and names the destination.
+    let e =
+        write_image(&dir.path().join("out.cin"), &plate(ColourSpace::LinRec709), &WriteOptions::default())
+            .unwrap_err();
+    assert!(e.to_string().contains("out.cin") && !e.to_string().contains(".out.cin."), "{e}");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 3, "no temporary files left");
+}
+
+#[test]
 fn layer_picks_a_part_of_a_multi_layer_file() {
     let dir = tempfile::tempdir().unwrap();
     let face = common::face("eileen_collins_nasa").image;

@@ -59,7 +59,7 @@ impl Backend {
                 if layer.is_some() {
                     "--layer needs OpenImageIO: pass --io oiio (or leave --io at its default)"
                 } else {
-                    "this format is read only through OpenImageIO: pass --io oiio"
+                    "this format is read and written only through OpenImageIO: pass --io oiio"
                 },
             )),
             Backend::Native => Ok(false),
