@@ -226,7 +226,7 @@ impl OcioColour {
     /// [`WORKING_TAG`] and records `src` in [`SPACE_ATTRIBUTE`].
     pub fn to_working(&self, img: &mut Image, src: &str) -> Result<()> {
         let src = self.resolve(src)?;
-        self.convert(img.pixels_mut(), &src, &self.scene_linear.clone())?;
+        self.convert(img.pixels_mut(), &src, &self.scene_linear)?;
         img.space = WORKING_TAG;
         set_attribute(img, SPACE_ATTRIBUTE, AttrValue::Text(src));
         Ok(())
