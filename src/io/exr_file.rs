@@ -129,6 +129,8 @@ fn attr_to_exr(v: &AttrValue) -> Option<AttributeValue> {
         AttrValue::Float(f) => A::F32(*f as f32),
         AttrValue::Int(i) => A::I32(i32::try_from(*i).ok()?),
         AttrValue::Rational(n, d) => A::Rational((*n, *d)),
+        // Written only by the OpenImageIO backend (`src/io/oiio.rs`), which knows the types.
+        AttrValue::Ints { .. } => return None,
         AttrValue::Floats(f) => match f.len() {
             2 => A::FloatVec2(x::Vec2(f[0] as f32, f[1] as f32)),
             3 => A::FloatVec3((f[0] as f32, f[1] as f32, f[2] as f32)),
@@ -162,6 +164,14 @@ fn collect_attributes(shared: &x::ImageAttributes, own: &x::LayerAttributes) -> 
         ("aperture", float(&own.aperture)),
         ("isoSpeed", float(&own.iso_speed)),
         ("framesPerSecond", own.frames_per_second.map(|(n, d)| AttrValue::Rational(n, d))),
+        (
+            "worldToCamera",
+            own.world_to_camera.map(|m| AttrValue::Floats(m.iter().map(|f| *f as f64).collect())),
+        ),
+        (
+            "worldToNDC",
+            own.world_to_normalized_device.map(|m| AttrValue::Floats(m.iter().map(|f| *f as f64).collect())),
+        ),
     ];
     out.extend(named.into_iter().filter_map(|(k, v)| Some((k.to_string(), v?))));
     out
@@ -192,6 +202,17 @@ pub fn write(path: &Path, img: &Image, options: &WriteOptions) -> Result<()> {
         ExrCompression::Piz => x::Compression::PIZ,
         ExrCompression::Pxr24 => x::Compression::PXR24,
         ExrCompression::B44 => x::Compression::B44,
+        ExrCompression::B44a => x::Compression::B44A,
+        ExrCompression::Dwaa | ExrCompression::Dwab => {
+            return Err(Error::unsupported(
+                path,
+                format!(
+                    "{} compression is written only through OpenImageIO: build with --features oiio \
+                     and pass --io oiio, or choose zip/piz",
+                    options.compression.name()
+                ),
+            ))
+        }
     };
     let encoding =
         x::Encoding { compression, blocks: x::Blocks::ScanLines, line_order: x::LineOrder::Increasing };
@@ -219,10 +240,23 @@ pub fn write(path: &Path, img: &Image, options: &WriteOptions) -> Result<()> {
                     layer_attrs.frames_per_second = Some((*n, *d));
                 }
             }
+            "worldToCamera" | "worldToNDC" => {
+                if let AttrValue::Floats(f) = v {
+                    let m: Option<[f32; 16]> = (f.len() == 16).then(|| std::array::from_fn(|i| f[i] as f32));
+                    if k == "worldToCamera" {
+                        layer_attrs.world_to_camera = m;
+                    } else {
+                        layer_attrs.world_to_normalized_device = m;
+                    }
+                }
+            }
             // Written from the image's own fields.
             "chromaticities" | "displayWindow" | "dataWindow" | "channels" | "compression" | "lineOrder"
             | "pixelAspectRatio" | "screenWindowCenter" | "screenWindowWidth" | "name" | "type"
             | "version" | "chunkCount" | "tiles" => {}
+            // Other standard names the crate types itself (timeCode, keyCode, ...): the
+            // crate refuses them as custom attributes ("reserved"), so they are dropped.
+            _ if exr::meta::header::standard_names::ALL.contains(&k.as_bytes()) => {}
             _ => {
                 if let (Some(name), Some(value)) = (Text::new_or_none(k), attr_to_exr(v)) {
                     layer_attrs.other.insert(name, value);
