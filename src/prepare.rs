@@ -252,14 +252,16 @@ pub fn prepare_pair(
     Ok(PreparedPair { before, after, gain })
 }
 
-/// Pre-processes B: hair, highlights and features are taken out to be put back.
+/// Pre-processes B: hair and highlights are taken out to be put back. B's features
+/// stay in place at `keep_features` = 1 (keeping all of B's is then exact, also under
+/// cover); otherwise they are taken out and re-applied with that strength.
 pub fn prepare_target(
     b: &Image,
     lb: &Landmarks,
     params: &PrepParams,
     trimap: Option<&Plane>,
 ) -> Result<Prepared> {
-    prepare(b, lb, params, trimap, true, "target image (B)")
+    prepare(b, lb, params, trimap, false, "target image (B)")
 }
 
 /// Puts B's own features (with `keep_features`), highlights and hair back onto the

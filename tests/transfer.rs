@@ -35,8 +35,12 @@ fn full_cover_paints_the_after_colour() {
     // ζ = 1 on the example itself paints A*'s colour exactly (S = 1 when B = A).
     let a = face("eileen_collins_nasa");
     let a_star = painted(&a, &Look::EVENING);
-    let out = transfer(&a, &a_star, &a, &params(1.0, 1.0, 1.0)).unwrap();
-    assert!(face_mean(&out, &a_star) < 0.25);
+    // The cover formula alone (pre-processing splits highlights off B and adds them back,
+    // which on the example itself is not A*'s own highlight).
+    let p = Params { prep: cosmetic::prepare::PrepParams::off(), ..params(1.0, 1.0, 1.0) };
+    let out = transfer(&a, &a_star, &a, &p).unwrap();
+    let de = face_mean(&out, &a_star);
+    assert!(de < 0.25, "mean ΔE00 to A* {de:.3}");
 }
 
 #[test]
@@ -129,13 +133,13 @@ fn paper_gauss_seidel_converges_to_the_screened_solution_as_lambda_vanishes() {
 fn synthetic_cases_against_ground_truth() {
     let Some(root) = shared_synthetic() else { return };
     let bounds = [
-        ("c01-natural-clean", 0.40),
-        ("c02-evening-specular", 1.70),
-        ("c03-foundation-moles", 1.70),
+        ("c01-natural-clean", 0.45),
+        ("c02-evening-specular", 1.65),
+        ("c03-foundation-moles", 1.85),
         ("c04-evening-spec-moles", 1.10),
-        ("c05-natural-specular", 1.15),
+        ("c05-natural-specular", 1.10),
         ("c06-foundation-all", 1.80),
-        ("c07-natural-exposure", 1.50),
+        ("c07-natural-exposure", 0.40),
     ];
     for (name, bound) in bounds {
         let dir = root.join(name);

@@ -56,7 +56,7 @@ pub const PARAMS: &[ParamDesc] = &[
         id: c"specularSensitivity",
         label: c"Specular Sensitivity",
         hint: c"How readily bright, near-neutral highlights are treated as specular and kept out of the cosmetic map: 0 never, higher catches more.",
-        kind: Kind::Double { default: 1.0, range: (0.0, 4.0), display: (0.0, 2.0) },
+        kind: Kind::Double { default: 0.5, range: (0.0, 4.0), display: (0.0, 2.0) },
     },
     ParamDesc {
         id: c"keepFeatures",

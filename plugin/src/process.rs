@@ -34,12 +34,16 @@ pub struct Inputs {
     pub params: Values,
 }
 
-/// The core's parameters for the effect's values. `specularSensitivity` and
-/// `keepFeatures` have no counterpart in `cosmetic::pipeline::Params` yet: they are
-/// read and validated but do not change the result until the core grows them.
+/// The core's parameters for the effect's values (`specularSensitivity` 0 turns the
+/// specular masking off).
 pub fn core_params(v: &Values) -> Params {
     let r = |g: &Region| RegionParams { amount: g.amount, texture: g.texture, cover: g.cover };
-    Params { skin: r(&v.skin), eyes: r(&v.eyes), lips: r(&v.lips), ..Default::default() }
+    let prep = cosmetic::prepare::PrepParams {
+        specular: (v.specular_sensitivity > 0.0).then_some(v.specular_sensitivity),
+        keep_features: v.keep_features,
+        ..Default::default()
+    };
+    Params { skin: r(&v.skin), eyes: r(&v.eyes), lips: r(&v.lips), prep, ..Default::default() }
 }
 
 /// Computes B* (same size as `inputs.source`, unpremultiplied RGB) with the core's
