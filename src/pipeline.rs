@@ -272,7 +272,7 @@ impl<'a> TargetFrame<'a> {
         let coverage = Warp::new(&mesh.points, &mesh.points, w, h).coverage();
         let iod = target.landmarks.iod();
         let masks = region_masks(&mesh.points, &coverage, iod);
-        let prepared = prepare_target(&b, &target.landmarks, &params.prep, trimap)?;
+        let prepared = prepare_target(&b, &target.landmarks, &params.prep, trimap, Some(masks.clone()))?;
         let b = prepared.image.clone();
         Ok(TargetFrame { original: &target.image, b, mesh, masks, iod, prepared })
     }

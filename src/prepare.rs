@@ -96,8 +96,8 @@ pub struct Trimaps {
 pub struct Prepared {
     /// The image the mapping uses: de-haired, diffuse, de-featured.
     pub image: Image,
-    /// Region masks in this image's frame.
-    pub masks: RegionMasks,
+    /// Region masks in this image's frame (when a stage needed them).
+    pub masks: Option<RegionMasks>,
     /// Brows and lashes (α and hair colour F), when matted.
     pub hair: Option<Matte>,
     /// Diffuse/specular split, when specular masking ran.
@@ -182,7 +182,27 @@ pub fn prepare(
     remove: bool,
     label: &str,
 ) -> Result<Prepared> {
-    let masks = masks_of(img, lm, label)?;
+    prepare_with_masks(img, lm, params, trimap, remove, label, None)
+}
+
+/// [`prepare`] reusing region masks the caller already has for this image.
+pub fn prepare_with_masks(
+    img: &Image,
+    lm: &Landmarks,
+    params: &PrepParams,
+    trimap: Option<&Plane>,
+    remove: bool,
+    label: &str,
+    masks: Option<RegionMasks>,
+) -> Result<Prepared> {
+    let analyse = remove || params.keep_features != 1.0;
+    if !(params.hair || params.specular.is_some() || analyse) {
+        return Ok(Prepared { image: img.clone(), masks, hair: None, specular: None, features: None });
+    }
+    let masks = match masks {
+        Some(m) => m,
+        None => masks_of(img, lm, label)?,
+    };
     let (mut image, hair) = if params.hair {
         let (i, m) = dehair(img, lm, &masks, trimap, label)?;
         (i, Some(m))
@@ -202,7 +222,7 @@ pub fn prepare(
     if let Some(sp) = &specular {
         image = sp.diffuse.clone();
     }
-    let features = if remove || params.keep_features != 1.0 {
+    let features = if analyse {
         let comps = skin_components(&image, &masks.skin, FEATURE_SCALE_IOD * lm.iod())
             .map_err(|e| Error::pixels(label, format!("skin feature analysis failed: {e}")))?;
         image = remove_features(&image, &comps, 1.0);
@@ -210,7 +230,7 @@ pub fn prepare(
     } else {
         None
     };
-    Ok(Prepared { image, masks, hair, specular, features })
+    Ok(Prepared { image, masks: Some(masks), hair, specular, features })
 }
 
 /// The example pair after pre-processing, and the exposure gain that was removed.
@@ -232,9 +252,12 @@ pub fn prepare_pair(
 ) -> Result<PreparedPair> {
     let mut gain = [1.0; 3];
     let mut a_star_m = a_star.clone();
+    let masks_a = masks_of(a, la, "before landmarks (A)")?;
+    // A* is usually the same photo geometry as A: its masks are A's when its landmarks are.
+    let masks_as = if la == las { Some(masks_a.clone()) } else { None };
     if params.match_exposure && a.dimensions() == a_star.dimensions() {
         // Untouched by make-up: everything outside A's face mesh (DESIGN.md, issue 3.4).
-        let masks = masks_of(a, la, "before landmarks (A)")?;
+        let masks = &masks_a;
         let untouched = Plane::from_vec(
             a.width(),
             a.height(),
@@ -246,9 +269,24 @@ pub fn prepare_pair(
             a_star_m = apply_gain(a_star, gain.map(|g| 1.0 / g));
         }
     }
-    let before = prepare(a, la, params, trimaps.before.as_ref(), params.remove_features, "before image (A)")?;
-    let after =
-        prepare(&a_star_m, las, params, trimaps.after.as_ref(), params.remove_features, "after image (A*)")?;
+    let before = prepare_with_masks(
+        a,
+        la,
+        params,
+        trimaps.before.as_ref(),
+        params.remove_features,
+        "before image (A)",
+        Some(masks_a),
+    )?;
+    let after = prepare_with_masks(
+        &a_star_m,
+        las,
+        params,
+        trimaps.after.as_ref(),
+        params.remove_features,
+        "after image (A*)",
+        masks_as,
+    )?;
     Ok(PreparedPair { before, after, gain })
 }
 
@@ -260,8 +298,9 @@ pub fn prepare_target(
     lb: &Landmarks,
     params: &PrepParams,
     trimap: Option<&Plane>,
+    masks: Option<RegionMasks>,
 ) -> Result<Prepared> {
-    prepare(b, lb, params, trimap, false, "target image (B)")
+    prepare_with_masks(b, lb, params, trimap, false, "target image (B)", masks)
 }
 
 /// Puts B's own features (with `keep_features`), highlights and hair back onto the
