@@ -106,7 +106,18 @@ fn box_row(src: &[f32], dst: &mut [f32], r: usize) {
     let at = |i: i64| src[i.clamp(0, w as i64 - 1) as usize] as f64;
     let norm = 1.0 / (2 * r + 1) as f64;
     let mut acc: f64 = (-(r as i64)..=r as i64).map(at).sum();
-    for x in 0..w {
+    // Interior samples need no clamping: split the loop where both taps are in range.
+    let lo = r.min(w);
+    let hi = w.saturating_sub(r + 1).max(lo);
+    for x in 0..lo {
+        dst[x] = (acc * norm) as f32;
+        acc += at(x as i64 + r as i64 + 1) - at(x as i64 - r as i64);
+    }
+    for x in lo..hi {
+        dst[x] = (acc * norm) as f32;
+        acc += src[x + r + 1] as f64 - src[x - r] as f64;
+    }
+    for x in hi..w {
         dst[x] = (acc * norm) as f32;
         acc += at(x as i64 + r as i64 + 1) - at(x as i64 - r as i64);
     }

@@ -230,6 +230,19 @@ pub fn masked_percentile_image(img: &Image, weight: &Plane, radius: usize, q: f3
     let q = if q.is_finite() { q.clamp(0.0, 1.0) } else { 0.5 };
     let t = (r / 2).max(1);
     let (gw, gh) = (w.div_ceil(t) + 1, h.div_ceil(t) + 1);
+    // Only pixels with weight > 0.5 count: scan just their bounding box (same result,
+    // much less work when the weighted region is a face in a larger frame).
+    let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (w, 0, h, 0);
+    for y in 0..h {
+        for x in 0..w {
+            if weight.get(x, y) > 0.5 {
+                x_lo = x_lo.min(x);
+                x_hi = x_hi.max(x + 1);
+                y_lo = y_lo.min(y);
+                y_hi = y_hi.max(y + 1);
+            }
+        }
+    }
     let mut grid: Vec<Option<[f32; 3]>> = (0..gh)
         .into_par_iter()
         .flat_map_iter(|gy| {
@@ -238,8 +251,8 @@ pub fn masked_percentile_image(img: &Image, weight: &Plane, radius: usize, q: f3
                 .map(|gx| {
                     let (cx, cy) = (gx * t, gy * t);
                     buf.iter_mut().for_each(Vec::clear);
-                    for y in cy.saturating_sub(r)..(cy + r + 1).min(h) {
-                        for x in cx.saturating_sub(r)..(cx + r + 1).min(w) {
+                    for y in cy.saturating_sub(r).max(y_lo)..(cy + r + 1).min(h).min(y_hi) {
+                        for x in cx.saturating_sub(r).max(x_lo)..(cx + r + 1).min(w).min(x_hi) {
                             let p = img.get(x, y);
                             if weight.get(x, y) > 0.5 && p.iter().all(|v| v.is_finite()) {
                                 for c in 0..3 {

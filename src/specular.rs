@@ -242,7 +242,9 @@ pub fn membrane_fill_plane(field: &Plane, hole: &Plane) -> Plane {
         return field.clone();
     }
     let scale = vals.iter().zip(&fixed).filter(|(_, f)| **f).map(|(v, _)| v.abs()).fold(0.0f32, f32::max);
-    solve_laplace(&mut vals, &fixed, bw, bh, (1e-6 * scale).max(f32::MIN_POSITIVE));
+    // Stop at 1e-5 of the data range: ample for a cosmetic map (a ratio near 1, where
+    // 1e-5 is ~0.001 ΔE00) and 3× fewer sweeps than 1e-6 (measured on 1024² faces).
+    solve_laplace(&mut vals, &fixed, bw, bh, (1e-5 * scale).max(f32::MIN_POSITIVE));
     let mut out = field.clone();
     for y in 0..bh {
         for x in 0..bw {
