@@ -291,3 +291,25 @@ fn unknown_output_format_and_missing_folder() {
     let run = s.transfer(&[("-o", &s.p("no/such/dir/out.exr"))], &[]);
     assert_refused(&s, &run, &["out.exr", "folder"], &[]);
 }
+
+#[test]
+fn user_trimaps() {
+    let s = Scratch::new();
+    // A trimap from the automatic one, written as a grey PNG.
+    let f = common::face("eileen_collins_nasa");
+    let (w, h) = f.image.dimensions();
+    let t = cosmetic::matting::auto_trimap(&f.landmarks, w, h, cosmetic::matting::HairRegion::Both);
+    let mut img =
+        cosmetic::Image::from_rgb(w, h, t.data().iter().map(|v| [*v; 3]).collect(), ColourSpace::Raw)
+            .unwrap();
+    img.space = ColourSpace::Raw;
+    write_image(&s.path("tri.png"), &img, &WriteOptions::default()).unwrap();
+    let run = s.transfer(&[], &["--target-trimap", &s.p("tri.png")]);
+    assert_refused(&s, &run, &["tri.png", "--hair auto"], &["tri.png"]);
+    let small = cosmetic::Image::new(10, 10, ColourSpace::Raw);
+    write_image(&s.path("small.png"), &small, &WriteOptions::default()).unwrap();
+    let run = s.transfer(&[], &["--hair", "auto", "--before-trimap", &s.p("small.png")]);
+    assert_refused(&s, &run, &["small.png", "must match"], &["tri.png", "small.png"]);
+    let run = s.transfer(&[], &["--hair", "auto", "--target-trimap", &s.p("tri.png")]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+}

@@ -404,6 +404,16 @@ pub struct TransferArgs {
     /// highlight masks, B's brow/lash α, B's melanin and hemoglobin, warped A and A*.
     #[arg(long)]
     pub inspect: Option<PathBuf>,
+    /// Trimap of A's brows and lashes (grey image: 0 skin, 1 hair, 0.5 unknown; values
+    /// as stored, no colour conversion), instead of the automatic one. Needs `--hair auto`.
+    #[arg(long)]
+    pub before_trimap: Option<PathBuf>,
+    /// Trimap of A* (see `--before-trimap`).
+    #[arg(long)]
+    pub after_trimap: Option<PathBuf>,
+    /// Trimap of B (see `--before-trimap`).
+    #[arg(long)]
+    pub target_trimap: Option<PathBuf>,
     #[command(flatten)]
     pub look: LookArgs,
     #[command(flatten)]
@@ -460,11 +470,17 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     crate::mesh::FaceMesh::new(&la, &args.before_landmarks)?;
     crate::mesh::FaceMesh::new(&las, &after_lm)?;
     crate::mesh::FaceMesh::new(&lb, &args.target_landmarks)?;
-    let d = pipeline::transfer_detailed(
+    let trimaps = crate::prepare::Trimaps {
+        before: read_trimap(args.before_trimap.as_deref(), &a, &params)?,
+        after: read_trimap(args.after_trimap.as_deref(), &a_star, &params)?,
+        target: read_trimap(args.target_trimap.as_deref(), &b, &params)?,
+    };
+    let d = pipeline::transfer_with_trimaps(
         &Face { image: a, landmarks: la },
         &Face { image: a_star, landmarks: las },
         &Face { image: b, landmarks: lb },
         &params,
+        &trimaps,
     )?;
     if params.prep.match_exposure {
         eprintln!(
@@ -479,6 +495,32 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         write_inspection(dir, &d)?;
     }
     Ok(())
+}
+
+/// Reads a user trimap (first channel, values as stored) that must match `image`.
+fn read_trimap(path: Option<&Path>, image: &Image, params: &Params) -> Result<Option<crate::image::Plane>> {
+    let Some(path) = path else { return Ok(None) };
+    if !params.prep.hair {
+        return Err(Error::parameter(format!(
+            "trimap {} given but brow/lash matting is off: add --hair auto",
+            path.display()
+        )));
+    }
+    check_exists(path, "trimap")?;
+    let t = io::read_image(path, &ReadOptions { space: Some(ColourSpace::Raw), ..ReadOptions::default() })?;
+    if t.dimensions() != image.dimensions() {
+        return Err(Error::pixels(
+            path,
+            format!(
+                "trimap is {}x{} but its image is {}x{}: a trimap must match its image",
+                t.width(),
+                t.height(),
+                image.width(),
+                image.height()
+            ),
+        ));
+    }
+    Ok(Some(t.channel(0)))
 }
 
 /// Writes the intermediate images of a transfer as float EXRs into `dir`.
