@@ -164,7 +164,7 @@ const A_NAME: &str = "before image (A)";
 const ASTAR_NAME: &str = "after image (A*)";
 const B_NAME: &str = "target image (B)";
 
-pub(crate) fn check_pixels(img: &Image, name: &str) -> Result<()> {
+pub(crate) fn check_pixels(img: &Image, name: impl AsRef<Path>) -> Result<()> {
     if let Some((x, y, c)) = img.find_nonfinite() {
         return Err(Error::pixels(
             name,

@@ -296,15 +296,8 @@ impl IoArgs {
             if n > 0 {
                 eprintln!("cosmetic: {}: replaced {n} NaN/Inf values by 0", path.display());
             }
-        } else if let Some((x, y, c)) = img.find_nonfinite() {
-            return Err(Error::pixels(
-                path,
-                format!(
-                    "pixel ({x}, {y}) channel {} is {} (NaN/Inf): repair the file or pass --fix-nonfinite",
-                    ["R", "G", "B"][c],
-                    img.get(x, y)[c]
-                ),
-            ));
+        } else {
+            crate::pipeline::check_pixels(&img, path)?;
         }
         #[cfg(feature = "ocio")]
         if let Some(cfg) = config {
