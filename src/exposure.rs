@@ -330,11 +330,7 @@ mod props {
     use crate::colour::ColourSpace;
     use proptest::prelude::*;
 
-    /// Uniform f32 in [lo, hi] from an integer (proptest 1.12's f32 range sampler can
-    /// trip its own assertion `self.low - result < initial.step`).
-    fn f(lo: f32, hi: f32) -> impl Strategy<Value = f32> {
-        (0u32..=1 << 24).prop_map(move |u| lo + (hi - lo) * (u as f32 / (1u32 << 24) as f32))
-    }
+    use crate::test_support::uniform_f32 as f;
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(32))]

@@ -40,3 +40,15 @@ pub mod warp;
 
 pub use error::{Error, Result};
 pub use image::{Image, Plane};
+
+/// Strategies shared by the modules' property tests.
+#[cfg(test)]
+pub(crate) mod test_support {
+    use proptest::prelude::*;
+
+    /// Uniform f32 in [lo, hi] from an integer (proptest 1.12's f32 range sampler can
+    /// trip its own assertion `self.low - result < initial.step`).
+    pub fn uniform_f32(lo: f32, hi: f32) -> impl Strategy<Value = f32> {
+        (0u32..=1 << 24).prop_map(move |u| lo + (hi - lo) * (u as f32 / (1u32 << 24) as f32))
+    }
+}
