@@ -191,44 +191,7 @@ pub fn transfer_with_trimaps(
     params: &Params,
     trimaps: &Trimaps,
 ) -> Result<Detailed> {
-    params.validate()?;
-    if before.image.dimensions() != after.image.dimensions() {
-        return Err(Error::pixels(
-            ASTAR_NAME,
-            format!(
-                "is {}x{} but the before image (A) is {}x{}: A and A* must be the same photo size",
-                after.image.width(),
-                after.image.height(),
-                before.image.width(),
-                before.image.height()
-            ),
-        ));
-    }
-    check_pixels(&before.image, A_NAME)?;
-    check_pixels(&after.image, ASTAR_NAME)?;
-    let ws = params.working_space;
-    let a = converted(&before.image, ws);
-    let a_star = converted(&after.image, ws);
-    let mesh_a = FaceMesh::new(&before.landmarks, Path::new("before landmarks (A)"))?;
-    let mesh_as = FaceMesh::new(&after.landmarks, Path::new("after landmarks (A*)"))?;
-    let pair = prepare_pair(&a, &before.landmarks, &a_star, &after.landmarks, &params.prep, trimaps)?;
-    let target_frame = TargetFrame::with_trimap(target, params, trimaps.target.as_ref())?;
-    let (w, h) = target_frame.b.dimensions();
-    let warp_a = Warp::new(&target_frame.mesh.points, &mesh_a.points, w, h);
-    let warp_as = Warp::new(&target_frame.mesh.points, &mesh_as.points, w, h);
-    let a_w = warp_a.apply(&pair.before.image, params.interpolation);
-    let as_w = warp_as.apply(&pair.after.image, params.interpolation);
-    // A's and A*'s highlights in B's frame: where the map is filled, not taken from the ratio.
-    let holes = match (&pair.before.specular, &pair.after.specular) {
-        (Some(sa), Some(sas)) => {
-            Some(max_plane(&warp_a.apply_plane(&sa.mask), &warp_as.apply_plane(&sas.mask)))
-        }
-        _ => None,
-    };
-    let example = Example::in_target(&target_frame, &a_w, &as_w, params).with_holes(holes);
-    let mut d = target_frame.finish(&example, params)?;
-    d.gain = pair.gain;
-    Ok(d)
+    Staged::warped_with_trimaps(before, after, target, params, trimaps)?.finish_detailed(params)
 }
 
 /// Per-pixel maximum of two planes of one size.
@@ -387,74 +350,271 @@ pub fn transfer_aligned(
     target_landmarks: Option<&Landmarks>,
     params: &Params,
 ) -> Result<Image> {
-    params.validate()?;
-    for (img, name) in [(before, A_NAME), (after, ASTAR_NAME)] {
-        if img.dimensions() != target.dimensions() {
+    Staged::aligned(before, after, target, target_landmarks, params)?.finish(params)
+}
+
+/// A transfer with everything that does not depend on the per-region amount, texture
+/// and cover (or the appearance solver) done once: pre-processing, warps, region masks,
+/// the cosmetic map C and illumination ratio S (paper §3.1–3.2). [`Staged::finish`]
+/// then runs only Eq. 1, the corrected Eq. 3 and Eq. 2 (paper §3.3), so an interactive
+/// host can re-render a slider change without redoing the rest. [`transfer`] and
+/// [`transfer_aligned`] are exactly `stage` then `finish`.
+#[derive(Clone, Debug)]
+pub struct Staged {
+    /// B as given (colour space, alpha, attributes restored at the end).
+    original: Image,
+    /// B in the working space, pre-processed.
+    b: Image,
+    masks: RegionMasks,
+    iod: f32,
+    prepared: Option<Prepared>,
+    example: Example,
+    gain: [f32; 3],
+    /// The parameters the staging depended on ([`staging_params`]).
+    staged_with: Params,
+}
+
+/// The part of `params` a [`Staged`] transfer depends on: everything but the per-region
+/// amount/texture/cover and the appearance solver (those are applied by
+/// [`Staged::finish`]).
+pub fn staging_params(params: &Params) -> Params {
+    let d = Params::default();
+    Params { skin: d.skin, eyes: d.eyes, lips: d.lips, appearance: d.appearance, ..params.clone() }
+}
+
+impl Staged {
+    /// Stages a landmark-driven transfer ([`transfer`]): A and A* warped into B's frame.
+    pub fn warped(before: &Face, after: &Face, target: &Face, params: &Params) -> Result<Staged> {
+        Self::warped_with_trimaps(before, after, target, params, &Trimaps::default())
+    }
+
+    /// [`Staged::warped`] with user trimaps for the brow/lash matting.
+    pub fn warped_with_trimaps(
+        before: &Face,
+        after: &Face,
+        target: &Face,
+        params: &Params,
+        trimaps: &Trimaps,
+    ) -> Result<Staged> {
+        params.validate()?;
+        if before.image.dimensions() != after.image.dimensions() {
             return Err(Error::pixels(
-                name,
+                ASTAR_NAME,
                 format!(
-                    "is {}x{} but the target is {}x{}: pre-aligned examples must match the target's size",
-                    img.width(),
-                    img.height(),
-                    target.width(),
-                    target.height()
+                    "is {}x{} but the before image (A) is {}x{}: A and A* must be the same photo size",
+                    after.image.width(),
+                    after.image.height(),
+                    before.image.width(),
+                    before.image.height()
                 ),
             ));
         }
-        check_pixels(img, name)?;
+        check_pixels(&before.image, A_NAME)?;
+        check_pixels(&after.image, ASTAR_NAME)?;
+        let ws = params.working_space;
+        let a = converted(&before.image, ws);
+        let a_star = converted(&after.image, ws);
+        let mesh_a = FaceMesh::new(&before.landmarks, Path::new("before landmarks (A)"))?;
+        let mesh_as = FaceMesh::new(&after.landmarks, Path::new("after landmarks (A*)"))?;
+        let pair = prepare_pair(&a, &before.landmarks, &a_star, &after.landmarks, &params.prep, trimaps)?;
+        let target_frame = TargetFrame::with_trimap(target, params, trimaps.target.as_ref())?;
+        let (w, h) = target_frame.b.dimensions();
+        let warp_a = Warp::new(&target_frame.mesh.points, &mesh_a.points, w, h);
+        let warp_as = Warp::new(&target_frame.mesh.points, &mesh_as.points, w, h);
+        let a_w = warp_a.apply(&pair.before.image, params.interpolation);
+        let as_w = warp_as.apply(&pair.after.image, params.interpolation);
+        // A's and A*'s highlights in B's frame: where the map is filled, not taken from the ratio.
+        let holes = match (&pair.before.specular, &pair.after.specular) {
+            (Some(sa), Some(sas)) => {
+                Some(max_plane(&warp_a.apply_plane(&sa.mask), &warp_as.apply_plane(&sas.mask)))
+            }
+            _ => None,
+        };
+        let example = Example::in_target(&target_frame, &a_w, &as_w, params).with_holes(holes);
+        let mut staged = Staged::from_frame(target_frame, example, params);
+        staged.gain = pair.gain;
+        Ok(staged)
     }
-    check_pixels(target, B_NAME)?;
-    let ws = params.working_space;
-    let (a, a_star, b) = (converted(before, ws), converted(after, ws), converted(target, ws));
-    let (w, h) = b.dimensions();
-    let (masks, iod) = match target_landmarks {
-        Some(lm) => {
-            let mesh = FaceMesh::new(lm, Path::new("target landmarks (B)"))?;
-            let coverage = Warp::new(&mesh.points, &mesh.points, w, h).coverage();
-            (region_masks(&mesh.points, &coverage, lm.iod()), lm.iod())
+
+    /// Stages a pre-aligned transfer ([`transfer_aligned`]): no warp, no pre-processing.
+    pub fn aligned(
+        before: &Image,
+        after: &Image,
+        target: &Image,
+        target_landmarks: Option<&Landmarks>,
+        params: &Params,
+    ) -> Result<Staged> {
+        params.validate()?;
+        for (img, name) in [(before, A_NAME), (after, ASTAR_NAME)] {
+            if img.dimensions() != target.dimensions() {
+                return Err(Error::pixels(
+                    name,
+                    format!(
+                        "is {}x{} but the target is {}x{}: pre-aligned examples must match the target's size",
+                        img.width(),
+                        img.height(),
+                        target.width(),
+                        target.height()
+                    ),
+                ));
+            }
+            check_pixels(img, name)?;
         }
-        None => {
-            let ones = Plane::filled(w, h, 1.0);
-            let zeros = Plane::zeros(w, h);
-            let masks = RegionMasks {
-                face: ones.clone(),
-                skin: ones,
-                eyes: zeros.clone(),
-                lips: zeros.clone(),
-                brows: zeros.clone(),
-                excluded: zeros,
-            };
-            // Without landmarks, take a face about a third of the frame wide.
-            (masks, (w.min(h) as f32) / 6.0)
+        check_pixels(target, B_NAME)?;
+        let ws = params.working_space;
+        let (a, a_star, b) = (converted(before, ws), converted(after, ws), converted(target, ws));
+        let (w, h) = b.dimensions();
+        let (masks, iod) = match target_landmarks {
+            Some(lm) => {
+                let mesh = FaceMesh::new(lm, Path::new("target landmarks (B)"))?;
+                let coverage = Warp::new(&mesh.points, &mesh.points, w, h).coverage();
+                (region_masks(&mesh.points, &coverage, lm.iod()), lm.iod())
+            }
+            None => {
+                let ones = Plane::filled(w, h, 1.0);
+                let zeros = Plane::zeros(w, h);
+                let masks = RegionMasks {
+                    face: ones.clone(),
+                    skin: ones,
+                    eyes: zeros.clone(),
+                    lips: zeros.clone(),
+                    brows: zeros.clone(),
+                    excluded: zeros,
+                };
+                // Without landmarks, take a face about a third of the frame wide.
+                (masks, (w.min(h) as f32) / 6.0)
+            }
+        };
+        let map = cosmetic_map(&a, &a_star, &masks.face, &params.map);
+        let illumination = illumination_ratio(&b, &a, &masks.face, params.illumination_sigma * iod);
+        let example = Example {
+            map,
+            after: a_star.clone(),
+            illumination,
+            before_warped: a,
+            after_warped: a_star,
+            specular_holes: None,
+        };
+        Ok(Staged {
+            original: target.clone(),
+            b,
+            masks,
+            iod,
+            prepared: None,
+            example,
+            gain: [1.0; 3],
+            staged_with: staging_params(params),
+        })
+    }
+
+    /// Stages B wearing a style ([`crate::style::Style::apply`]): the canonical A and A*
+    /// warped into B's frame over the same triangulation (DESIGN.md "Warp").
+    pub fn styled(style: &crate::style::Style, target: &Face, params: &Params) -> Result<Staged> {
+        let frame = TargetFrame::new(target, params)?;
+        let (w, h) = frame.b.dimensions();
+        let warp = Warp::new(&frame.mesh.points, &style.points, w, h);
+        let ws = params.working_space;
+        let a_w = warp.apply(&converted(&style.before, ws), params.interpolation);
+        let as_w = warp.apply(&converted(&style.after, ws), params.interpolation);
+        let example = Example::in_target(&frame, &a_w, &as_w, params);
+        Ok(Staged::from_frame(frame, example, params))
+    }
+
+    /// A staged transfer from B's prepared frame and one example in it.
+    pub fn from_frame(frame: TargetFrame, example: Example, params: &Params) -> Staged {
+        Staged {
+            original: frame.original.clone(),
+            b: frame.b,
+            masks: frame.masks,
+            iod: frame.iod,
+            prepared: Some(frame.prepared),
+            example,
+            gain: [1.0; 3],
+            staged_with: staging_params(params),
         }
-    };
-    correct_and_finish(&b, &a, &a_star, masks, target, iod, params).map(|d| d.image)
+    }
+
+    /// Whether `params` differ from the staging ones only in what [`Staged::finish`]
+    /// applies (per-region amount, texture, cover; the appearance solver).
+    pub fn accepts(&self, params: &Params) -> bool {
+        staging_params(params) == self.staged_with
+    }
+
+    /// B* for `params` (Eq. 1, corrected Eq. 3, Eq. 2 and B's features, highlights and
+    /// hair put back). Fails when `params` needs a different staging ([`Staged::accepts`]).
+    pub fn finish(&self, params: &Params) -> Result<Image> {
+        self.check(params)?;
+        finish_image(
+            &self.b,
+            &self.example,
+            &self.masks,
+            &self.original,
+            self.iod,
+            params,
+            self.prepared.as_ref(),
+        )
+        .map(|(image, _)| image)
+    }
+
+    /// [`Staged::finish`] with the intermediate images.
+    pub fn finish_detailed(&self, params: &Params) -> Result<Detailed> {
+        self.check(params)?;
+        let mut d = finish_with(
+            &self.b,
+            &self.example,
+            self.masks.clone(),
+            &self.original,
+            self.iod,
+            params,
+            self.prepared.as_ref(),
+        )?;
+        d.gain = self.gain;
+        Ok(d)
+    }
+
+    /// About how many bytes this holds (for bounding a cache of staged transfers).
+    pub fn approx_bytes(&self) -> usize {
+        let img =
+            |i: &Image| i.len() * std::mem::size_of::<[f32; 3]>() + i.alpha().map_or(0, |a| a.len() * 4);
+        let plane = |p: &Plane| p.data().len() * 4;
+        let m = &self.masks;
+        let e = &self.example;
+        let prepared = self.prepared.as_ref().map_or(0, |p| {
+            img(&p.image)
+                + p.specular.as_ref().map_or(0, |s| {
+                    plane(&s.mask) + img(&s.diffuse) + img(&s.specular) + img(&s.local_diffuse)
+                })
+                + p.features.as_ref().map_or(0, |f| 7 * plane(&f.melanin))
+                + p.hair.as_ref().map_or(0, |h| plane(&h.alpha) + img(&h.foreground) + img(&h.background))
+                + p.masks.as_ref().map_or(0, |_| 6 * plane(&m.face))
+        });
+        img(&self.original)
+            + img(&self.b)
+            + [&m.face, &m.skin, &m.eyes, &m.lips, &m.brows, &m.excluded]
+                .iter()
+                .map(|p| plane(p))
+                .sum::<usize>()
+            + img(&e.map)
+            + img(&e.after)
+            + plane(&e.illumination)
+            + img(&e.before_warped)
+            + img(&e.after_warped)
+            + e.specular_holes.as_ref().map_or(0, plane)
+            + prepared
+    }
+
+    fn check(&self, params: &Params) -> Result<()> {
+        params.validate()?;
+        if !self.accepts(params) {
+            return Err(Error::parameter(
+                "these parameters change the pre-processing, warp or map: stage the transfer again",
+            ));
+        }
+        Ok(())
+    }
 }
 
-fn correct_and_finish(
-    b: &Image,
-    a_w: &Image,
-    as_w: &Image,
-    masks: RegionMasks,
-    original: &Image,
-    iod: f32,
-    params: &Params,
-) -> Result<Detailed> {
-    let map = cosmetic_map(a_w, as_w, &masks.face, &params.map);
-    let illumination = illumination_ratio(b, a_w, &masks.face, params.illumination_sigma * iod);
-    let example = Example {
-        map,
-        after: as_w.clone(),
-        illumination,
-        before_warped: a_w.clone(),
-        after_warped: as_w.clone(),
-        specular_holes: None,
-    };
-    finish_with(b, &example, masks, original, iod, params, None)
-}
-
-/// The downstream steps shared by every entry point: fields from the masks, Eq. 1 and
-/// the corrected Eq. 3, the appearance correction (Eq. 2), back to B's space.
+/// The downstream steps shared by every entry point, with the intermediate images.
 fn finish_with(
     b: &Image,
     example: &Example,
@@ -464,6 +624,35 @@ fn finish_with(
     params: &Params,
     prepared: Option<&Prepared>,
 ) -> Result<Detailed> {
+    let (image, amount) = finish_image(b, example, &masks, original, iod, params, prepared)?;
+    Ok(Detailed {
+        image,
+        map: example.map.clone(),
+        masks,
+        before_warped: example.before_warped.clone(),
+        after_warped: example.after_warped.clone(),
+        amount,
+        specular_examples: example.specular_holes.clone(),
+        specular_target: prepared.and_then(|p| p.specular.as_ref().map(|s| s.mask.clone())),
+        hair_alpha: prepared.and_then(|p| p.hair.as_ref().map(|m| m.alpha.clone())),
+        melanin: prepared.and_then(|p| p.features.as_ref().map(|f| f.melanin.clone())),
+        hemoglobin: prepared.and_then(|p| p.features.as_ref().map(|f| f.hemoglobin.clone())),
+        gain: [1.0; 3],
+    })
+}
+
+/// The downstream steps shared by every entry point: fields from the masks, Eq. 1 and
+/// the corrected Eq. 3, the appearance correction (Eq. 2), back to B's space. Returns
+/// B* and the per-pixel amount γ.
+fn finish_image(
+    b: &Image,
+    example: &Example,
+    masks: &RegionMasks,
+    original: &Image,
+    iod: f32,
+    params: &Params,
+    prepared: Option<&Prepared>,
+) -> Result<(Image, Plane)> {
     let (w, h) = b.dimensions();
     let fields = Fields::blend(&masks.weights(), &params.regions());
     let t = apply(b, &example.map, &example.after, &example.illumination, &fields);
@@ -500,20 +689,7 @@ fn finish_with(
     out.set_alpha(original.alpha().map(|a| a.to_vec()))?;
     out.attributes = original.attributes.clone();
     out.windows = original.windows;
-    Ok(Detailed {
-        image: out,
-        map: example.map.clone(),
-        masks,
-        before_warped: example.before_warped.clone(),
-        after_warped: example.after_warped.clone(),
-        amount: fields.amount,
-        specular_examples: example.specular_holes.clone(),
-        specular_target: prepared.and_then(|p| p.specular.as_ref().map(|s| s.mask.clone())),
-        hair_alpha: prepared.and_then(|p| p.hair.as_ref().map(|m| m.alpha.clone())),
-        melanin: prepared.and_then(|p| p.features.as_ref().map(|f| f.melanin.clone())),
-        hemoglobin: prepared.and_then(|p| p.features.as_ref().map(|f| f.hemoglobin.clone())),
-        gain: [1.0; 3],
-    })
+    Ok((out, fields.amount))
 }
 
 /// Solves the three channels of the appearance correction (in parallel).

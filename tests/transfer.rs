@@ -162,3 +162,28 @@ fn synthetic_cases_against_ground_truth() {
         assert!(de < untouched, "{name}: {de:.3} no better than B unchanged {untouched:.3}");
     }
 }
+
+#[test]
+fn staged_transfer_refinishes_exactly_like_a_fresh_transfer() {
+    use cosmetic::pipeline::{transfer_aligned, Staged};
+    let a = face("obama_official_2012");
+    let a_star = painted(&a, &Look::EVENING);
+    let b = face("biden_blue_room_2010");
+    let first = params(1.0, 1.0, 0.0);
+    let staged = Staged::warped(&a, &a_star, &b, &first).unwrap();
+    for p in [params(0.6, 0.4, 0.3), first.clone(), params(0.0, 1.0, 0.0)] {
+        assert!(staged.accepts(&p));
+        let fresh = transfer(&a, &a_star, &b, &p).unwrap();
+        assert_eq!(staged.finish(&p).unwrap().pixels(), fresh.pixels(), "{p:?}");
+    }
+    // A pre-processing change needs a new staging, and says so.
+    let mut other = first.clone();
+    other.prep.specular = Some(1.5);
+    assert!(!staged.accepts(&other));
+    assert!(staged.finish(&other).is_err());
+    // Pre-aligned: A onto itself.
+    let aligned = Staged::aligned(&a.image, &a_star.image, &a.image, Some(&a.landmarks), &first).unwrap();
+    let p = params(0.5, 0.5, 0.5);
+    let fresh = transfer_aligned(&a.image, &a_star.image, &a.image, Some(&a.landmarks), &p).unwrap();
+    assert_eq!(aligned.finish(&p).unwrap().pixels(), fresh.pixels());
+}
