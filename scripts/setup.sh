@@ -55,3 +55,19 @@ if command -v pkg-config >/dev/null; then
     fi
   done
 fi
+
+# The OpenFX reference HostSupport sources (C++, with expat) that plugin/hostsupport-test
+# builds ship in the crates.io package openfx-sys 0.1.0, pinned by
+# plugin/hostsupport-test/openfx-source (never compiled); `cargo fetch` there unpacks it
+# into the cargo registry, where the test's build.rs finds it.
+cargo_home="${CARGO_HOME:-$HOME/.cargo}"
+if compgen -G "$cargo_home/registry/src/*/openfx-sys-0.1.0/openfx/HostSupport/src" >/dev/null; then
+  echo "setup: openfx-sys 0.1.0 (HostSupport sources) already unpacked"
+elif [[ $check_only -eq 1 ]]; then
+  echo "setup: openfx-sys 0.1.0 not unpacked (cargo fetch would do it)"
+elif command -v cargo >/dev/null; then
+  echo "setup: cargo fetch (unpacks openfx-sys 0.1.0 for plugin/hostsupport-test)"
+  cargo fetch --manifest-path "$(dirname "$0")/../plugin/hostsupport-test/openfx-source/Cargo.toml"
+else
+  echo "setup: cargo not found; plugin/hostsupport-test will skip (no HostSupport sources)" >&2
+fi

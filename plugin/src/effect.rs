@@ -2,6 +2,7 @@
 //! wrappers of [`crate::host`]; the only host-pointer work here is storing the
 //! instance's `Box` in `kOfxPropInstanceData`.
 
+use crate::cache::{StageCache, StyleCache, StyleId};
 use crate::ffi::*;
 use crate::host::{Clip, Effect, Failure, HostImage, HostResult, Param, Props};
 use crate::params::{frame_path, Kind, Values, PARAMS};
@@ -141,8 +142,10 @@ pub fn describe_in_context(effect: Effect, in_args: Option<Props>) -> ActionResu
 // Instances.
 // ---------------------------------------------------------------------------
 
-/// Per-instance data: the clip and parameter handles, looked up once. Immutable
-/// after creation, so concurrent renders share it freely.
+/// Per-instance data: the clip and parameter handles, looked up once, and the caches
+/// of staged transfers and of the style file. The handles never change after
+/// creation; the caches are internally locked ([`crate::cache`]), so concurrent
+/// renders share an instance freely.
 pub struct Instance {
     pub general: bool,
     source: Clip,
@@ -151,10 +154,13 @@ pub struct Instance {
     after: Option<Clip>,
     mask: Option<Clip>,
     params: Vec<Param>,
+    pub cache: StageCache,
+    styles: StyleCache,
 }
 
-// Safety: `Instance` holds only host handles, which OFX allows any render thread of
-// a FullySafe effect to use, and is never mutated after `create`.
+// Safety: besides the caches (which are `Sync` themselves) `Instance` holds only host
+// handles, which OFX allows any render thread of a FullySafe effect to use, and which
+// are never changed after `create`.
 unsafe impl Send for Instance {}
 // Safety: as for `Send`: shared, read-only use from several render threads.
 unsafe impl Sync for Instance {}
@@ -174,6 +180,8 @@ impl Instance {
             after: if general { opt(CLIP_AFTER) } else { None },
             mask: opt(CLIP_MASK),
             params,
+            cache: StageCache::default(),
+            styles: StyleCache::default(),
         })
     }
 
@@ -352,7 +360,8 @@ pub fn render(effect: Effect, inst: &Instance, in_args: Option<Props>) -> Action
         return Err(aborted());
     }
     let inputs = Inputs { source: b, example, params: values };
-    let result = process::process(&inputs).map_err(|e| Failure::user(format!("frame {frame}: {e}")))?;
+    let result =
+        process::process(&inputs, &inst.cache).map_err(|e| Failure::user(format!("frame {frame}: {e}")))?;
     if result.dimensions() != inputs.source.dimensions() {
         return Err(Failure::user("internal error: the transfer returned an image of the wrong size"));
     }
@@ -386,24 +395,6 @@ fn gather_example(
     source: &HostImage,
     abort: &dyn Fn() -> bool,
 ) -> HostResult<Example> {
-    if !values.style_file.is_empty() || !inst.general {
-        return Err(Failure::user(if values.style_file.is_empty() {
-            "the filter context needs a Style File (styleFile); none is set".to_string()
-        } else {
-            format!(
-                "style files are not supported by this build of CosmeticTransfer yet ({}); \
-                 clear Style File and connect Before/After",
-                values.style_file
-            )
-        }));
-    }
-    let fetch = |clip: Option<&Clip>, what: &str| -> HostResult<HostImage> {
-        let missing = || Failure::user(format!("connect the {what} clip"));
-        let c = clip.filter(|c| c.connected()).ok_or_else(missing)?;
-        c.image(time)?.ok_or_else(|| Failure::user(format!("the {what} clip has no image at frame {frame}")))
-    };
-    let before = fetch(inst.before.as_ref(), "Before (A, the example without make-up)")?;
-    let after = fetch(inst.after.as_ref(), "After (A*, the example with make-up)")?;
     let source_rod = inst.source.rod(time)?;
     let source_lm = |required: bool| -> HostResult<Option<Landmarks>> {
         let lm = load_landmarks(
@@ -416,6 +407,33 @@ fn gather_example(
         )?;
         Ok(lm.map(|l| pixels::map_landmarks(&l, source_rod, scale, source.bounds)))
     };
+    if !values.style_file.is_empty() {
+        // A style replaces Before/After (and is the filter context's only example).
+        let path = frame_path(&values.style_file, frame);
+        let id = StyleId::of(Path::new(&path)).map_err(|e| {
+            Failure::user(format!(
+                "style file for frame {frame} cannot be read: {path}: {e} (Style File, styleFile)"
+            ))
+        })?;
+        let style = inst
+            .styles
+            .get_or_read(&id, || cosmetic::style::Style::read(Path::new(&path)))
+            .map_err(|e| Failure::user(format!("style file {path} for frame {frame}: {e}")))?;
+        let source_landmarks = source_lm(true)?.expect("required");
+        return Ok(Example::Styled { style, id: id.digest(), source_landmarks });
+    }
+    if !inst.general {
+        return Err(Failure::user(
+            "the filter context needs a Style File (styleFile, made with `cosmetic style extract`); none is set",
+        ));
+    }
+    let fetch = |clip: Option<&Clip>, what: &str| -> HostResult<HostImage> {
+        let missing = || Failure::user(format!("connect the {what} clip"));
+        let c = clip.filter(|c| c.connected()).ok_or_else(missing)?;
+        c.image(time)?.ok_or_else(|| Failure::user(format!("the {what} clip has no image at frame {frame}")))
+    };
+    let before = fetch(inst.before.as_ref(), "Before (A, the example without make-up)")?;
+    let after = fetch(inst.after.as_ref(), "After (A*, the example with make-up)")?;
     if values.pre_aligned {
         // Read Before/After on the Source's pixel grid.
         let a = pixels::read_image(&before, source.bounds, abort).ok_or_else(aborted)?;

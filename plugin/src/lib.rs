@@ -8,12 +8,12 @@
 //! - this file: the exported C symbols and the action dispatcher, every entry behind
 //!   `catch_unwind` (a panic becomes `kOfxStatFailed` plus a message, never an unwind
 //!   into the host);
-//! - [`effect`], [`params`], [`pixels`], [`process`]: the effect itself, safe code.
+//! - [`effect`], [`params`], [`pixels`], [`process`], [`cache`]: the effect itself, safe code.
 //!
 //! Threading: render is `FullySafe`. The only globals are the host pointer and its
 //! suites in `OnceLock`s; per-instance data is a `Box<Instance>` stored in
-//! `kOfxPropInstanceData`, immutable after creation; everything else lives on the
-//! render's stack. Render scale is honoured (`SupportsMultiResolution` = 1): images
+//! `kOfxPropInstanceData`: handles fixed at creation plus internally locked caches
+//! ([`cache`]) of staged transfers; everything else lives on the render's stack. Render scale is honoured (`SupportsMultiResolution` = 1): images
 //! are processed at the scale the host gives and landmark files, written at full
 //! resolution, are mapped by it.
 
@@ -22,6 +22,7 @@
 #[cfg(panic = "abort")]
 compile_error!("cosmetic-ofx must be built with panic = \"unwind\" (see STYLE.md, plugin entry points)");
 
+pub mod cache;
 pub mod effect;
 pub mod ffi;
 pub mod host;

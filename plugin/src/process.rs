@@ -4,13 +4,20 @@
 //!
 //! Everything host-shaped (clips, premultiplication, masks, render windows, render
 //! scale) is done before and after this function, in [`crate::pixels`] and
-//! [`crate::effect`], so the core's pipeline API is met only in this file.
+//! [`crate::effect`], so the core's pipeline API is met only in this file. The
+//! parameter-independent part of the transfer is staged once per input and kept in
+//! the instance's [`StageCache`]; each render then only finishes it
+//! ([`cosmetic::pipeline::Staged`]), which gives the same pixels as a fresh transfer.
 
+use crate::cache::{Digest, Key, StageCache};
 use crate::params::{Region, Values};
 use cosmetic::landmarks::Landmarks;
-use cosmetic::pipeline::{transfer, transfer_aligned, Params};
+use cosmetic::pipeline::{Appearance, Params, Staged};
+use cosmetic::poisson::Solver;
+use cosmetic::style::Style;
 use cosmetic::transfer::RegionParams;
 use cosmetic::{Image, Result};
+use std::sync::Arc;
 
 pub use cosmetic::pipeline::Face;
 
@@ -23,6 +30,9 @@ pub enum Example {
     Aligned { before: Image, after: Image, source_landmarks: Option<Landmarks> },
     /// Before/After with their own landmarks, warped into the Source's frame.
     Warped { before: Face, after: Face, source_landmarks: Landmarks },
+    /// A style file (`style extract`) instead of Before/After; `id` is the digest of
+    /// the file's identity ([`crate::cache::StyleId::digest`]).
+    Styled { style: Arc<Style>, id: u64, source_landmarks: Landmarks },
 }
 
 /// What one render hands to the core.
@@ -34,8 +44,11 @@ pub struct Inputs {
     pub params: Values,
 }
 
-/// The core's parameters for the effect's values (`specularSensitivity` 0 turns the
-/// specular masking off).
+/// The core's parameters for the effect's values: the controls the effect exposes,
+/// everything else at the CLI's defaults (src/cli/transfer.rs `LookArgs`: multigrid to
+/// a relative residual of 1e-5 in at most 100 cycles), so that a render equals
+/// `cosmetic transfer` with the same flags. `specularSensitivity` 0 turns the specular
+/// masking off.
 pub fn core_params(v: &Values) -> Params {
     let r = |g: &Region| RegionParams { amount: g.amount, texture: g.texture, cover: g.cover };
     let prep = cosmetic::prepare::PrepParams {
@@ -43,21 +56,54 @@ pub fn core_params(v: &Values) -> Params {
         keep_features: v.keep_features,
         ..Default::default()
     };
-    Params { skin: r(&v.skin), eyes: r(&v.eyes), lips: r(&v.lips), prep, ..Default::default() }
+    let appearance = Appearance::Screened {
+        scale: cosmetic::pipeline::DEFAULT_TEXTURE_SCALE,
+        solver: Solver::Multigrid { tolerance: 1e-5, max_cycles: 100 },
+    };
+    Params { skin: r(&v.skin), eyes: r(&v.eyes), lips: r(&v.lips), prep, appearance, ..Default::default() }
+}
+
+/// A digest of everything the staging reads (not the parameters: [`Key`] adds those).
+fn digest(inputs: &Inputs) -> u64 {
+    let mut d = Digest::default();
+    d.image(&inputs.source);
+    match &inputs.example {
+        Example::Aligned { before, after, source_landmarks } => {
+            d.u64(1).image(before).image(after).landmarks(source_landmarks.as_ref())
+        }
+        Example::Warped { before, after, source_landmarks } => d
+            .u64(2)
+            .image(&before.image)
+            .landmarks(Some(&before.landmarks))
+            .image(&after.image)
+            .landmarks(Some(&after.landmarks))
+            .landmarks(Some(source_landmarks)),
+        Example::Styled { id, source_landmarks, .. } => d.u64(3).u64(*id).landmarks(Some(source_landmarks)),
+    };
+    d.finish()
+}
+
+/// Stages the transfer of `inputs` with `params` (the slow, parameter-independent part).
+fn stage(inputs: &Inputs, params: &Params) -> Result<Staged> {
+    let target = |lm: &Landmarks| Face { image: inputs.source.clone(), landmarks: lm.clone() };
+    match &inputs.example {
+        Example::Aligned { before, after, source_landmarks } => {
+            Staged::aligned(before, after, &inputs.source, source_landmarks.as_ref(), params)
+        }
+        Example::Warped { before, after, source_landmarks } => {
+            Staged::warped(before, after, &target(source_landmarks), params)
+        }
+        Example::Styled { style, source_landmarks, .. } => {
+            Staged::styled(style, &target(source_landmarks), params)
+        }
+    }
 }
 
 /// Computes B* (same size as `inputs.source`, unpremultiplied RGB) with the core's
-/// pipeline: [`transfer_aligned`] for pre-aligned examples, [`transfer`] (warp A and
-/// A* into B's frame by their landmarks) otherwise.
-pub fn process(inputs: &Inputs) -> Result<Image> {
+/// pipeline, reusing `cache`'s staging of the same inputs when there is one.
+pub fn process(inputs: &Inputs, cache: &StageCache) -> Result<Image> {
     let params = core_params(&inputs.params);
-    match &inputs.example {
-        Example::Aligned { before, after, source_landmarks } => {
-            transfer_aligned(before, after, &inputs.source, source_landmarks.as_ref(), &params)
-        }
-        Example::Warped { before, after, source_landmarks } => {
-            let target = Face { image: inputs.source.clone(), landmarks: source_landmarks.clone() };
-            transfer(before, after, &target, &params)
-        }
-    }
+    let key = Key::new(digest(inputs), &params);
+    let staged = cache.get_or_stage(key, || stage(inputs, &params))?;
+    staged.finish(&params)
 }

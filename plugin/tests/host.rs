@@ -1,14 +1,11 @@
 //! Host-loader tests: the built `cosmetic_ofx` cdylib driven through its C ABI by the
 //! fake host in `harness/`, as Nuke or Natron would drive it.
-//!
-//! Compiled only where the harness's fixed-arity stand-ins for the C-variadic suite
-//! members are ABI-compatible (see `harness/mod.rs`).
-#![cfg(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")))]
 
 mod harness;
 
 use cosmetic::colour::ColourSpace;
 use cosmetic::Image;
+use cosmetic_ofx::cache::StageCache;
 use cosmetic_ofx::ffi::*;
 use cosmetic_ofx::params::{Kind, Values, PARAMS};
 use cosmetic_ofx::pixels::premult_mask_mix;
@@ -18,7 +15,8 @@ use std::ffi::CStr;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
-const SENTINEL: f32 = -1234.5;
+/// A NaN with its own payload: outside the render window the bits must stay exactly these.
+const SENTINEL: f32 = f32::from_bits(0x7fc0_1234);
 /// Source/Before/After bounds: not starting at 0.
 const GRID: OfxRectI = OfxRectI { x1: 10, y1: 5, x2: 50, y2: 35 };
 /// A render window strictly inside the bounds.
@@ -164,7 +162,7 @@ fn expected(values: &Values) -> impl Fn(i32, i32) -> [f32; 4] {
         },
         params: values.clone(),
     };
-    let result = process(&inputs).expect("interim transfer on aligned inputs");
+    let result = process(&inputs, &StageCache::with_budget(0)).expect("interim transfer on aligned inputs");
     move |x, y| {
         let (c, a) = source_pixel(x, y);
         let src = [c[0] * a, c[1] * a, c[2] * a, a];
@@ -200,7 +198,7 @@ fn check_output(out: &Buffer, window: OfxRectI, mut f: impl FnMut(i32, i32) -> [
                 }
             } else {
                 assert!(
-                    got.iter().all(|v| *v == SENTINEL),
+                    got.iter().all(|v| v.to_bits() == SENTINEL.to_bits()),
                     "pixel ({x},{y}) outside the window was written: {got:?}"
                 );
             }
@@ -421,7 +419,7 @@ fn missing_before_clip_is_an_error_with_a_message() {
     let msg = scene.persistent_message().expect("a persistent message");
     assert!(msg.contains("Before"), "{msg}");
     assert_eq!(scene.live_images(), 0, "images released on the error path");
-    assert!(scene.output.get(20, 20).iter().all(|v| *v == SENTINEL));
+    assert!(scene.output.get(20, 20).iter().all(|v| v.to_bits() == SENTINEL.to_bits()));
 
     // Reconnected: renders, and the message is cleared.
     scene.inst.clip("Before").unwrap().set_connected(true);
@@ -566,18 +564,21 @@ fn concurrent_renders_match_single_threaded() {
         .map(|(x, y)| scene.output.get(x, y))
         .collect();
 
-    // Four threads, two per instance, each into its own output buffer (by time).
-    let outputs: Vec<Arc<Buffer>> = (0..4).map(|_| Buffer::new(GRID, 4, 2, true, SENTINEL)).collect();
+    // Eight threads on one instance at once (they share its cache: one of them stages
+    // the frame, the others wait and reuse it) and two on a second instance, each into
+    // its own output buffer (by time).
+    let which = |t: usize| instances[(t >= 8) as usize];
+    let outputs: Vec<Arc<Buffer>> = (0..10).map(|_| Buffer::new(GRID, 4, 2, true, SENTINEL)).collect();
     for (t, buf) in outputs.iter().enumerate() {
-        instances[t % 2]
+        which(t)
             .clip("Output")
             .unwrap()
             .set_image(Some(2000.0 + t as f64), ClipImage::float(buf.clone(), true));
     }
     let plugin = &scene.plugin;
     std::thread::scope(|s| {
-        for t in 0..4 {
-            let inst = instances[t % 2];
+        for t in 0..10 {
+            let inst = which(t);
             s.spawn(move || {
                 for _ in 0..3 {
                     let args = PropSet::new();
@@ -626,7 +627,10 @@ fn abort_stops_the_render_and_releases_images() {
     let scene = Scene::new();
     scene.inst.abort.store(true, Ordering::SeqCst);
     assert_eq!(scene.render(1001.0, WINDOW), kOfxStatOK);
-    assert!(scene.output.get(20, 20).iter().all(|v| *v == SENTINEL), "nothing written after abort");
+    assert!(
+        scene.output.get(20, 20).iter().all(|v| v.to_bits() == SENTINEL.to_bits()),
+        "nothing written after abort"
+    );
     assert_eq!(scene.live_images(), 0);
     assert_eq!(scene.persistent_message(), None);
     scene.inst.abort.store(false, Ordering::SeqCst);
@@ -634,7 +638,7 @@ fn abort_stops_the_render_and_releases_images() {
 }
 
 #[test]
-fn style_file_is_refused_clearly_until_styles_exist() {
+fn missing_style_file_names_the_path() {
     let scene = Scene::new();
     scene.inst.set_param("styleFile", Value::string("/styles/red.style.exr"));
     assert_eq!(scene.render(1001.0, WINDOW), kOfxStatFailed);
@@ -751,11 +755,14 @@ fn landmark_driven_transfer_through_the_host() {
     values.source_landmarks = "set".into();
     let a_face = cosmetic_ofx::process::Face { image: a_img.clone(), landmarks: a_lm.clone() };
     let as_face = cosmetic_ofx::process::Face { image: a_star.clone(), landmarks: a_lm.clone() };
-    let want = process(&Inputs {
-        source: b_img.clone(),
-        example: Example::Warped { before: a_face, after: as_face, source_landmarks: b_lm.clone() },
-        params: values,
-    })
+    let want = process(
+        &Inputs {
+            source: b_img.clone(),
+            example: Example::Warped { before: a_face, after: as_face, source_landmarks: b_lm.clone() },
+            params: values,
+        },
+        &StageCache::with_budget(0),
+    )
     .unwrap();
     let mut changed = 0;
     check_output(&out, win, |x, y| {
@@ -852,15 +859,18 @@ fn render_scale_maps_landmarks_into_the_scaled_grid() {
     let face = |image: &Image| cosmetic_ofx::process::Face { image: image.clone(), landmarks: scaled(&a_lm) };
     let mut values = Values::defaults();
     values.source_landmarks = "set".into();
-    let want = process(&Inputs {
-        source: b_half.clone(),
-        example: Example::Warped {
-            before: face(&a_half),
-            after: face(&as_half),
-            source_landmarks: scaled(&b_lm),
+    let want = process(
+        &Inputs {
+            source: b_half.clone(),
+            example: Example::Warped {
+                before: face(&a_half),
+                after: face(&as_half),
+                source_landmarks: scaled(&b_lm),
+            },
+            params: values,
         },
-        params: values,
-    })
+        &StageCache::with_budget(0),
+    )
     .unwrap();
     let top = src.bounds.y2;
     check_output(&out, win, |x, y| {

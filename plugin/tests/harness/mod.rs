@@ -10,16 +10,19 @@
 //! clip so a test can check that every fetched image was released.
 //!
 //! C-variadic members (`paramGetValue*`, `message`, `setPersistentMessage`) cannot be
-//! *defined* in stable Rust. They are implemented as fixed-arity functions taking the
-//! one pointer argument the plugin passes, and stored in the variadic slots. That is
-//! sound on the targets this harness is compiled for (x86-64 System V and AArch64
-//! Linux), where variadic pointer arguments travel in the same registers as fixed ones.
+//! *defined* in stable Rust: they are C functions in the `ofx-harness-shim` crate
+//! (`plugin/harness-shim`, built with `cc`), which read their variable arguments with
+//! `<stdarg.h>` (formatting messages with `vsnprintf`) and forward them to this file's
+//! fixed-arity callbacks.
 #![allow(dead_code, non_snake_case, clippy::missing_safety_doc)]
 // Boxed elements in vectors are deliberate: their addresses are handles given to the
 // plugin and must not move when the vector grows.
 #![allow(clippy::vec_box)]
 
+pub mod scene;
+
 use cosmetic_ofx::ffi::*;
+use ofx_harness_shim as shim;
 use std::collections::HashMap;
 use std::ffi::{c_char, c_double, c_int, c_uint, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
@@ -1063,39 +1066,37 @@ fn write_param(p: OfxParamHandle, out: *mut c_void) -> OfxStatus {
     }
     kOfxStatOK
 }
-/// Fixed-arity stand-in for the variadic `paramGetValue(handle, ...)` (see module docs).
-unsafe extern "C" fn paramGetValue(p: OfxParamHandle, out: *mut c_void) -> OfxStatus {
-    write_param(p, out)
+/// `paramGetValue*` through the C shim: how many pointers the call carries.
+unsafe extern "C" fn param_arity(p: *mut c_void) -> c_int {
+    // Safety: param handle from us (anything else is refused by a bad arity).
+    match unsafe { (p as *const ParamObj).as_ref() } {
+        Some(_) => 1,
+        None => -1,
+    }
 }
-/// Fixed-arity stand-in for the variadic `paramGetValueAtTime(handle, time, ...)`.
-unsafe extern "C" fn paramGetValueAtTime(p: OfxParamHandle, _t: OfxTime, out: *mut c_void) -> OfxStatus {
-    write_param(p, out)
+/// `paramGetValue*` through the C shim: the value, written through its one pointer.
+unsafe extern "C" fn param_get(
+    p: *mut c_void,
+    _has_time: c_int,
+    _time: c_double,
+    outs: *mut *mut c_void,
+    n: c_int,
+) -> OfxStatus {
+    if n != 1 || outs.is_null() {
+        return kOfxStatErrBadHandle;
+    }
+    // Safety: the shim passes `n` (= 1) pointers read from the variadic call.
+    write_param(p as OfxParamHandle, unsafe { *outs })
 }
-
-type GetValueFixed = unsafe extern "C" fn(OfxParamHandle, *mut c_void) -> OfxStatus;
-type GetValueAtTimeFixed = unsafe extern "C" fn(OfxParamHandle, OfxTime, *mut c_void) -> OfxStatus;
-type GetValueVar = unsafe extern "C" fn(OfxParamHandle, ...) -> OfxStatus;
-type GetValueAtTimeVar = unsafe extern "C" fn(OfxParamHandle, OfxTime, ...) -> OfxStatus;
-type MessageFixed = unsafe extern "C" fn(
-    *mut c_void,
-    *const c_char,
-    *const c_char,
-    *const c_char,
-    *const c_char,
-) -> OfxStatus;
 
 static PARAMETER_SUITE: OfxParameterSuiteV1 = OfxParameterSuiteV1 {
     paramDefine: Some(paramDefine),
     paramGetHandle: Some(paramGetHandle),
     paramSetGetPropertySet: Some(paramSetGetPropertySet),
     paramGetPropertySet: Some(paramGetPropertySet),
-    // Safety: see the module docs: on the harness's targets a variadic call passing one
-    // pointer after the fixed arguments reaches a fixed-arity callee unchanged.
-    paramGetValue: Some(unsafe { std::mem::transmute::<GetValueFixed, GetValueVar>(paramGetValue) }),
-    // Safety: as above (the double travels in a vector register in both conventions).
-    paramGetValueAtTime: Some(unsafe {
-        std::mem::transmute::<GetValueAtTimeFixed, GetValueAtTimeVar>(paramGetValueAtTime)
-    }),
+    // The C-variadic members, defined in C (plugin/harness-shim).
+    paramGetValue: Some(shim::ofxshim_paramGetValue),
+    paramGetValueAtTime: Some(shim::ofxshim_paramGetValueAtTime),
     paramGetDerivative: None,
     paramGetIntegral: None,
     paramSetValue: None,
@@ -1269,18 +1270,18 @@ pub fn messages_for(handle: *const c_void) -> Vec<Message> {
     messages().lock().unwrap().iter().filter(|m| m.handle == handle as usize).cloned().collect()
 }
 
-fn record(
+/// `message` / `setPersistentMessage` through the C shim: the text already formatted.
+unsafe extern "C" fn record(
     h: *mut c_void,
     kind: *const c_char,
-    fmt: *const c_char,
-    arg: *const c_char,
-    persistent: bool,
+    _id: *const c_char,
+    text: *const c_char,
+    persistent: c_int,
 ) -> OfxStatus {
-    // Safety: strings from the plugin; the format is "%s" with one string argument,
-    // anything else is recorded as the bare format.
-    let (kind, fmt) = unsafe { (name(kind).unwrap_or("").to_string(), name(fmt).unwrap_or("").to_string()) };
-    // Safety: with format "%s" the plugin passes one NUL-terminated string.
-    let text = if fmt == "%s" { unsafe { name(arg) }.unwrap_or("").to_string() } else { fmt };
+    // Safety: NUL-terminated strings from the shim, alive for the call.
+    let (kind, text) =
+        unsafe { (name(kind).unwrap_or("").to_string(), name(text).unwrap_or("").to_string()) };
+    let persistent = persistent != 0;
     let mut m = messages().lock().unwrap();
     if persistent {
         m.retain(|x| !(x.persistent && x.handle == h as usize));
@@ -1288,42 +1289,16 @@ fn record(
     m.push(Message { handle: h as usize, kind, text, persistent });
     kOfxStatOK
 }
-unsafe extern "C" fn message(
-    h: *mut c_void,
-    kind: *const c_char,
-    _id: *const c_char,
-    fmt: *const c_char,
-    arg: *const c_char,
-) -> OfxStatus {
-    record(h, kind, fmt, arg, false)
-}
-unsafe extern "C" fn setPersistentMessage(
-    h: *mut c_void,
-    kind: *const c_char,
-    _id: *const c_char,
-    fmt: *const c_char,
-    arg: *const c_char,
-) -> OfxStatus {
-    record(h, kind, fmt, arg, true)
-}
 unsafe extern "C" fn clearPersistentMessage(h: *mut c_void) -> OfxStatus {
     messages().lock().unwrap().retain(|x| !(x.persistent && x.handle == h as usize));
     kOfxStatOK
 }
 static MESSAGE_SUITE_V2: OfxMessageSuiteV2 = OfxMessageSuiteV2 {
-    // Safety: see the module docs (one pointer after the fixed arguments).
-    message: Some(unsafe { std::mem::transmute::<MessageFixed, OfxMessageFn>(message) }),
-    // Safety: as above.
-    setPersistentMessage: Some(unsafe {
-        std::mem::transmute::<MessageFixed, OfxMessageFn>(setPersistentMessage)
-    }),
+    message: Some(shim::ofxshim_message),
+    setPersistentMessage: Some(shim::ofxshim_setPersistentMessage),
     clearPersistentMessage: Some(clearPersistentMessage),
 };
-static MESSAGE_SUITE_V1: OfxMessageSuiteV1 =
-    // Safety: as above.
-    OfxMessageSuiteV1 {
-        message: Some(unsafe { std::mem::transmute::<MessageFixed, OfxMessageFn>(message) }),
-    };
+static MESSAGE_SUITE_V1: OfxMessageSuiteV1 = OfxMessageSuiteV1 { message: Some(shim::ofxshim_message) };
 
 // ---------------------------------------------------------------------------
 // The host.
@@ -1361,6 +1336,7 @@ unsafe impl Sync for HostBox {}
 pub fn fake_host() -> &'static OfxHost {
     static H: OnceLock<HostBox> = OnceLock::new();
     &H.get_or_init(|| {
+        shim::register(param_arity, param_get, record);
         let p = PropSet::new();
         p.set(kOfxPropType, vec![Value::s(kOfxTypeImageEffectHost)]);
         p.set(kOfxPropName, vec![Value::string("org.cosmetic.testhost")]);
