@@ -366,6 +366,8 @@ pub struct Staged {
     /// B in the working space, pre-processed.
     b: Image,
     masks: RegionMasks,
+    /// The masks' per-region weights ([`RegionMasks::weights`]).
+    weights: [Plane; 3],
     iod: f32,
     prepared: Option<Prepared>,
     example: Example,
@@ -498,6 +500,7 @@ impl Staged {
         Ok(Staged {
             original: target.clone(),
             b,
+            weights: masks.weights(),
             masks,
             iod,
             prepared: None,
@@ -525,6 +528,7 @@ impl Staged {
         Staged {
             original: frame.original.clone(),
             b: frame.b,
+            weights: frame.masks.weights(),
             masks: frame.masks,
             iod: frame.iod,
             prepared: Some(frame.prepared),
@@ -547,7 +551,7 @@ impl Staged {
         finish_image(
             &self.b,
             &self.example,
-            &self.masks,
+            &self.weights,
             &self.original,
             self.iod,
             params,
@@ -624,7 +628,7 @@ fn finish_with(
     params: &Params,
     prepared: Option<&Prepared>,
 ) -> Result<Detailed> {
-    let (image, amount) = finish_image(b, example, &masks, original, iod, params, prepared)?;
+    let (image, amount) = finish_image(b, example, &masks.weights(), original, iod, params, prepared)?;
     Ok(Detailed {
         image,
         map: example.map.clone(),
@@ -647,14 +651,14 @@ fn finish_with(
 fn finish_image(
     b: &Image,
     example: &Example,
-    masks: &RegionMasks,
+    weights: &[Plane; 3],
     original: &Image,
     iod: f32,
     params: &Params,
     prepared: Option<&Prepared>,
 ) -> Result<(Image, Plane)> {
     let (w, h) = b.dimensions();
-    let fields = Fields::blend(&masks.weights(), &params.regions());
+    let fields = Fields::blend(weights, &params.regions());
     let t = apply(b, &example.map, &example.after, &example.illumination, &fields);
     let unknown =
         Plane::from_vec(w, h, fields.amount.data().iter().map(|g| (*g > 0.0) as u8 as f32).collect())

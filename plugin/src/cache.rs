@@ -18,7 +18,7 @@
 use cosmetic::landmarks::Landmarks;
 use cosmetic::pipeline::{staging_params, Params, Staged};
 use cosmetic::style::Style;
-use cosmetic::{Image, Result};
+use cosmetic::Image;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::SystemTime;
@@ -65,7 +65,11 @@ impl StageCache {
 
     /// The staged transfer for `key`, made by `stage` when not cached. A failed staging
     /// is not cached (the next render tries again).
-    pub fn get_or_stage(&self, key: Key, stage: impl FnOnce() -> Result<Staged>) -> Result<Arc<Staged>> {
+    pub fn get_or_stage<E>(
+        &self,
+        key: Key,
+        stage: impl FnOnce() -> Result<Staged, E>,
+    ) -> Result<Arc<Staged>, E> {
         let slot = {
             let mut entries = self.entries.lock().unwrap_or_else(PoisonError::into_inner);
             let slot = match entries.iter().position(|(k, _)| *k == key) {
@@ -161,6 +165,21 @@ impl Digest {
         self.u64(i as u64)
     }
 
+    /// Adds a run of floats (their bit patterns), eight at a time.
+    pub fn floats(&mut self, v: &[f32]) -> &mut Self {
+        let mut chunks = v.chunks_exact(8);
+        let mut lanes = self.lanes;
+        for c in &mut chunks {
+            for k in 0..4 {
+                let w = (c[2 * k].to_bits() as u64) | ((c[2 * k + 1].to_bits() as u64) << 32);
+                lanes[k] = Self::mix(lanes[k], w, K[k]);
+            }
+        }
+        self.lanes = lanes;
+        self.n = self.n.wrapping_add((v.len() - chunks.remainder().len()) as u64);
+        self.words(chunks.remainder().iter().map(|x| x.to_bits()))
+    }
+
     pub fn u64(&mut self, v: u64) -> &mut Self {
         self.lanes[0] = Self::mix(self.lanes[0], v, K[1]);
         self.lanes[1] = Self::mix(self.lanes[1], v.rotate_left(17), K[2]);
@@ -175,9 +194,9 @@ impl Digest {
     /// An image: size, colour space, pixels and alpha.
     pub fn image(&mut self, img: &Image) -> &mut Self {
         self.u64(img.width() as u64).u64(img.height() as u64).bytes(img.space.to_string().as_bytes());
-        self.words(img.pixels().iter().flat_map(|p| p.map(f32::to_bits)));
+        self.floats(img.pixels().as_flattened());
         match img.alpha() {
-            Some(a) => self.u64(1).words(a.iter().map(|v| v.to_bits())),
+            Some(a) => self.u64(1).floats(a),
             None => self.u64(0),
         }
     }
@@ -234,7 +253,11 @@ impl StyleId {
 
 impl StyleCache {
     /// The style at `id`, read with `read` unless it is the one read last.
-    pub fn get_or_read(&self, id: &StyleId, read: impl FnOnce() -> Result<Style>) -> Result<Arc<Style>> {
+    pub fn get_or_read(
+        &self,
+        id: &StyleId,
+        read: impl FnOnce() -> cosmetic::Result<Style>,
+    ) -> cosmetic::Result<Arc<Style>> {
         let mut last = self.last.lock().unwrap_or_else(PoisonError::into_inner);
         if let Some((k, s)) = &*last {
             if k == id {
@@ -253,6 +276,8 @@ mod tests {
     use cosmetic::Error;
     use std::sync::atomic::{AtomicUsize, Ordering};
 
+    type R = cosmetic::Result<Staged>;
+
     #[test]
     fn digest_tells_inputs_apart() {
         let d = |w: &[u32]| Digest::default().words(w.iter().copied()).finish();
@@ -265,6 +290,16 @@ mod tests {
         big[777] ^= 1;
         assert_ne!(before, d(&big));
         assert_ne!(Digest::default().bytes(b"a.pts").finish(), Digest::default().bytes(b"b.pts").finish());
+        let f = |v: &[f32]| Digest::default().floats(v).finish();
+        let mut big: Vec<f32> = (0..1001).map(|i| i as f32 * 0.25).collect();
+        let before = f(&big);
+        for i in [0, 7, 8, 999, 1000] {
+            big[i] += 1.0;
+            assert_ne!(before, f(&big), "change at {i}");
+            big[i] -= 1.0;
+        }
+        assert_eq!(before, f(&big));
+        assert_ne!(f(&[0.0; 16]), f(&[0.0; 17]));
     }
 
     fn tiny() -> Staged {
@@ -278,21 +313,21 @@ mod tests {
     fn stages_once_per_key_and_not_on_failure() {
         let cache = StageCache::with_budget(usize::MAX);
         let calls = AtomicUsize::new(0);
-        let stage = || {
+        let stage = || -> R {
             calls.fetch_add(1, Ordering::SeqCst);
             Ok(tiny())
         };
         let p = Params::default();
         let a = cache.get_or_stage(Key::new(1, &p), stage).unwrap();
-        let b = cache.get_or_stage(Key::new(1, &p), || unreachable!("cached")).unwrap();
+        let b = cache.get_or_stage(Key::new(1, &p), || -> R { unreachable!("cached") }).unwrap();
         assert!(Arc::ptr_eq(&a, &b));
         assert_eq!(calls.load(Ordering::SeqCst), 1);
         // Another amount is the same staging; another pre-processing is not.
         let mut q = p.clone();
         q.skin.amount = 0.3;
-        assert!(cache.get_or_stage(Key::new(1, &q), || unreachable!("same staging")).is_ok());
+        assert!(cache.get_or_stage(Key::new(1, &q), || -> R { unreachable!("same staging") }).is_ok());
         q.prep.specular = None;
-        assert!(cache.get_or_stage(Key::new(1, &q), || Err(Error::parameter("nope"))).is_err());
+        assert!(cache.get_or_stage(Key::new(1, &q), || -> R { Err(Error::parameter("nope")) }).is_err());
         cache.get_or_stage(Key::new(1, &q), stage).unwrap();
         assert_eq!(calls.load(Ordering::SeqCst), 2);
     }
@@ -303,15 +338,15 @@ mod tests {
         let cache = StageCache::with_budget(2 * one);
         let p = Params::default();
         for k in 0..5 {
-            cache.get_or_stage(Key::new(k, &p), || Ok(tiny())).unwrap();
+            cache.get_or_stage(Key::new(k, &p), || -> R { Ok(tiny()) }).unwrap();
         }
         assert_eq!(cache.len(), 2);
         // The two newest (3, 4) are the ones kept.
-        cache.get_or_stage(Key::new(4, &p), || unreachable!("kept")).unwrap();
-        cache.get_or_stage(Key::new(3, &p), || unreachable!("kept")).unwrap();
+        cache.get_or_stage(Key::new(4, &p), || -> R { unreachable!("kept") }).unwrap();
+        cache.get_or_stage(Key::new(3, &p), || -> R { unreachable!("kept") }).unwrap();
         let zero = StageCache::with_budget(0);
-        zero.get_or_stage(Key::new(0, &p), || Ok(tiny())).unwrap();
-        zero.get_or_stage(Key::new(1, &p), || Ok(tiny())).unwrap();
+        zero.get_or_stage(Key::new(0, &p), || -> R { Ok(tiny()) }).unwrap();
+        zero.get_or_stage(Key::new(1, &p), || -> R { Ok(tiny()) }).unwrap();
         assert_eq!(zero.len(), 1, "the newest always stays");
     }
 
@@ -324,7 +359,7 @@ mod tests {
             for _ in 0..8 {
                 s.spawn(|| {
                     cache
-                        .get_or_stage(Key::new(9, &p), || {
+                        .get_or_stage(Key::new(9, &p), || -> R {
                             calls.fetch_add(1, Ordering::SeqCst);
                             std::thread::sleep(std::time::Duration::from_millis(20));
                             Ok(tiny())

@@ -2,13 +2,14 @@
 //! wrappers of [`crate::host`]; the only host-pointer work here is storing the
 //! instance's `Box` in `kOfxPropInstanceData`.
 
-use crate::cache::{StageCache, StyleCache, StyleId};
+use crate::cache::{Digest, Key, StageCache, StyleCache, StyleId};
 use crate::ffi::*;
 use crate::host::{Clip, Effect, Failure, HostImage, HostResult, Param, Props};
 use crate::params::{frame_path, Kind, Values, PARAMS};
 use crate::pixels::{self, PixelSource};
 use crate::process::{self, Example, Face, Inputs};
 use cosmetic::landmarks::{read_landmarks, Landmarks, Origin};
+use cosmetic::pipeline::Staged;
 use std::ffi::{c_void, CStr, CString};
 use std::path::Path;
 
@@ -353,16 +354,27 @@ pub fn render(effect: Effect, inst: &Instance, in_args: Option<Props>) -> Action
     }
 
     let grid = source.bounds;
-    let b = pixels::read_image(&source, grid, &abort).ok_or_else(aborted)?;
     let frame = time.round() as i64;
-    let example = gather_example(inst, &values, time, frame, scale, &source, &abort)?;
+    let example = gather_example(inst, &values, time, frame, scale, &source)?;
     if abort() {
         return Err(aborted());
     }
-    let inputs = Inputs { source: b, example, params: values };
-    let result =
-        process::process(&inputs, &inst.cache).map_err(|e| Failure::user(format!("frame {frame}: {e}")))?;
-    if result.dimensions() != inputs.source.dimensions() {
+    // The staging is cached on a digest of the pixels as the host gave them (no
+    // conversion needed to find it), the landmarks and the mode.
+    let params = process::core_params(&values);
+    let mut digest = Digest::default();
+    pixels::digest_image(&mut digest, &source, grid);
+    example.digest(&mut digest, grid);
+    let staged = inst.cache.get_or_stage(Key::new(digest.finish(), &params), || -> HostResult<Staged> {
+        let b = pixels::read_image(&source, grid, &abort).ok_or_else(aborted)?;
+        let inputs = Inputs { source: b, example: example.read(grid, &abort)?, params: values.clone() };
+        process::stage(&inputs, &params).map_err(|e| Failure::user(format!("frame {frame}: {e}")))
+    })?;
+    if abort() {
+        return Err(aborted());
+    }
+    let result = staged.finish(&params).map_err(|e| Failure::user(format!("frame {frame}: {e}")))?;
+    if result.dimensions() != pixels::rect_size(grid) {
         return Err(Failure::user("internal error: the transfer returned an image of the wrong size"));
     }
     let (w, h) = result.dimensions();
@@ -384,8 +396,75 @@ pub fn render(effect: Effect, inst: &Instance, in_args: Option<Props>) -> Action
     }
 }
 
-/// The Before/After images (and landmarks) for one frame, or a message naming what
-/// to fix.
+/// The example of one frame as the host gave it: Before/After images not yet read
+/// (reading them is only needed when the staging is not cached), landmarks already
+/// mapped into the render's pixel grids.
+enum HostExample {
+    /// Before/After read on the Source's grid.
+    Aligned {
+        before: HostImage,
+        after: HostImage,
+        source_landmarks: Option<Landmarks>,
+    },
+    Warped {
+        before: (HostImage, Landmarks),
+        after: (HostImage, Landmarks),
+        source_landmarks: Landmarks,
+    },
+    Styled {
+        style: std::sync::Arc<cosmetic::style::Style>,
+        id: u64,
+        source_landmarks: Landmarks,
+    },
+}
+
+impl HostExample {
+    /// Adds what the staging reads (pixels, landmarks, mode) to `d`.
+    fn digest(&self, d: &mut Digest, grid: OfxRectI) {
+        match self {
+            HostExample::Aligned { before, after, source_landmarks } => {
+                d.u64(1);
+                pixels::digest_image(d, before, grid);
+                pixels::digest_image(d, after, grid);
+                d.landmarks(source_landmarks.as_ref());
+            }
+            HostExample::Warped { before, after, source_landmarks } => {
+                d.u64(2);
+                for (img, lm) in [before, after] {
+                    pixels::digest_image(d, img, img.bounds);
+                    d.landmarks(Some(lm));
+                }
+                d.landmarks(Some(source_landmarks));
+            }
+            HostExample::Styled { id, source_landmarks, .. } => {
+                d.u64(3).u64(*id).landmarks(Some(source_landmarks));
+            }
+        }
+    }
+
+    /// The core's example: Before/After read into core images.
+    fn read(&self, grid: OfxRectI, abort: &dyn Fn() -> bool) -> HostResult<Example> {
+        let read = |img: &HostImage, grid: OfxRectI| pixels::read_image(img, grid, abort).ok_or_else(aborted);
+        Ok(match self {
+            HostExample::Aligned { before, after, source_landmarks } => Example::Aligned {
+                before: read(before, grid)?,
+                after: read(after, grid)?,
+                source_landmarks: source_landmarks.clone(),
+            },
+            HostExample::Warped { before, after, source_landmarks } => Example::Warped {
+                before: Face { image: read(&before.0, before.0.bounds)?, landmarks: before.1.clone() },
+                after: Face { image: read(&after.0, after.0.bounds)?, landmarks: after.1.clone() },
+                source_landmarks: source_landmarks.clone(),
+            },
+            HostExample::Styled { style, id, source_landmarks } => {
+                Example::Styled { style: style.clone(), id: *id, source_landmarks: source_landmarks.clone() }
+            }
+        })
+    }
+}
+
+/// The example (Before/After images and landmarks, or the style) for one frame, or a
+/// message naming what to fix.
 fn gather_example(
     inst: &Instance,
     values: &Values,
@@ -393,8 +472,7 @@ fn gather_example(
     frame: i64,
     scale: (f64, f64),
     source: &HostImage,
-    abort: &dyn Fn() -> bool,
-) -> HostResult<Example> {
+) -> HostResult<HostExample> {
     let source_rod = inst.source.rod(time)?;
     let source_lm = |required: bool| -> HostResult<Option<Landmarks>> {
         let lm = load_landmarks(
@@ -420,7 +498,7 @@ fn gather_example(
             .get_or_read(&id, || cosmetic::style::Style::read(Path::new(&path)))
             .map_err(|e| Failure::user(format!("style file {path} for frame {frame}: {e}")))?;
         let source_landmarks = source_lm(true)?.expect("required");
-        return Ok(Example::Styled { style, id: id.digest(), source_landmarks });
+        return Ok(HostExample::Styled { style, id: id.digest(), source_landmarks });
     }
     if !inst.general {
         return Err(Failure::user(
@@ -435,22 +513,18 @@ fn gather_example(
     let before = fetch(inst.before.as_ref(), "Before (A, the example without make-up)")?;
     let after = fetch(inst.after.as_ref(), "After (A*, the example with make-up)")?;
     if values.pre_aligned {
-        // Read Before/After on the Source's pixel grid.
-        let a = pixels::read_image(&before, source.bounds, abort).ok_or_else(aborted)?;
-        let a_star = pixels::read_image(&after, source.bounds, abort).ok_or_else(aborted)?;
-        return Ok(Example::Aligned { before: a, after: a_star, source_landmarks: source_lm(false)? });
+        return Ok(HostExample::Aligned { before, after, source_landmarks: source_lm(false)? });
     }
-    let face =
-        |img: &HostImage, clip: Option<&Clip>, template: &str, what: &str, id: &str| -> HostResult<Face> {
-            let rod = clip.map(|c| c.rod(time)).transpose()?.unwrap_or(source_rod);
-            let lm = load_landmarks(template, what, id, frame, rod, true)?.expect("required");
-            let image = pixels::read_image(img, img.bounds, abort).ok_or_else(aborted)?;
-            Ok(Face { image, landmarks: pixels::map_landmarks(&lm, rod, scale, img.bounds) })
-        };
+    let face = |img: HostImage, clip: Option<&Clip>, template: &str, what: &str, id: &str| {
+        let rod = clip.map(|c| c.rod(time)).transpose()?.unwrap_or(source_rod);
+        let lm = load_landmarks(template, what, id, frame, rod, true)?.expect("required");
+        let lm = pixels::map_landmarks(&lm, rod, scale, img.bounds);
+        HostResult::Ok((img, lm))
+    };
     let source_landmarks = source_lm(true)?.expect("required");
-    Ok(Example::Warped {
-        before: face(&before, inst.before.as_ref(), &values.before_landmarks, "Before", "beforeLandmarks")?,
-        after: face(&after, inst.after.as_ref(), &values.after_landmarks, "After", "afterLandmarks")?,
+    Ok(HostExample::Warped {
+        before: face(before, inst.before.as_ref(), &values.before_landmarks, "Before", "beforeLandmarks")?,
+        after: face(after, inst.after.as_ref(), &values.after_landmarks, "After", "afterLandmarks")?,
         source_landmarks,
     })
 }

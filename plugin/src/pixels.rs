@@ -74,6 +74,26 @@ pub fn read_image(img: &HostImage, grid: OfxRectI, abort: &dyn Fn() -> bool) -> 
     Some(out)
 }
 
+/// Adds `grid` of `img` as the host gave it (layout, premultiplication, raw float
+/// bits row by row; pixels of `grid` outside the image count as absent) to `d`: what
+/// [`read_image`] of the same grid depends on.
+pub fn digest_image(d: &mut crate::cache::Digest, img: &HostImage, grid: OfxRectI) {
+    d.u64(img.components.count() as u64).u64(img.premultiplied as u64);
+    for v in [grid.x1, grid.y1, grid.x2, grid.y2, img.bounds.x1, img.bounds.y1, img.bounds.x2, img.bounds.y2]
+    {
+        d.u64(v as u32 as u64);
+    }
+    let span = intersect(grid, img.bounds);
+    let n = img.components.count();
+    for y in span.y1..span.y2 {
+        if let Some(row) = img.row(y) {
+            let from = (span.x1 - img.bounds.x1) as usize * n;
+            let to = (span.x2 - img.bounds.x1) as usize * n;
+            d.floats(&row[from..to]);
+        }
+    }
+}
+
 #[inline]
 pub fn unpremultiply(p: [f32; 3], a: f32) -> [f32; 3] {
     if a > ALPHA_EPS {

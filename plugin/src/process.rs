@@ -84,7 +84,7 @@ fn digest(inputs: &Inputs) -> u64 {
 }
 
 /// Stages the transfer of `inputs` with `params` (the slow, parameter-independent part).
-fn stage(inputs: &Inputs, params: &Params) -> Result<Staged> {
+pub fn stage(inputs: &Inputs, params: &Params) -> Result<Staged> {
     let target = |lm: &Landmarks| Face { image: inputs.source.clone(), landmarks: lm.clone() };
     match &inputs.example {
         Example::Aligned { before, after, source_landmarks } => {

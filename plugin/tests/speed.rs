@@ -44,19 +44,41 @@ fn plate() -> (Image, Landmarks) {
     (img, lm.map(|p| Vec2::new(p.x + off as f32, p.y)))
 }
 
-fn best(n: usize, mut f: impl FnMut()) -> Duration {
-    (0..n)
+/// User + system CPU time of this process (all threads), from /proc/self/stat (ticks of
+/// 1/100 s): load-independent, unlike wall time on a shared machine.
+fn cpu() -> Duration {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let fields: Vec<&str> = stat.rsplit(')').next().unwrap_or("").split_whitespace().collect();
+    let ticks: u64 = fields.get(11..13).map_or(0, |f| f.iter().filter_map(|v| v.parse::<u64>().ok()).sum());
+    Duration::from_millis(ticks * 10)
+}
+
+/// Wall and CPU time of `f`: the least wall time of `n` runs and the mean CPU time.
+#[derive(Clone, Copy)]
+struct Timing {
+    wall: Duration,
+    cpu: Duration,
+}
+
+fn best(n: usize, mut f: impl FnMut()) -> Timing {
+    let c0 = cpu();
+    let wall = (0..n)
         .map(|_| {
             let t = Instant::now();
             f();
             t.elapsed()
         })
         .min()
-        .unwrap()
+        .unwrap();
+    Timing { wall, cpu: (cpu() - c0) / n as u32 }
 }
 
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
+}
+
+fn show(what: &str, t: Timing) {
+    eprintln!("  {what:<56} wall {:8.1} ms   CPU {:8.1} ms", ms(t.wall), ms(t.cpu));
 }
 
 #[test]
@@ -104,16 +126,24 @@ fn report_1080p_render_against_the_cli_and_slider_rerenders() {
     let fas = cosmetic::pipeline::Face { image: a_star.clone(), landmarks: la.clone() };
     let fb = cosmetic::pipeline::Face { image: b.clone(), landmarks: lb.clone() };
     let core = best(2, || drop(cosmetic::pipeline::transfer(&fa, &fas, &fb, &params).unwrap()));
+    // The core's finishing steps alone (what a cached re-render runs in the core).
+    let staged = cosmetic::pipeline::Staged::warped(&fa, &fas, &fb, &params).unwrap();
+    let mut p2 = params.clone();
+    let finish_only = best(3, || {
+        p2.skin.amount -= 0.1;
+        drop(staged.finish(&p2).unwrap());
+    });
+    let staged_bytes = staged.approx_bytes();
+    drop(staged);
 
     // The plugin: a fresh instance per cold render (nothing cached).
-    let mut cold = Duration::MAX;
+    let mut cold = Timing { wall: Duration::MAX, cpu: Duration::ZERO };
     let mut last = None;
     for _ in 0..2 {
         let scene =
             FaceScene::new(kOfxImageEffectContextGeneral, (&b, &lb), Some((&a, &a_star, &la)), (0, 0));
-        let t = Instant::now();
-        scene.render_ok();
-        cold = cold.min(t.elapsed());
+        let t = best(1, || scene.render_ok());
+        cold = Timing { wall: cold.wall.min(t.wall), cpu: cold.cpu + t.cpu / 2 };
         if let Some(old) = last.replace(scene) {
             old.destroy();
         }
@@ -149,18 +179,22 @@ fn report_1080p_render_against_the_cli_and_slider_rerenders() {
         scene.render_ok();
     });
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-    eprintln!("1920×1080 Source, 1024² Before/After (best of 2–3):");
-    eprintln!("  cosmetic transfer (CLI in-process, EXR read+write): {:8.1} ms", ms(cli));
-    eprintln!("  pipeline::transfer (the CLI's transfer, no I/O):    {:8.1} ms", ms(core));
-    eprintln!("  plugin cold render through the host:                {:8.1} ms", ms(cold));
+    eprintln!("1920×1080 Source, 1024² Before/After (wall: best of 2–3 runs; CPU: mean, all threads):");
+    show("cosmetic transfer (CLI in-process, EXR read+write)", cli);
+    show("pipeline::transfer (the CLI's transfer, no file I/O)", core);
+    show("plugin cold render through the host", cold);
     eprintln!(
-        "    ratio plugin / CLI: {:.3}; plugin / pipeline::transfer: {:.3}",
-        ms(cold) / ms(cli),
-        ms(cold) / ms(core)
+        "    ratio plugin / CLI: wall {:.3}, CPU {:.3}; plugin / pipeline::transfer: wall {:.3}, CPU {:.3}",
+        ms(cold.wall) / ms(cli.wall),
+        ms(cold.cpu) / ms(cli.cpu),
+        ms(cold.wall) / ms(core.wall),
+        ms(cold.cpu) / ms(core.cpu)
     );
-    eprintln!("  re-render after skinAmount change (cached):         {:8.1} ms", ms(amount_rerender));
-    eprintln!("  re-render after lipsCover change (cached):          {:8.1} ms", ms(cover_rerender));
-    eprintln!("  re-render after skinTexture change (cached, solve): {:8.1} ms", ms(texture_rerender));
+    show("Staged::finish alone (core part of a re-render)", finish_only);
+    show("re-render after a skinAmount change (cached)", amount_rerender);
+    show("re-render after a lipsCover change (cached)", cover_rerender);
+    show("re-render after a skinTexture change (cached, Poisson)", texture_rerender);
+    eprintln!("  staged transfer held in the cache: {:.0} MB", staged_bytes as f64 / (1 << 20) as f64);
     eprintln!("  plugin vs CLI max abs: {d:.2e}");
     eprintln!("load average after: {}", load.trim());
     scene.destroy();

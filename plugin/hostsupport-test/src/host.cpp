@@ -20,16 +20,17 @@
 #include "ofxCore.h"
 #include "ofxImageEffect.h"
 
+// HostSupport's headers depend on each other in this order (as hostDemo.cpp has them).
 #include "ofxhBinary.h"
+#include "ofxhPropertySuite.h"
 #include "ofxhClip.h"
-#include "ofxhHost.h"
-#include "ofxhImageEffect.h"
-#include "ofxhImageEffectAPI.h"
-#include "ofxhMemory.h"
 #include "ofxhParam.h"
+#include "ofxhMemory.h"
+#include "ofxhImageEffect.h"
 #include "ofxhPluginAPICache.h"
 #include "ofxhPluginCache.h"
-#include "ofxhPropertySuite.h"
+#include "ofxhHost.h"
+#include "ofxhImageEffectAPI.h"
 
 extern "C" {
 /// A float RGBA image: rows from y1 (bottom) up, x1..x2, packed (row bytes = 16 * width).
@@ -236,9 +237,9 @@ ImageEffect::Image *Clip::getImage(OfxTime, const OfxRectD *) {
     return new Img(*this, *im, data);
 }
 
-class Host : public ImageEffect::Host {
+class TestHost : public ImageEffect::Host {
   public:
-    Host() {
+    TestHost() {
         _properties.setStringProperty(kOfxPropName, "org.cosmetic.hostsupport-test");
         _properties.setStringProperty(kOfxPropLabel, "HostSupport test host");
         _properties.setIntProperty(kOfxImageEffectHostPropIsBackground, 1);
@@ -291,12 +292,12 @@ extern "C" int cosmetic_hs_render(const char *plugin_dir, const char *plugin_id,
                                   int err_len) {
     try {
         static std::once_flag once;
-        static Host *host = 0;
+        static TestHost *host = 0;
         static ImageEffect::PluginCache *cache = 0;
         std::call_once(once, [&] {
             OFX::Host::PluginCache *pc = OFX::Host::PluginCache::getPluginCache();
             pc->setCacheVersion("cosmeticHostSupportTest1");
-            host = new Host();
+            host = new TestHost();
             cache = new ImageEffect::PluginCache(*host);
             cache->registerInCache(*pc);
             pc->addFileToPath(plugin_dir);
