@@ -151,8 +151,8 @@ fn hostsupport_renders_like_the_cli() {
         for c in 0..w {
             let o = ((h - 1 - row) * w + c) * 4;
             let p = want.get(c, row);
-            for k in 0..3 {
-                d = d.max((r.output.rgba[o + k] - p[k]).abs());
+            for (got, want) in r.output.rgba[o..o + 3].iter().zip(p) {
+                d = d.max((got - want).abs());
             }
         }
     }
