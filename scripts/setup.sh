@@ -14,6 +14,8 @@ PACKAGES=(
   libclang-dev         # libclang, needed only by the `regen-bindings` feature (bindgen)
   pkg-config           # the build scripts probe the libraries with pkg-config
   g++                  # the C++17 shims
+  slurm-wlm            # slurmctld/slurmd/sbatch: the one-node cluster of tests/farm.rs (scripts/slurm-local.sh)
+  munge                # Slurm's authentication daemon, for the same cluster
 )
 
 check_only=0

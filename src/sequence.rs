@@ -226,6 +226,23 @@ pub fn smooth_landmarks(frames: &[Option<Landmarks>], radius: usize) -> Vec<Opti
         .collect()
 }
 
+/// Writes a frame list in the `--frames` syntax, runs of consecutive frames as `A-B`
+/// (`1001-1003,1007`), so that [`parse_frames`] gives the same list back: the frames a
+/// `--verify` found missing, ready to render again.
+pub fn format_frames(frames: &[i64]) -> String {
+    let mut items: Vec<String> = Vec::new();
+    let mut k = 0;
+    while k < frames.len() {
+        let mut j = k;
+        while j + 1 < frames.len() && frames[j + 1] == frames[j] + 1 {
+            j += 1;
+        }
+        items.push(if j == k { frames[k].to_string() } else { format!("{}-{}", frames[k], frames[j]) });
+        k = j + 1;
+    }
+    items.join(",")
+}
+
 /// Whether a path exists as a file (for `--skip-existing`).
 pub fn exists(path: &Path) -> bool {
     path.is_file()
@@ -294,6 +311,14 @@ mod tests {
         assert_eq!(x(4), Some(12.0));
     }
 
+    #[test]
+    fn frame_lists_are_written_as_runs() {
+        assert_eq!(format_frames(&[1001, 1002, 1003, 1007, 1009, 1010]), "1001-1003,1007,1009-1010");
+        assert_eq!(format_frames(&[-3, -2, -1, 0]), "-3-0");
+        assert_eq!(format_frames(&[-5, -4]), "-5--4");
+        assert_eq!(format_frames(&[]), "");
+    }
+
     proptest! {
         #[test]
         fn chunks_partition_in_order(len in 0usize..500, count in 1usize..40) {
@@ -316,6 +341,17 @@ mod tests {
             let frames = parse_frames(&spec).unwrap();
             let expected: Vec<i64> = (first..=last).step_by(step as usize).collect();
             prop_assert_eq!(frames, expected);
+        }
+
+        #[test]
+        fn formatted_frame_lists_parse_back(set in proptest::collection::hash_set(-50i64..200, 0..60), sorted in any::<bool>()) {
+            let mut frames: Vec<i64> = set.into_iter().collect();
+            if sorted {
+                frames.sort();
+            }
+            let spec = format_frames(&frames);
+            prop_assume!(!frames.is_empty());
+            prop_assert_eq!(parse_frames(&spec).unwrap(), frames);
         }
 
         #[test]

@@ -7,7 +7,8 @@
 //! the result does not depend on the thread count or on `--chunk` (landmark smoothing
 //! reads neighbours outside the chunk). One bad frame is reported and the batch goes
 //! on; the exit code is non-zero when any frame failed. Outputs are written atomically,
-//! so `--skip-existing` can resume an interrupted batch.
+//! so `--skip-existing` can resume an interrupted batch; `--verify` (src/cli/verify.rs)
+//! checks a finished one.
 
 use super::style::{Resolved, StyleSelect};
 use super::transfer::{provenance, IoArgs, LookArgs};
@@ -72,6 +73,11 @@ pub struct BatchArgs {
     /// make-up crawl; 0 = off.
     #[arg(long, default_value_t = 0)]
     pub smooth_landmarks: usize,
+    /// Render nothing: check that every frame of --frames (or of the --chunk) has its
+    /// output, that it reads, and that it carries this batch's provenance (version,
+    /// parameters, styles); exit ≠ 0 listing the missing and bad frames.
+    #[arg(long)]
+    pub verify: bool,
     #[command(flatten)]
     pub look: LookArgs,
     #[command(flatten)]
@@ -138,6 +144,10 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         Source::Styles(r) => r.params.clone(),
         Source::Pair(_) => args.look.params()?,
     };
+    if args.verify {
+        let expected = |f: i64| frame_provenance(args, &source, &params, &target.path(f), f);
+        return super::verify::run(frames, &output, jobs, expected);
+    }
 
     // Landmarks smoothed over the whole frame list (not just this chunk), so a chunked
     // run writes the same bytes as a whole one (DESIGN.md "Scale-out": pure function of
@@ -260,24 +270,47 @@ fn process(
     };
     FaceMesh::new(&lb, &lm_path)?;
     let face = Face { image: b, landmarks: lb };
-    let (image, mut prov): (Image, _) = match source {
+    let image: Image = match source {
+        Source::Styles(r) => apply_mixed(&r.region_styles(), &face, params)?.image,
+        Source::Pair(p) => pipeline::transfer(&p.before, &p.after, &face, params)?,
+    };
+    // A writer killed mid-write (a farm task cancelled or preempted) left its temporary
+    // file; this run owns the frame now.
+    for t in io::stale_temporaries(&out) {
+        if std::fs::remove_file(&t).is_ok() {
+            eprintln!("cosmetic batch: frame {frame}: removed {} left by an interrupted write", t.display());
+        }
+    }
+    let prov = frame_provenance(args, source, params, &b_path, frame);
+    args.io.write(&out, &image, &inputs, prov)?;
+    Ok(Outcome::Written)
+}
+
+/// The provenance attributes written on `frame` (README "Batches"); `--verify` expects
+/// exactly these.
+fn frame_provenance(
+    args: &BatchArgs,
+    source: &Source,
+    params: &Params,
+    b_path: &Path,
+    frame: i64,
+) -> Vec<(String, AttrValue)> {
+    let mut prov = match source {
         Source::Styles(r) => {
-            let d = apply_mixed(&r.region_styles(), &face, params)?;
-            let mut p = provenance(params, &[("target", &b_path)]);
+            let mut p = provenance(params, &[("target", b_path)]);
             p.extend(r.provenance());
-            (d.image, p)
+            p
         }
-        Source::Pair(p) => {
-            let img = pipeline::transfer(&p.before, &p.after, &face, params)?;
-            (img, provenance(params, &[("before", &p.paths[0]), ("after", &p.paths[1]), ("target", &b_path)]))
-        }
+        Source::Pair(p) => provenance(
+            params,
+            &[("before", p.paths[0].as_path()), ("after", p.paths[1].as_path()), ("target", b_path)],
+        ),
     };
     prov.push(("cosmetic/frame".to_string(), AttrValue::Int(frame)));
     if args.smooth_landmarks > 0 {
         prov.push(("cosmetic/smoothLandmarks".to_string(), AttrValue::Int(args.smooth_landmarks as i64)));
     }
-    args.io.write(&out, &image, &inputs, prov)?;
-    Ok(Outcome::Written)
+    prov
 }
 
 /// A progress bar (frames/s, ETA) on a terminal, plain lines otherwise.

@@ -6,6 +6,7 @@ mod compare;
 mod sheet;
 mod style;
 mod transfer;
+mod verify;
 
 use crate::colour::ColourSpace;
 use crate::error::{Error, Result};

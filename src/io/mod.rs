@@ -309,6 +309,41 @@ fn temporary_path(path: &Path) -> Result<PathBuf> {
     Ok(dir.join(format!(".{}.{}-{}.tmp.{ext}", name.to_string_lossy(), std::process::id(), n)))
 }
 
+/// Temporary files that [`write_atomic`] left beside `path` when its process was killed
+/// mid-write (the names [`temporary_path`] makes: `.NAME.PID-N.tmp.EXT`), sorted by
+/// name. Nothing else matches: a file is only listed when the part between `.NAME.` and
+/// `.tmp.EXT` is `PID-N` in digits.
+pub fn stale_temporaries(path: &Path) -> Vec<PathBuf> {
+    let Some(name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+        return Vec::new();
+    };
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("tmp");
+    let (head, tail) = (format!(".{name}."), format!(".tmp.{ext}"));
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return Vec::new();
+    };
+    let mut found: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            let mid = n.strip_prefix(&head).and_then(|m| m.strip_suffix(&tail));
+            mid.and_then(|m| m.split_once('-')).is_some_and(|(pid, k)| {
+                !pid.is_empty()
+                    && !k.is_empty()
+                    && pid.bytes().all(|b| b.is_ascii_digit())
+                    && k.bytes().all(|b| b.is_ascii_digit())
+            })
+        })
+        .map(|e| e.path())
+        .collect();
+    found.sort();
+    found
+}
+
 /// Errors from writing the temporary file name the real destination.
 fn relabel(e: Error, tmp: &Path, path: &Path) -> Error {
     let fix = |p: PathBuf| if p == tmp { path.to_path_buf() } else { p };
@@ -355,4 +390,24 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Res
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, e)
     })
+}
+
+#[cfg(test)]
+mod stale_tests {
+    use super::*;
+
+    #[test]
+    fn stale_temporaries_finds_the_names_write_atomic_makes_and_nothing_else() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("b.1003.exr");
+        let tmp = temporary_path(&out).unwrap();
+        std::fs::write(&tmp, b"half a file").unwrap();
+        for other in
+            [".b.1003.exr.notes.tmp.exr", ".b.1004.exr.1-2.tmp.exr", "b.1003.exr", ".b.1003.exr.1-.tmp.exr"]
+        {
+            std::fs::write(dir.path().join(other), b"x").unwrap();
+        }
+        assert_eq!(stale_temporaries(&out), vec![tmp]);
+        assert!(stale_temporaries(&dir.path().join("absent/b.1003.exr")).is_empty());
+    }
 }
