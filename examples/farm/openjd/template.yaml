@@ -62,11 +62,11 @@ steps:
       amounts:
         - name: amount.worker.vcpu
           min: 1
-        # MiB a worker needs for one task: about 300 + Threads x 1200 for 2K plates
+        # MiB a worker needs for one task: about 200 + Threads x 800 for 2K plates
         # (examples/farm/README.md "Memory"); a literal, since a parameter here needs
         # the FEATURE_BUNDLE_1 extension.
         - name: amount.worker.memory
-          min: 1500
+          min: 1000
     script:
       actions:
         onRun:

@@ -13,9 +13,10 @@
 #                          valid from the submit folder on every node (shared storage)
 #   CHUNKS                 array size: the frame list is cut into this many chunks
 #   THREADS=1              frames at once in each task (`--jobs`, `--cpus-per-task`)
-#   MEM_PER_FRAME_MB=1200  peak memory of one frame in flight; 1200 MB covers a 2K plate
-#                          (examples/farm/README.md "Memory": measured, and how to measure)
-#   MEM_BASE_MB=300        the process, the style(s) and the landmark file
+#   MEM_PER_FRAME_MB=800   peak memory of one frame in flight: about 280 bytes per plate
+#                          pixel, 620 MB for 2K, 2.3 GB for UHD (examples/farm/README.md
+#                          "Memory": measured, and how to measure)
+#   MEM_BASE_MB=200        the process and the style(s) (measured: 72-80 MB, style 1024)
 #   LOGS=logs              per-task logs: LOGS/render-JOB_TASK.log, LOGS/verify-JOB.log
 #   COSMETIC=cosmetic      the binary on the nodes
 #   PARTITION, ACCOUNT     passed to sbatch when set
@@ -27,8 +28,8 @@ here=$(cd "$(dirname "$0")" && pwd)
 : "${LANDMARKS:?LANDMARKS: the landmark pattern}" "${OUTPUT:?OUTPUT: the output pattern}"
 : "${FRAMES:?FRAMES: e.g. 1001-1240}" "${CHUNKS:?CHUNKS: number of array tasks}"
 THREADS=${THREADS:-1}
-MEM_PER_FRAME_MB=${MEM_PER_FRAME_MB:-1200}
-MEM_BASE_MB=${MEM_BASE_MB:-300}
+MEM_PER_FRAME_MB=${MEM_PER_FRAME_MB:-800}
+MEM_BASE_MB=${MEM_BASE_MB:-200}
 LOGS=${LOGS:-logs}
 COSMETIC=${COSMETIC:-cosmetic}
 DEPENDENCY=${DEPENDENCY:-afterany}
