@@ -13,10 +13,10 @@
 #                          valid from the submit folder on every node (shared storage)
 #   CHUNKS                 array size: the frame list is cut into this many chunks
 #   THREADS=1              frames at once in each task (`--jobs`, `--cpus-per-task`)
-#   MEM_PER_FRAME_MB=800   peak memory of one frame in flight: about 280 bytes per plate
-#                          pixel, 620 MB for 2K, 2.3 GB for UHD (examples/farm/README.md
-#                          "Memory": measured, and how to measure)
-#   MEM_BASE_MB=200        the process and the style(s) (measured: 72-80 MB, style 1024)
+#   MEM_PER_FRAME_MB=800   peak memory (MiB) of one frame in flight: about 290 bytes per
+#                          plate pixel, 620 MiB for 2K, 2.3 GiB for UHD
+#                          (examples/farm/README.md "Memory": measured, how to measure)
+#   MEM_BASE_MB=200        the process and the style(s) (measured: 72-80 MiB, style 1024)
 #   LOGS=logs              per-task logs: LOGS/render-JOB_TASK.log, LOGS/verify-JOB.log
 #   COSMETIC=cosmetic      the binary on the nodes
 #   PARTITION, ACCOUNT     passed to sbatch when set
