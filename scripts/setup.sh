@@ -14,6 +14,7 @@ PACKAGES=(
   libclang-dev         # libclang, needed only by the `regen-bindings` feature (bindgen)
   pkg-config           # the build scripts probe the libraries with pkg-config
   g++                  # the C++17 shims
+  chromium             # headless Chromium: tests/sheet.rs checks the contact sheet's index.html
 )
 
 check_only=0

@@ -12,6 +12,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod blur;
+pub mod budget;
 pub mod cli;
 pub mod colour;
 pub mod compare;
@@ -31,6 +32,7 @@ pub mod prepare;
 pub mod preset;
 pub mod sequence;
 pub mod sheet;
+pub mod sheet_index;
 pub mod skin;
 pub mod specular;
 pub mod style;

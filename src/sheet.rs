@@ -10,9 +10,8 @@
 use crate::colour::{converted, ColourSpace};
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::mesh::FaceMesh;
-use crate::pipeline::{Face, Params};
-use crate::style::Style;
+use crate::pipeline::{Face, Params, TargetFrame};
+use crate::style::{apply_mixed_in, RegionStyles, Style};
 use crate::warp::resize;
 use glam::Vec2;
 use std::path::Path;
@@ -34,36 +33,59 @@ impl Default for SheetOptions {
     }
 }
 
+impl SheetOptions {
+    /// Checks the cell size.
+    pub fn validate(&self) -> Result<()> {
+        if !(32..=4096).contains(&self.cell) {
+            return Err(Error::parameter(format!(
+                "sheet cell size {} must be in [32, 4096] pixels",
+                self.cell
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// Background and text levels (linear).
 const BACKGROUND: f32 = 0.015;
 const TEXT: f32 = 0.85;
 
-/// The sheet of `target` in every style; `styles` pairs a label with a style.
+/// The label of the first tile (B itself) when [`SheetOptions::include_original`].
+pub const ORIGINAL_LABEL: &str = "B (no make-up)";
+
+/// The sheet of `target` in every style; `styles` pairs a label with a style. B is
+/// prepared once ([`TargetFrame`]) for all styles.
 pub fn contact_sheet(
     target: &Face,
     styles: &[(String, &Style)],
     params: &Params,
     options: &SheetOptions,
 ) -> Result<Image> {
-    if !(32..=4096).contains(&options.cell) {
-        return Err(Error::parameter(format!(
-            "sheet cell size {} must be in [32, 4096] pixels",
-            options.cell
-        )));
-    }
+    options.validate()?;
     if styles.is_empty() {
         return Err(Error::parameter("a contact sheet needs at least one --style"));
     }
-    let crop = face_square(target)?;
+    let frame = TargetFrame::new(target, params)?;
+    let crop = face_square(&frame.mesh.points, target.image.dimensions());
     let mut tiles: Vec<(String, Image)> = Vec::new();
     if options.include_original {
-        tiles.push(("B (no make-up)".to_string(), tile(&target.image, crop, options.cell)));
+        tiles.push((ORIGINAL_LABEL.to_string(), tile(&target.image, crop, options.cell)));
     }
     for (label, style) in styles {
-        let out = style.apply(target, params)?.image;
+        let out = apply_mixed_in(&frame, &RegionStyles::single(style), params)?.image;
         tiles.push((label.clone(), tile(&out, crop, options.cell)));
     }
+    grid(&tiles, options)
+}
+
+/// Lays labelled tiles (each `options.cell`² pixels, from [`tile`]) out in a grid, the
+/// label under each tile.
+pub fn grid(tiles: &[(String, Image)], options: &SheetOptions) -> Result<Image> {
+    options.validate()?;
     let n = tiles.len();
+    if n == 0 {
+        return Err(Error::parameter("a contact sheet needs at least one tile"));
+    }
     let cols = options.columns.unwrap_or_else(|| (n as f64).sqrt().ceil() as usize).clamp(1, n);
     let rows = n.div_ceil(cols);
     let cell = options.cell;
@@ -84,24 +106,23 @@ pub fn contact_sheet(
     Ok(sheet)
 }
 
-/// A square around B's extended mesh (the ring), inside the image: `(x0, y0, side)`.
-fn face_square(target: &Face) -> Result<(usize, usize, usize)> {
-    let mesh = FaceMesh::new(&target.landmarks, Path::new("target landmarks (B)"))?;
-    let lo = mesh.points.iter().fold(Vec2::splat(f32::MAX), |a, b| a.min(*b));
-    let hi = mesh.points.iter().fold(Vec2::splat(f32::MIN), |a, b| a.max(*b));
-    let (w, h) = target.image.dimensions();
+/// A square around B's extended mesh `points` (the ring), inside a `(w, h)` image:
+/// `(x0, y0, side)`.
+pub fn face_square(points: &[Vec2], (w, h): (usize, usize)) -> (usize, usize, usize) {
+    let lo = points.iter().fold(Vec2::splat(f32::MAX), |a, b| a.min(*b));
+    let hi = points.iter().fold(Vec2::splat(f32::MIN), |a, b| a.max(*b));
     let side = ((hi - lo).max_element().ceil() as usize).clamp(1, w.min(h));
     let c = (lo + hi) / 2.0;
     let place = |centre: f32, limit: usize| {
         (centre - side as f32 / 2.0).round().clamp(0.0, (limit - side) as f32) as usize
     };
-    Ok((place(c.x, w), place(c.y, h), side))
+    (place(c.x, w), place(c.y, h), side)
 }
 
-fn tile(img: &Image, (x0, y0, side): (usize, usize, usize), cell: usize) -> Image {
-    let lin = converted(img, ColourSpace::LinRec709);
-    let crop = Image::from_fn(side, side, ColourSpace::LinRec709, |x, y| lin.get(x0 + x, y0 + y));
-    resize(&crop, cell, cell)
+/// The `(x0, y0, side)` square of `img`, in linear Rec.709, resampled to `cell`².
+pub fn tile(img: &Image, (x0, y0, side): (usize, usize, usize), cell: usize) -> Image {
+    let crop = Image::from_fn(side, side, img.space, |x, y| img.get(x0 + x, y0 + y));
+    resize(&converted(&crop, ColourSpace::LinRec709), cell, cell)
 }
 
 /// Draws `text` (upper-cased, unknown characters as `?`) at `(x, y)`, each font pixel

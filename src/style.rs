@@ -463,6 +463,13 @@ impl<'a> RegionStyles<'a> {
 /// [`Style::apply`].
 pub fn apply_mixed(styles: &RegionStyles, target: &Face, params: &Params) -> Result<Detailed> {
     let frame = TargetFrame::new(target, params)?;
+    apply_mixed_in(&frame, styles, params)
+}
+
+/// [`apply_mixed`] on a target already prepared by [`TargetFrame::new`] with the same
+/// `params`: B's checks, masks and pre-processing depend on B alone, so a contact
+/// sheet prepares B once for all its styles (same result as [`apply_mixed`]).
+pub fn apply_mixed_in(frame: &TargetFrame, styles: &RegionStyles, params: &Params) -> Result<Detailed> {
     let (w, h) = frame.b.dimensions();
     // Distinct styles, in region order (skin, eyes, lips), with the regions they serve.
     let mut distinct: Vec<(&Style, Vec<usize>)> = Vec::new();
@@ -481,7 +488,7 @@ pub fn apply_mixed(styles: &RegionStyles, target: &Face, params: &Params) -> Res
             let (a, a_star) = style.examples_in(params.working_space);
             let a_w = warp.apply(&a, params.interpolation);
             let as_w = warp.apply(&a_star, params.interpolation);
-            Example::in_target(&frame, &a_w, &as_w, params)
+            Example::in_target(frame, &a_w, &as_w, params)
         })
         .collect();
     if examples.len() == 1 {

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::data;
+use common::{cosmetic, data, Run};
 use cosmetic::image::AttrValue;
 use cosmetic::io::{read_image, write_image, ReadOptions, WriteOptions};
 use cosmetic::landmarks::Landmarks;
@@ -14,17 +14,6 @@ use cosmetic::style::{ExtractOptions, Style};
 use cosmetic::synth::Look;
 use glam::Vec2;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-struct Run {
-    code: i32,
-    stderr: String,
-}
-
-fn cosmetic(args: &[&str]) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_cosmetic")).args(args).output().expect("run cosmetic");
-    Run { code: out.status.code().unwrap_or(-1), stderr: String::from_utf8_lossy(&out.stderr).into_owned() }
-}
 
 fn write_pts(path: &Path, lm: &Landmarks) {
     let mut s = String::from("version: 1\nn_points: 68\n{\n");

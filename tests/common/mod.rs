@@ -53,3 +53,16 @@ pub fn max_rel_diff(a: &Image, b: &Image, floor: f32) -> f32 {
         .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs() / q[k].abs().max(floor)))
         .fold(0.0, f32::max)
 }
+
+/// Exit code and stderr of one `cosmetic` run.
+pub struct Run {
+    pub code: i32,
+    pub stderr: String,
+}
+
+/// Runs the `cosmetic` binary with `args`.
+pub fn cosmetic(args: &[&str]) -> Run {
+    let out =
+        std::process::Command::new(env!("CARGO_BIN_EXE_cosmetic")).args(args).output().expect("run cosmetic");
+    Run { code: out.status.code().unwrap_or(-1), stderr: String::from_utf8_lossy(&out.stderr).into_owned() }
+}
