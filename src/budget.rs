@@ -88,6 +88,7 @@ pub fn for_each_bounded(n: usize, workers: usize, work: impl Fn(usize) + Sync) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rayon::prelude::*;
     use std::sync::Mutex;
 
     #[test]

@@ -18,6 +18,7 @@ pub mod colour;
 pub mod compare;
 pub mod error;
 pub mod exposure;
+pub mod face_box;
 pub mod filter;
 pub mod image;
 pub mod inpaint;

@@ -28,6 +28,7 @@
 
 use crate::colour::{converted, Chromaticities, ColourSpace};
 use crate::error::{Error, Result};
+use crate::face_box::FaceBox;
 use crate::image::{Image, Plane};
 use crate::landmarks::Landmarks;
 use crate::masks::{region_masks, Region, RegionMasks};
@@ -464,6 +465,20 @@ impl<'a> RegionStyles<'a> {
 pub fn apply_mixed(styles: &RegionStyles, target: &Face, params: &Params) -> Result<Detailed> {
     let frame = TargetFrame::new(target, params)?;
     apply_mixed_in(&frame, styles, params)
+}
+
+/// [`apply_mixed`] on the face's box of the plate ([`FaceBox`]: the extended mesh plus
+/// the filters' reach), pasted back into the plate: the same B* (to rounding, near the
+/// box's border) at the cost of the box, not of the plate. `style apply` and `batch`
+/// use it; a face filling the frame is exactly [`apply_mixed`].
+pub fn apply_mixed_boxed(styles: &RegionStyles, target: &Face, params: &Params) -> Result<Image> {
+    let face_box = FaceBox::around(target, params)?;
+    if face_box.is_whole(target.image.dimensions()) {
+        return Ok(apply_mixed(styles, target, params)?.image);
+    }
+    let part = face_box.crop(target)?;
+    let out = apply_mixed(styles, &part, params)?.image;
+    Ok(face_box.paste(&target.image, &out))
 }
 
 /// [`apply_mixed`] on a target already prepared by [`TargetFrame::new`] with the same

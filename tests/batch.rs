@@ -423,3 +423,116 @@ fn a_contact_sheet_shows_the_face_in_every_style() {
         .count();
     assert!(label_lit > 30, "{label_lit}");
 }
+
+/// Issue 5 "Bad input": missing frames in a range, a landmark file missing for one
+/// frame, an output pattern equal to the input pattern, a style from a newer format
+/// version, a style whose pixels disagree with its canonical resolution, a preset
+/// naming a style that does not exist. Each: exit code, a message naming the file and
+/// the problem, nothing half-written (no output, no temporary file), inputs untouched.
+#[test]
+fn bad_sequences_styles_and_presets_are_refused_clearly() {
+    let shot = Shot::new(4, 0.0);
+    let ev = shot.p("evening.style.exr");
+    let (target, lms) = (shot.p("plates/b.####.exr"), shot.p("plates/b.####.pts"));
+    std::fs::remove_file(shot.path("plates/b.1002.exr")).unwrap();
+    std::fs::remove_file(shot.path("plates/b.1004.pts")).unwrap();
+    let r = shot.batch("out", &["--style", &ev, "--frames", "1001-1004", "--jobs", "2"]);
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    assert!(r.stderr.contains("2 written, 0 skipped (existing), 2 failed"), "{}", r.stderr);
+    for (frame, file) in [("1002", "b.1002.exr"), ("1004", "b.1004.pts")] {
+        let line = r.stderr.lines().find(|l| l.contains(&format!("failed frame {frame}"))).unwrap_or("");
+        assert!(line.contains(file) && line.contains("not found"), "{frame}: {}", r.stderr);
+    }
+    assert_eq!(shot.outputs("out"), ["b.1001.exr", "b.1003.exr"]);
+
+    // Output pattern = input pattern (written differently), refused before any work even
+    // when the first frame is one of the missing ones.
+    let plate = std::fs::read(shot.path("plates/b.1003.exr")).unwrap();
+    let same = shot.p("plates/b.%04d.exr");
+    let args = ["batch", "--style", &ev, "--target", &target, "--target-landmarks", &lms, "-o", &same];
+    let r = cosmetic(&[&args[..], &["--frames", "1002-1003"]].concat());
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("b.1003.exr") && r.stderr.contains("never overwritten"), "{}", r.stderr);
+    assert_eq!(std::fs::read(shot.path("plates/b.1003.exr")).unwrap(), plate);
+    assert!(!r.stderr.contains("frames/s"), "work started: {}", r.stderr);
+
+    // A style from a newer cosmetic, and one whose pixels are not its stated resolution.
+    let newer = shot.path("newer.style.exr");
+    common::write_exr_with_format(&newer, Some("cosmetic-style 2"), None);
+    let r = shot.batch("n", &["--style", newer.to_str().unwrap(), "--frames", "1001"]);
+    assert_eq!(r.code, 4, "{}", r.stderr);
+    for needle in ["newer.style.exr", "cosmetic-style 2", "upgrade cosmetic"] {
+        assert!(r.stderr.contains(needle), "{needle}: {}", r.stderr);
+    }
+    assert!(shot.outputs("n").is_empty());
+    let odd = shot.path("odd.style.exr");
+    common::write_exr_with_format(&odd, Some("cosmetic-style 1"), Some(256));
+    let (b, bpts, out) = (shot.p("plates/b.1001.exr"), shot.p("plates/b.1001.pts"), shot.p("x.exr"));
+    let apply = |style: &[&str]| {
+        let args = ["style", "apply", "--target", &b, "--target-landmarks", &bpts, "-o", &out];
+        cosmetic(&[&args[..], style].concat())
+    };
+    let r = apply(&["--style", odd.to_str().unwrap()]);
+    assert_eq!(r.code, 4, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("odd.style.exr") && r.stderr.contains("4x4 but cosmetic/resolution says 256"),
+        "{}",
+        r.stderr
+    );
+    assert!(!shot.path("x.exr").exists());
+    // Styles of different canonical resolutions mix: each is warped into B's frame on its own.
+    let a = common::face("eileen_collins_nasa");
+    let small = ExtractOptions { resolution: 128, ..ExtractOptions::default() };
+    Style::extract(&a, &common::painted(&a, &Look::NATURAL), &small, ["a", "natural"])
+        .unwrap()
+        .write(&shot.path("natural128.style.exr"))
+        .unwrap();
+    let r = apply(&["--style", &ev, "--lips-style", &shot.p("natural128.style.exr")]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    std::fs::remove_file(shot.path("x.exr")).unwrap();
+
+    // A preset naming a style that does not exist: the style and the preset are named.
+    std::fs::write(
+        shot.path("look.toml"),
+        "style = \"evening.style.exr\"\n[lips]\nstyle = \"gone.style.exr\"\n",
+    )
+    .unwrap();
+    let preset = shot.p("look.toml");
+    for r in [apply(&["--preset", &preset]), shot.batch("p", &["--preset", &preset, "--frames", "1001"])] {
+        assert_eq!(r.code, 3, "{}", r.stderr);
+        assert!(
+            r.stderr.contains("gone.style.exr")
+                && r.stderr.contains("look.toml")
+                && r.stderr.contains("lips")
+                && r.stderr.contains("not found"),
+            "{}",
+            r.stderr
+        );
+    }
+    assert!(!shot.path("x.exr").exists() && shot.outputs("p").is_empty());
+}
+
+/// `--memory-budget` bounds the frames in flight below `--jobs` and says so; the
+/// output is the same.
+#[test]
+fn the_memory_budget_limits_frames_in_flight() {
+    let shot = Shot::new(2, 0.0);
+    let ev = shot.p("evening.style.exr");
+    let r =
+        shot.batch("m", &["--style", &ev, "--frames", "1001-1002", "--jobs", "2", "--memory-budget", "1"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("1 frame(s) at once, not 2") && r.stderr.contains("--memory-budget"),
+        "{}",
+        r.stderr
+    );
+    let r = shot.batch("n", &["--style", &ev, "--frames", "1001-1002", "--jobs", "2"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(!r.stderr.contains("at once"), "{}", r.stderr);
+    for f in ["b.1001.exr", "b.1002.exr"] {
+        assert!(
+            std::fs::read(shot.path(&format!("m/{f}"))).unwrap()
+                == std::fs::read(shot.path(&format!("n/{f}"))).unwrap()
+        );
+    }
+}

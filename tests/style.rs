@@ -97,19 +97,6 @@ fn a_style_file_round_trips_exactly() {
     assert_eq!(back.apply(&b, &p).unwrap().image, style.apply(&b, &p).unwrap().image);
 }
 
-fn write_exr_with_format(path: &std::path::Path, format: Option<&str>) {
-    use exr::meta::attribute::{AttributeValue, Text};
-    use exr::prelude::*;
-    let mut attrs = LayerAttributes::default();
-    if let Some(f) = format {
-        attrs.other.insert(Text::from("cosmetic/format"), AttributeValue::Text(Text::from(f)));
-    }
-    let channels =
-        AnyChannels::sort(smallvec::smallvec![AnyChannel::new("R", FlatSamples::F32(vec![0.5; 16]))]);
-    let layer = Layer::new((4, 4), attrs, Encoding::UNCOMPRESSED, channels);
-    Image::from_layer(layer).write().to_file(path).unwrap();
-}
-
 #[test]
 fn foreign_newer_and_damaged_files_are_refused_clearly() {
     let dir = tempfile::tempdir().unwrap();
@@ -126,17 +113,17 @@ fn foreign_newer_and_damaged_files_are_refused_clearly() {
     );
     // A newer version: says so and what to do.
     let newer = dir.path().join("newer.style.exr");
-    write_exr_with_format(&newer, Some("cosmetic-style 2"));
+    write_exr_with_format(&newer, Some("cosmetic-style 2"), None);
     let m = Style::read(&newer).unwrap_err().to_string();
     assert!(m.contains("newer.style.exr") && m.contains("cosmetic-style 2") && m.contains("upgrade"), "{m}");
     // Another program's format attribute.
     let other = dir.path().join("other.exr");
-    write_exr_with_format(&other, Some("something-else 1"));
+    write_exr_with_format(&other, Some("something-else 1"), None);
     let m = Style::read(&other).unwrap_err().to_string();
     assert!(m.contains("other.exr") && m.contains("not a cosmetic style"), "{m}");
     // Version 1 header but no layers: damaged.
     let empty = dir.path().join("empty.style.exr");
-    write_exr_with_format(&empty, Some("cosmetic-style 1"));
+    write_exr_with_format(&empty, Some("cosmetic-style 1"), None);
     let m = Style::read(&empty).unwrap_err().to_string();
     assert!(m.contains("empty.style.exr") && m.contains("damaged"), "{m}");
     // Truncated style.
@@ -232,4 +219,38 @@ fn oiiotool_reads_a_style_file() {
     {
         assert!(text.contains(needle), "{needle} not in {text}");
     }
+}
+
+/// `style apply` works on the face's box of a plate larger than the face and pastes it
+/// back (src/face_box.rs): the same image as the whole-frame computation, to rounding.
+#[test]
+fn the_face_box_gives_the_whole_frame_result() {
+    let a = face("eileen_collins_nasa");
+    let style = Style::extract(&a, &painted(&a, &Look::EVENING), &options(256), ["a", "b"]).unwrap();
+    // Collins in the middle of a 3x wider, 2x taller plate; the sides continue her edges.
+    let (fw, fh) = a.image.dimensions();
+    let (w, h, x0, y0) = (3 * fw, 2 * fh, fw, fh / 2);
+    let plate = cosmetic::Image::from_fn(w, h, a.image.space, |x, y| {
+        a.image.get(x.saturating_sub(x0).min(fw - 1), y.saturating_sub(y0).min(fh - 1))
+    });
+    let lm = a.landmarks.map(|p| p + glam::Vec2::new(x0 as f32, y0 as f32));
+    let b = Face { image: plate, landmarks: lm };
+    let p = Params::default();
+    let face_box = cosmetic::face_box::FaceBox::around(&b, &p).unwrap();
+    assert!(face_box.width * face_box.height < w * h * 3 / 4, "{face_box:?}");
+    let whole = style.apply(&b, &p).unwrap().image;
+    let boxed = cosmetic::style::apply_mixed_boxed(&RegionStyles::single(&style), &b, &p).unwrap();
+    let de = face_mean(&boxed, &whole, &b);
+    eprintln!("face box {face_box:?}: mean ΔE00 over the face against the whole frame {de:.5}");
+    assert!(de < 0.02, "{de}");
+    // Outside the box the plate is untouched; where the whole-frame result is B, so is
+    // the boxed one (but for rounding at a pixel or two).
+    for (i, (q, bb)) in boxed.pixels().iter().zip(b.image.pixels()).enumerate() {
+        let (x, y) = (i % w, i / w);
+        let inside = (face_box.x0..face_box.x0 + face_box.width).contains(&x)
+            && (face_box.y0..face_box.y0 + face_box.height).contains(&y);
+        assert!(inside || q == bb, "({x}, {y}) changed outside the box");
+    }
+    let differs = whole.pixels().iter().zip(boxed.pixels()).zip(b.image.pixels());
+    assert!(differs.filter(|((x, y), bb)| *x == *bb && *y != *bb).count() <= w * h / 1000);
 }

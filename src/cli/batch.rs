@@ -2,8 +2,9 @@
 //! "Scale-out").
 //!
 //! A frame's output is a pure function of (inputs, parameters, frame): frames run in
-//! parallel on a rayon pool of `--jobs` threads, each of the `jobs` workers taking the
-//! next frame when it is done with one (so at most `jobs` frames are in memory), and
+//! parallel on a rayon pool of `--jobs` threads, each of the workers taking the next
+//! frame when it is done with one (so at most `jobs` frames are in memory, fewer when
+//! `--memory-budget` divided by a frame's estimated footprint is smaller), and
 //! the result does not depend on the thread count or on `--chunk` (landmark smoothing
 //! reads neighbours outside the chunk). One bad frame is reported and the batch goes
 //! on; the exit code is non-zero when any frame failed. Outputs are written atomically,
@@ -11,6 +12,7 @@
 
 use super::style::{Resolved, StyleSelect};
 use super::transfer::{provenance, IoArgs, LookArgs};
+use crate::budget;
 use crate::error::{Error, Result};
 use crate::image::{AttrValue, Image};
 use crate::io::{self, Format};
@@ -18,7 +20,7 @@ use crate::landmarks::{read_landmarks, Landmarks};
 use crate::mesh::FaceMesh;
 use crate::pipeline::{self, Face, Params};
 use crate::sequence::{parse_frames, smooth_landmarks, Chunk, FramePattern};
-use crate::style::apply_mixed;
+use crate::style::apply_mixed_boxed;
 use clap::Args;
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -64,6 +66,11 @@ pub struct BatchArgs {
     /// Frames processed at once (threads; default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Memory for the frames in flight, MiB (default: half of the memory the system has
+    /// available): at most this divided by a frame's estimated footprint run at once,
+    /// never more than --jobs (README "Batches").
+    #[arg(long, value_name = "MIB")]
+    pub memory_budget: Option<u64>,
     /// Leave frames whose output already exists (resume an interrupted batch).
     #[arg(long)]
     pub skip_existing: bool,
@@ -128,11 +135,14 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         return Ok(());
     }
     // DESIGN.md "Interfaces": an input is never overwritten; say so before any work.
-    io::check_not_input(&output.path(frames[0]), &[&target.path(frames[0]), &target_lm.path(frames[0])])?;
+    for f in frames {
+        io::check_not_input(&output.path(*f), &[&target.path(*f), &target_lm.path(*f)])?;
+    }
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if jobs == 0 {
         return Err(Error::parameter("--jobs must be at least 1"));
     }
+    let workers = frames_at_once(args, &target, frames, jobs);
     let source = load_source(args)?;
     let params = match &source {
         Source::Styles(r) => r.params.clone(),
@@ -162,9 +172,10 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, Result<Outcome>)>> = Mutex::new(Vec::new());
     pool.install(|| {
-        // `jobs` workers, each one frame at a time: a bounded number of frames in flight
-        // even when a worker steals inner (per-pixel) work while it waits.
-        (0..jobs.min(frames.len())).into_par_iter().for_each(|_| loop {
+        // `workers` (≤ jobs, by the memory budget) each one frame at a time: a bounded
+        // number of frames in flight even when a worker steals inner (per-pixel) work
+        // while it waits; all `jobs` threads still run the per-pixel loops.
+        (0..workers.min(frames.len())).into_par_iter().for_each(|_| loop {
             let k = next.fetch_add(1, Ordering::Relaxed);
             if k >= frames.len() {
                 break;
@@ -200,6 +211,26 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         Some((_, e)) => Err(e),
         None => Ok(()),
     }
+}
+
+/// Frames in flight: `jobs`, fewer when the memory budget says so (src/budget.rs; the
+/// footprint is estimated from the first plate whose header reads).
+fn frames_at_once(args: &BatchArgs, target: &FramePattern, frames: &[i64], jobs: usize) -> usize {
+    let limit = args.memory_budget.map_or_else(budget::default_budget, |mib| mib.saturating_mul(1 << 20));
+    let Some((w, h)) = frames.iter().find_map(|f| budget::image_dimensions(&target.path(*f))) else {
+        return jobs;
+    };
+    let frame = budget::frame_bytes(w, h);
+    let n = budget::frames_in_flight(jobs, frame, limit);
+    if n < jobs {
+        eprintln!(
+            "cosmetic batch: {n} frame(s) at once, not {jobs}: a {w}x{h} frame needs about {} MiB and the \
+             memory budget is {} MiB (--memory-budget)",
+            frame >> 20,
+            limit >> 20
+        );
+    }
+    n
 }
 
 fn load_source(args: &BatchArgs) -> Result<Source> {
@@ -262,10 +293,10 @@ fn process(
     let face = Face { image: b, landmarks: lb };
     let (image, mut prov): (Image, _) = match source {
         Source::Styles(r) => {
-            let d = apply_mixed(&r.region_styles(), &face, params)?;
+            let image = apply_mixed_boxed(&r.region_styles(), &face, params)?;
             let mut p = provenance(params, &[("target", &b_path)]);
             p.extend(r.provenance());
-            (d.image, p)
+            (image, p)
         }
         Source::Pair(p) => {
             let img = pipeline::transfer(&p.before, &p.after, &face, params)?;

@@ -11,7 +11,7 @@ use crate::masks::Region;
 use crate::mesh::FaceMesh;
 use crate::pipeline::{Face, Params};
 use crate::preset::Preset;
-use crate::style::{apply_mixed, ExtractOptions, RegionStyles, Style, DEFAULT_RESOLUTION};
+use crate::style::{apply_mixed_boxed, ExtractOptions, RegionStyles, Style, DEFAULT_RESOLUTION};
 use crate::transfer::MapParams;
 use crate::warp::Interpolation;
 use clap::{Args, Subcommand};
@@ -149,9 +149,9 @@ impl StyleSelect {
         let mut styles: Vec<Style> = Vec::new();
         let mut index = [0usize; 3];
         for (k, region) in Region::ALL.iter().enumerate() {
-            let path = cli[k]
-                .clone()
-                .or_else(|| self.style.clone())
+            let from_flags = cli[k].clone().or_else(|| self.style.clone());
+            let from_preset = from_flags.is_none();
+            let path = from_flags
                 .or_else(|| preset.as_ref().and_then(|p| p.style_for(*region)).map(Path::to_path_buf))
                 .ok_or_else(|| {
                     Error::parameter(format!(
@@ -167,7 +167,17 @@ impl StyleSelect {
             index[k] = match found {
                 Some(i) => i,
                 None => {
-                    super::check_exists(&path, "style file")?;
+                    match (&self.preset, from_preset) {
+                        (Some(p), true) => super::check_exists(
+                            &path,
+                            &format!(
+                                "style file named by preset {} for the {} region",
+                                p.display(),
+                                region.name()
+                            ),
+                        )?,
+                        _ => super::check_exists(&path, "style file")?,
+                    }
                     styles.push(Style::read(&path)?);
                     paths.push(path);
                     styles.len() - 1
@@ -267,8 +277,14 @@ fn apply(args: &ApplyArgs) -> Result<()> {
     let b = args.io.read(&args.target, "target image (B)")?;
     let lb = args.io.read_landmarks(&args.target_landmarks, &b)?;
     FaceMesh::new(&lb, &args.target_landmarks)?;
-    let result = apply_mixed(&resolved.region_styles(), &Face { image: b, landmarks: lb }, &resolved.params)?;
+    // γ = 0 everywhere leaves B unchanged bit for bit (DESIGN.md "Tests": γ = 0 ⇒ B
+    // unchanged): only read and write, as the I/O side of the benchmark measures.
+    let image = if resolved.params.is_identity() {
+        b
+    } else {
+        apply_mixed_boxed(&resolved.region_styles(), &Face { image: b, landmarks: lb }, &resolved.params)?
+    };
     let mut prov = provenance(&resolved.params, &[("target", &args.target)]);
     prov.extend(resolved.provenance());
-    args.io.write(&args.output, &result.image, &inputs, prov)
+    args.io.write(&args.output, &image, &inputs, prov)
 }

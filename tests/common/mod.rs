@@ -66,3 +66,21 @@ pub fn cosmetic(args: &[&str]) -> Run {
         std::process::Command::new(env!("CARGO_BIN_EXE_cosmetic")).args(args).output().expect("run cosmetic");
     Run { code: out.status.code().unwrap_or(-1), stderr: String::from_utf8_lossy(&out.stderr).into_owned() }
 }
+
+/// A 4×4 one-channel EXR with a `cosmetic/format` attribute (and a
+/// `cosmetic/resolution`), to stand for foreign, newer or damaged style files.
+pub fn write_exr_with_format(path: &Path, format: Option<&str>, resolution: Option<i32>) {
+    use exr::meta::attribute::{AttributeValue, Text};
+    use exr::prelude::*;
+    let mut attrs = LayerAttributes::default();
+    if let Some(f) = format {
+        attrs.other.insert(Text::from("cosmetic/format"), AttributeValue::Text(Text::from(f)));
+    }
+    if let Some(r) = resolution {
+        attrs.other.insert(Text::from("cosmetic/resolution"), AttributeValue::I32(r));
+    }
+    let channels =
+        AnyChannels::sort(smallvec::smallvec![AnyChannel::new("R", FlatSamples::F32(vec![0.5; 16]))]);
+    let layer = Layer::new((4, 4), attrs, Encoding::UNCOMPRESSED, channels);
+    exr::prelude::Image::from_layer(layer).write().to_file(path).unwrap();
+}
