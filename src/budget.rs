@@ -5,17 +5,20 @@
 //! A frame in flight holds a few dozen full-frame f32 buffers (the plate, B in the
 //! working space, its pre-processed copy, warped A and A*, C, S, the region masks, the
 //! solver's grids, the output and its encoded copy). [`BYTES_PER_PIXEL`] is that
-//! footprint per plate pixel, measured (peak RSS of `cosmetic style apply` at two plate
-//! sizes, the slope; README "Batches"), so [`frames_in_flight`] can bound how many frames
+//! footprint per plate pixel, measured (peak RSS at two plate sizes, the slope), so
+//! [`frames_in_flight`] can bound how many frames
 //! run at once: `min(jobs, budget / frame bytes)`, at least one. The threads of the
 //! pool still all work: a frame's own per-pixel loops are parallel too.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Peak memory of one frame in flight, bytes per plate pixel (measured, README
-/// "Batches": 1920×1080 vs 4096×2160 `style apply`, peak RSS slope, rounded up).
-pub const BYTES_PER_PIXEL: u64 = 400;
+/// Peak memory of one frame in flight, bytes per plate pixel. Measured (README
+/// "Performance", `benches/styles_report.sh`): peak RSS 351 MiB for a 1920×1080 batch
+/// at `--jobs 1` and 1084 MiB for a 4096×2160 `style apply`, the same framing: a slope
+/// of 113 B per plate pixel, the face's box ([`crate::face_box`]) being ~60 % of those
+/// plates, so ~190 B per box pixel; rounded up to cover a face that fills the frame.
+pub const BYTES_PER_PIXEL: u64 = 256;
 
 /// Fraction of the memory the system reports available that a batch uses by default.
 pub const DEFAULT_SHARE: f64 = 0.5;

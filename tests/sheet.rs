@@ -243,7 +243,7 @@ f.addEventListener('load', () => {
     assert_eq!(captions, ["B (no make-up)", ODD, "evening", "natural"]);
     let cells: Vec<&str> = r["cells"].as_array().unwrap().iter().map(|c| c.as_str().unwrap()).collect();
     assert!(cells.contains(&"<i>a.exr</i> & more"), "{cells:?}");
-    assert!(cells.iter().any(|c| *c == "128x128"), "{cells:?}");
+    assert!(cells.contains(&"128x128"), "{cells:?}");
     assert_eq!(r["forbidden"], 0);
     std::fs::remove_file(harness).unwrap();
 }
