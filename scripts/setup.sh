@@ -16,6 +16,7 @@ PACKAGES=(
   g++                  # the C++17 shims
   slurm-wlm            # slurmctld/slurmd/sbatch: the one-node cluster of tests/farm.rs (scripts/slurm-local.sh)
   munge                # Slurm's authentication daemon, for the same cluster
+  chromium             # headless Chromium: tests/sheet.rs checks the contact sheet's index.html
 )
 
 check_only=0

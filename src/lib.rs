@@ -12,11 +12,13 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod blur;
+pub mod budget;
 pub mod cli;
 pub mod colour;
 pub mod compare;
 pub mod error;
 pub mod exposure;
+pub mod face_box;
 pub mod filter;
 pub mod image;
 pub mod inpaint;
@@ -31,6 +33,7 @@ pub mod prepare;
 pub mod preset;
 pub mod sequence;
 pub mod sheet;
+pub mod sheet_index;
 pub mod skin;
 pub mod specular;
 pub mod style;
