@@ -144,6 +144,32 @@ fn verify_passes_a_complete_sequence_and_lists_missing_and_bad_frames() {
 }
 
 #[test]
+fn verify_checks_an_example_pair_batch_by_its_before_and_after() {
+    let shot = Shot::new(2);
+    let a = common::face("eileen_collins_nasa");
+    write_image(&shot.path("a.exr"), &a.image, &WriteOptions::default()).unwrap();
+    for (name, look) in [("evening.exr", &Look::EVENING), ("natural.exr", &Look::NATURAL)] {
+        write_image(&shot.path(name), &common::painted(&a, look).image, &WriteOptions::default()).unwrap();
+    }
+    std::fs::copy(data("eileen_collins_nasa.pts"), shot.path("a.pts")).unwrap();
+    let pair = |after: &str| {
+        let mut cmd = Command::new(COSMETIC);
+        cmd.args(["batch", "--before", &shot.p("a.exr"), "--after", &shot.p(after)])
+            .args(["--before-landmarks", &shot.p("a.pts"), "--target", &shot.p("plates/b.####.exr")])
+            .args(["--target-landmarks", &shot.p("plates/b.####.pts"), "-o", &shot.p("b.####.exr")])
+            .args(["--frames", "1001-1002"]);
+        cmd
+    };
+    let r = pair("evening.exr").output().unwrap();
+    assert!(r.status.success(), "{}", text(&r));
+    let v = pair("evening.exr").arg("--verify").output().unwrap();
+    assert!(v.status.success() && text(&v).contains("2 frames: 2 complete"), "{}", text(&v));
+    let v = pair("natural.exr").arg("--verify").output().unwrap();
+    assert_eq!(v.status.code(), Some(4), "{}", text(&v));
+    assert!(text(&v).contains("cosmetic/after is '") && text(&v).contains("evening.exr', this batch writes"));
+}
+
+#[test]
 fn a_write_killed_midway_leaves_no_partial_frame_and_the_rerun_cleans_up() {
     let shot = Shot::new(3);
     let r = shot.batch("out", &["--jobs", "1"]);
