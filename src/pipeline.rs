@@ -14,7 +14,7 @@ use crate::image::{Image, Plane};
 use crate::landmarks::Landmarks;
 use crate::masks::{region_masks, RegionMasks};
 use crate::mesh::FaceMesh;
-use crate::poisson::{solve_screened, Solver};
+use crate::poisson::{solve_screened_rgb, Solver};
 use crate::prepare::{finish_target, prepare_pair, prepare_target, PrepParams, Prepared, Trimaps};
 use crate::specular::membrane_fill;
 use crate::transfer::{apply, cosmetic_map, illumination_ratio, Fields, MapParams, RegionParams};
@@ -516,20 +516,9 @@ fn finish_with(
     })
 }
 
-/// Solves the three channels of the appearance correction (in parallel).
+/// Solves the three channels of the appearance correction (in parallel, over one
+/// shared solver set-up: multigrid hierarchy or DCT plan). Gauss–Seidel starts from
+/// the Eq. 1 image (`colour`, the default start), as in the paper.
 fn solve_rgb(colour: &Image, texture: &Image, unknown: &Plane, lambda: f32, solver: Solver) -> Result<Image> {
-    use rayon::prelude::*;
-    let solved: Vec<Result<Plane>> = (0..3usize)
-        .into_par_iter()
-        .map(|c| {
-            let b1 = colour.channel(c);
-            let g = texture.channel(c);
-            solve_screened(&b1, &g, unknown, lambda, solver, Some(&b1)).map(|(x, _)| x)
-        })
-        .collect();
-    let mut out = colour.clone();
-    for (c, plane) in solved.into_iter().enumerate() {
-        out.set_channel(c, &plane?);
-    }
-    Ok(out)
+    solve_screened_rgb(colour, texture, unknown, lambda, solver, None).map(|(x, _)| x)
 }

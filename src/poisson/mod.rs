@@ -17,7 +17,18 @@
 //!
 //! # Method
 //!
-//! [`Solver::Multigrid`]: conjugate gradients preconditioned by one geometric-multigrid
+//! **Whole image** (every pixel masked, λ > 0, [`Solver::Multigrid`] asked for): the
+//! system is `(λ + L) x = λ b + L g` on the rectangle with Neumann border, which the
+//! DCT-II diagonalises, so it is solved exactly by one forward and one inverse 2-D DCT
+//! per channel (`dct` module: Makhoul's FFT form on `rustfft`, two rows per complex FFT,
+//! rows in parallel, tiled transposes). [`solve_screened`] and [`solve_screened_rgb`]
+//! take this route by themselves; the answer is the one multigrid converges to (tested
+//! against multigrid, an independent f64 CG and a known discrete solution). The
+//! transforms run in f64 (`DctReal`): f32 transforms were measured at 1.3–1.5× the speed
+//! but leave an error of ~1e-6 (the peers' exact solve differs from the f64 path only by
+//! the final rounding to f32); see the measurements below.
+//!
+//! **Masked** — [`Solver::Multigrid`]: conjugate gradients preconditioned by one geometric-multigrid
 //! V-cycle per iteration, on the mask's bounding box grown by one pixel (work scales
 //! with the box, not the image). All fields are f32; every norm and dot product is
 //! accumulated in f64.
@@ -103,7 +114,11 @@
 //! domain allows"; it needs an FFT with radix 2, 3, 5, as 2160 = 2⁴·3³·5), solving the
 //! three channels in one interleaved sweep (they share the stencil), and AVX2 builds.
 
+mod dct;
 mod multigrid;
+
+/// Working precision of the whole-image DCT solve (see "Whole image" in the module header).
+type DctReal = f64;
 
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
@@ -351,6 +366,9 @@ enum Prepared {
     /// screened solution (summing `(λ + L) x = λ b + L g` over the image gives
     /// mean x = mean b, because L's columns sum to 0).
     Singular,
+    /// λ > 0 and every pixel masked, multigrid asked for: the exact DCT solve
+    /// ([`dct`]), whose answer is the one multigrid converges to.
+    Dct(dct::Plan<DctReal>),
     Grid {
         crop: Crop,
         hierarchy: Option<Hierarchy>,
@@ -359,10 +377,20 @@ enum Prepared {
 }
 
 fn prepare(mask: &Plane, lambda: f32, solver: Solver) -> Prepared {
-    let Some(crop) = crop_of(mask) else { return Prepared::Empty };
-    if lambda == 0.0 && crop.w == mask.width() && crop.h == mask.height() && crop.active.iter().all(|&a| a) {
+    prepare_with(mask, lambda, solver, true)
+}
+
+/// [`prepare`]; `dct` = false keeps multigrid on a whole-image mask (the tests'
+/// cross-check of the two solvers).
+fn prepare_with(mask: &Plane, lambda: f32, solver: Solver, dct: bool) -> Prepared {
+    let whole = !mask.data().is_empty() && mask.data().iter().all(|&v| is_masked(v));
+    if whole && lambda == 0.0 {
         return Prepared::Singular;
     }
+    if whole && dct && matches!(solver, Solver::Multigrid { .. }) {
+        return Prepared::Dct(dct::Plan::new(mask.width(), mask.height()));
+    }
+    let Some(crop) = crop_of(mask) else { return Prepared::Empty };
     let (fine, leak) = multigrid::fine_level(crop.w, crop.h, &crop.active, &crop.count, lambda);
     match solver {
         Solver::Multigrid { .. } => {
@@ -395,6 +423,11 @@ fn solve_prepared(
             let rr = relative_residual(&out, b, g, mask, lambda);
             return (out, SolveStats { iterations: 0, relative_residual: rr });
         }
+        Prepared::Dct(plan) => {
+            plan.solve(b.data(), g.data(), lambda, out.data_mut());
+            let rr = dct::whole_residual(b.data(), g.data(), out.data(), lambda, b.width(), b.height());
+            return (out, SolveStats { iterations: 0, relative_residual: rr });
+        }
         Prepared::Grid { crop, hierarchy, fine } => (crop, hierarchy, fine),
     };
     let (cw, ch) = (crop.w, crop.h);
@@ -408,8 +441,14 @@ fn solve_prepared(
             }
         }
     });
-    // Start: `init` (paper: the Eq. 1 image) or b, on the unknowns.
-    let start = init.unwrap_or(b);
+    // Start on the unknowns: `init` if given (paper: the Eq. 1 image); else b for
+    // Gauss–Seidel (the paper's start) and g for multigrid, whose answer does not
+    // depend on it: x − g is smooth (the residual of g is λ(b − g) plus the boundary
+    // terms, that of b is L(g − b) everywhere), so fewer cycles reach the tolerance.
+    let start = init.unwrap_or(match solver {
+        Solver::Multigrid { .. } => g,
+        Solver::GaussSeidel { .. } => b,
+    });
     let mut x = vec![0.0f32; cw * ch];
     let w = b.width();
     for (y, row) in x.chunks_mut(cw).enumerate() {
@@ -450,7 +489,7 @@ fn solve_prepared(
 /// channel. `b` = the Eq. 1 image (Dirichlet values and screening target), `g` = the
 /// guidance whose gradients are wanted (DESIGN.md: `β b + (1 − β) a*_w`), `mask` > 0.5
 /// = unknowns. `init` is the start for Gauss–Seidel (default `b`); multigrid also starts
-/// there but converges to the same answer within its tolerance. Pixels outside the
+/// there (default `g`) but converges to the same answer within its tolerance. Pixels outside the
 /// mask are `b` bit for bit.
 pub fn solve_screened(
     b: &Plane,

@@ -466,3 +466,74 @@ proptest! {
         assert_outside_is_b(&x, &b, &mask);
     }
 }
+
+/// Multigrid even where [`solve_screened`] would take the DCT (whole-image masks).
+fn solve_multigrid(b: &Plane, g: &Plane, mask: &Plane, lambda: f32, tolerance: f32) -> (Plane, SolveStats) {
+    let solver = Solver::Multigrid { tolerance, max_cycles: 200 };
+    let prep = prepare_with(mask, lambda, solver, false);
+    assert!(matches!(prep, Prepared::Grid { .. }));
+    solve_prepared(&prep, b, g, mask, lambda, solver, None)
+}
+
+#[test]
+fn whole_image_takes_the_dct_and_matches_multigrid_and_reference() {
+    for (w, h) in [(1, 1), (1, 9), (12, 1), (2, 2), (3, 5), (37, 53), (64, 48), (30, 27)] {
+        let b = smooth(w, h, 0.3);
+        let g = noise(w, h, 5);
+        let mask = Plane::filled(w, h, 1.0);
+        assert!(matches!(prepare(&mask, 0.05, MG), Prepared::Dct(_)));
+        for lambda in [0.01, 0.05, 1.0, 50.0] {
+            let (x, st) = solve_screened(&b, &g, &mask, lambda, MG, None).unwrap();
+            assert_eq!(st.iterations, 0);
+            let r = reference(&b, &g, &mask, lambda);
+            // f64 transforms: only the final rounding to f32 is left.
+            assert!(max_diff(&x, &r) < 1e-6, "{w}x{h} λ={lambda}: {}", max_diff(&x, &r));
+            assert!(st.relative_residual < 2e-6, "{w}x{h} λ={lambda}: {st:?}");
+            let indep = relative_residual(&x, &b, &g, &mask, lambda);
+            assert!((indep - st.relative_residual).abs() <= 1e-9 + 1e-6 * indep, "{indep} vs {st:?}");
+            let (xm, sm) = solve_multigrid(&b, &g, &mask, lambda, 1e-7);
+            assert!(max_diff_planes(&x, &xm) < 1e-5, "{w}x{h} λ={lambda}: {sm:?}");
+        }
+    }
+}
+
+#[test]
+fn whole_image_dct_keeps_constants_and_the_mean_and_tends_to_b() {
+    let (w, h) = (45, 32);
+    let mask = Plane::filled(w, h, 1.0);
+    let c = Plane::filled(w, h, 0.37);
+    let (x, _) = solve_screened(&c, &c, &mask, 0.05, MG, None).unwrap();
+    assert!(max_diff_planes(&x, &c) < 1e-6);
+    let b = smooth(w, h, 0.8);
+    let g = noise(w, h, 12);
+    // Summing (λ + L) x = λ b + L g over the image: mean x = mean b (L's columns sum to 0).
+    let mean = |p: &Plane| p.data().iter().map(|&v| f64::from(v)).sum::<f64>() / p.data().len() as f64;
+    for lambda in [0.001, 0.05, 3.0] {
+        let (x, _) = solve_screened(&b, &g, &mask, lambda, MG, None).unwrap();
+        assert!((mean(&x) - mean(&b)).abs() < 1e-6, "λ={lambda}");
+    }
+    // g + constant has the same gradients as g: only the offset changes.
+    let g2 = Plane::from_vec(w, h, g.data().iter().map(|v| v + 2.0).collect()).unwrap();
+    let (x1, _) = solve_screened(&b, &g, &mask, 0.05, MG, None).unwrap();
+    let (x2, _) = solve_screened(&b, &g2, &mask, 0.05, MG, None).unwrap();
+    assert!(max_diff_planes(&x1, &x2) < 1e-5);
+    let (xb, _) = solve_screened(&b, &g, &mask, 1e7, MG, None).unwrap();
+    assert!(max_diff_planes(&xb, &b) < 1e-6);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    #[test]
+    fn whole_image_dct_solves_and_agrees_with_multigrid(
+        w in 1usize..40, h in 1usize..40, seed in any::<u64>(), lambda in 0.001f32..5.0
+    ) {
+        let b = noise(w, h, seed);
+        let g = noise(w, h, seed ^ 0x5555);
+        let mask = Plane::filled(w, h, 1.0);
+        let (x, st) = solve_screened(&b, &g, &mask, lambda, MG, None).unwrap();
+        prop_assert!(st.relative_residual < 2e-6, "{:?}", st);
+        let (xm, _) = solve_multigrid(&b, &g, &mask, lambda, 1e-7);
+        // The error of a 1e-7 residual is at most κ·1e-7 (κ ≤ 1 + 8/λ).
+        prop_assert!(max_diff_planes(&x, &xm) < 2e-5 * (1.0 + 1.0 / lambda), "{}", max_diff_planes(&x, &xm));
+    }
+}
