@@ -24,9 +24,10 @@
 //! rows in parallel, tiled transposes). [`solve_screened`] and [`solve_screened_rgb`]
 //! take this route by themselves; the answer is the one multigrid converges to (tested
 //! against multigrid, an independent f64 CG and a known discrete solution). The
-//! transforms run in f64 (`DctReal`): f32 transforms were measured at 1.3–1.5× the speed
-//! but leave an error of ~1e-6 (the peers' exact solve differs from the f64 path only by
-//! the final rounding to f32); see the measurements below.
+//! transforms run in f64 (`DctReal`), so the result differs from the peers' exact f64
+//! solve only by its final rounding to f32 (measured at 1024²: max 6.0e-8, rms 1.8e-9;
+//! relative residual 1.2e-6, which is the f32 rounding floor of any f32 answer, see
+//! Precision). f32 transforms were not measured.
 //!
 //! **Masked** — [`Solver::Multigrid`]: conjugate gradients preconditioned by one geometric-multigrid
 //! V-cycle per iteration, on the mask's bounding box grown by one pixel (work scales
@@ -79,6 +80,12 @@
 //! sweeps from `init` (default b).
 //!
 //! # Measured
+//!
+//! DCT path, 2026-12-13 13:19 UTC, load average 15–23 on 2 cores
+//! (`benches/poisson_side_by_side.sh`, peers' 1024² inputs): 3 channels 0.70 s wall
+//! (best of 3), 0.25 s CPU (0.27 s CPU on one thread) against scipy's 0.62 s in the
+//! same minute: 0.9×, not the 3× asked. The table below is the multigrid solver before
+//! this path existed (whole-image rows now go to the DCT).
 //!
 //! Run on 2026-12-13 on this project's 2-core Xeon VM (default x86-64 target, SSE2).
 //! Other sessions' builds ran the whole time (1-minute load average 5.3–9 on 2 cores),
