@@ -11,7 +11,8 @@
 //! the same directory when the peers wrote them (`poisson.py --out`).
 //!
 //! Cases (3 channels each): `dirichlet` = disk mask, λ = 0 (peers' pyamg/spsolve);
-//! `screened` = whole image, λ = 0.05 (peers' DCT `screened`); `gs100` = 100
+//! `screened` = whole image, λ = 0.05 (peers' DCT `screened`; ours routes to the exact
+//! DCT solve, `poisson::dct`); `gs100` = 100
 //! red-black Gauss–Seidel sweeps on the disk (peers' `gs`). `POISSON_BENCH_SIZES`
 //! (e.g. `1024x1024`) restricts the sizes.
 
