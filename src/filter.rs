@@ -1,12 +1,15 @@
-//! Shared linear filters on [`Plane`] and [`Image`]: separable Gaussian blur, box
-//! filter and their *normalised* (masked) forms, parallel over rows with rayon.
+//! The crate's one set of low-pass filters on [`Plane`] and [`Image`]: separable
+//! Gaussian blur, box filter, their *normalised* (masked) forms and a windowed
+//! percentile, parallel over rows with rayon. Users: `masks` (feathering),
+//! `transfer` (the illumination ratio S of DESIGN.md "Cover"), `skin` (the feature
+//! low-pass), `specular` (the robust local diffuse level), `synth`.
 //!
 //! Borders: every filter renormalises by the kernel weight that falls inside the
 //! image (normalised convolution, Knutsson & Westin 1993), so a constant stays
 //! constant up to the border and nothing is invented outside. The masked forms
 //! ([`masked_gaussian_plane`], [`masked_gaussian_image`]) compute
 //! `blur(w·v) / blur(w)`, the low-pass of `v` over the pixels that carry weight `w`
-//! (used by `specular`'s local diffuse estimate and `skin`'s feature low-pass).
+//! (`skin`'s feature low-pass, `transfer`'s illumination ratio).
 //!
 //! All filters are linear in the data, so scaling the input by k scales the output
 //! by k (DESIGN.md "exposure invariance").
@@ -19,8 +22,10 @@ use crate::image::{Image, Plane};
 use rayon::prelude::*;
 
 /// Above this σ (pixels) [`gaussian_plane`] uses three box passes instead of an
-/// exact sampled kernel.
-pub const EXACT_SIGMA_MAX: f32 = 12.0;
+/// exact sampled kernel (3: the exact kernel's 6σ+1 taps per pass were 40 % of a
+/// transfer's instructions at 12, callgrind; the boxes' σ is within 5 %, their
+/// shape a piecewise quadratic close to the Gaussian).
+pub const EXACT_SIGMA_MAX: f32 = 3.0;
 
 /// Normalised sampled Gaussian kernel of radius ⌈3σ⌉ (weights sum to 1).
 fn gaussian_kernel(sigma: f32) -> Vec<f32> {
@@ -100,39 +105,64 @@ fn conv_cols(src: &[f32], w: usize, h: usize, kernel: &[f32], dst: &mut [f32]) {
     });
 }
 
-/// Running-sum box mean of radius `r` along rows (count-normalised at borders).
-fn box_rows(src: &[f32], w: usize, r: usize, dst: &mut [f32]) {
-    dst.par_chunks_mut(w).zip(src.par_chunks(w)).for_each(|(out, row)| {
-        // Prefix sums in f64 so long rows do not drift.
-        let mut pre = vec![0.0f64; w + 1];
-        for (i, v) in row.iter().enumerate() {
-            pre[i + 1] = pre[i] + *v as f64;
+/// Box mean of radius `r` along one row by a running sum (f64), count-normalised at
+/// the borders (only in-image samples are averaged).
+fn box_row(src: &[f32], dst: &mut [f32], r: usize) {
+    let w = src.len();
+    let mut acc: f64 = src[..(r + 1).min(w)].iter().map(|v| *v as f64).sum();
+    for x in 0..w {
+        // Window [x − r, x + r] clipped to the row: its sample count.
+        let (lo, hi) = (x.saturating_sub(r), (x + r).min(w - 1));
+        dst[x] = (acc / (hi + 1 - lo) as f64) as f32;
+        if x + r + 1 < w {
+            acc += src[x + r + 1] as f64;
         }
-        for (x, o) in out.iter_mut().enumerate() {
-            let lo = x.saturating_sub(r);
-            let hi = (x + r).min(w - 1);
-            *o = ((pre[hi + 1] - pre[lo]) / (hi + 1 - lo) as f64) as f32;
-        }
-    });
-}
-
-/// Running-sum box mean of radius `r` along columns.
-fn box_cols(src: &[f32], w: usize, h: usize, r: usize, dst: &mut [f32]) {
-    // Column prefix sums, row by row (f64).
-    let mut pre = vec![0.0f64; (h + 1) * w];
-    for y in 0..h {
-        for x in 0..w {
-            pre[(y + 1) * w + x] = pre[y * w + x] + src[y * w + x] as f64;
+        if x >= r {
+            acc -= src[x - r] as f64;
         }
     }
-    dst.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
-        let lo = y.saturating_sub(r);
-        let hi = (y + r).min(h - 1);
-        let inv = 1.0 / (hi + 1 - lo) as f64;
-        for (x, o) in out.iter_mut().enumerate() {
-            *o = ((pre[(hi + 1) * w + x] - pre[lo * w + x]) * inv) as f32;
+}
+
+/// Successive box means of the given radii along every row (in parallel).
+fn boxes_rows(src: &[f32], w: usize, radii: &[usize]) -> Vec<f32> {
+    let mut out = vec![0.0; src.len()];
+    out.par_chunks_mut(w).zip(src.par_chunks(w)).for_each(|(o, row)| {
+        let mut a = row.to_vec();
+        let mut b = vec![0.0; w];
+        for &r in radii {
+            box_row(&a, &mut b, r);
+            std::mem::swap(&mut a, &mut b);
+        }
+        o.copy_from_slice(&a);
+    });
+    out
+}
+
+/// Transpose of a `w`×`h` row-major buffer (blocked, parallel over output rows).
+fn transpose(src: &[f32], w: usize, h: usize) -> Vec<f32> {
+    let mut out = vec![0.0; w * h];
+    const B: usize = 32;
+    out.par_chunks_mut(h * B).enumerate().for_each(|(bx, chunk)| {
+        let x0 = bx * B;
+        for y0 in (0..h).step_by(B) {
+            for x in x0..(x0 + B).min(w) {
+                for y in y0..(y0 + B).min(h) {
+                    chunk[(x - x0) * h + y] = src[y * w + x];
+                }
+            }
         }
     });
+    out
+}
+
+/// Separable box passes of `radii` along rows, then columns (through a transpose).
+/// Count normalisation is separable (a clipped window has clipped width × clipped
+/// height samples), so this is the 2-D count-normalised box mean, applied in turn.
+fn boxes(p: &Plane, radii: &[usize]) -> Plane {
+    let (w, h) = (p.width(), p.height());
+    let rows = boxes_rows(p.data(), w, radii);
+    let cols = boxes_rows(&transpose(&rows, w, h), h, radii);
+    Plane::from_vec(w, h, transpose(&cols, h, w)).expect("size preserved")
 }
 
 /// Box mean over the `(2r+1)²` window, count-normalised at the image border.
@@ -141,11 +171,7 @@ pub fn box_plane(p: &Plane, radius: usize) -> Plane {
     if w == 0 || h == 0 || radius == 0 {
         return p.clone();
     }
-    let mut tmp = vec![0.0; w * h];
-    let mut out = vec![0.0; w * h];
-    box_rows(p.data(), w, radius, &mut tmp);
-    box_cols(&tmp, w, h, radius, &mut out);
-    Plane::from_vec(w, h, out).expect("size preserved")
+    boxes(p, &[radius])
 }
 
 /// Gaussian blur of standard deviation `sigma` pixels (σ ≤ 0 or non-finite: copy).
@@ -155,11 +181,7 @@ pub fn gaussian_plane(p: &Plane, sigma: f32) -> Plane {
         return p.clone();
     }
     if sigma > EXACT_SIGMA_MAX {
-        let mut cur = p.clone();
-        for r in box_radii_for_gaussian(sigma) {
-            cur = box_plane(&cur, r);
-        }
-        return cur;
+        return boxes(p, &box_radii_for_gaussian(sigma));
     }
     let k = gaussian_kernel(sigma);
     let mut tmp = vec![0.0; w * h];
@@ -217,18 +239,26 @@ pub fn masked_gaussian_image(img: &Image, weight: &Plane, sigma: f32) -> (Image,
     (out, den)
 }
 
+/// Samples per window radius above which [`masked_percentile_image`] sub-samples.
+pub const PERCENTILE_SAMPLES_PER_RADIUS: usize = 24;
+
 /// Robust local level: per channel, the `q`-quantile (0..1) of the pixels with
 /// `weight > 0.5` in the `(2r+1)²` window, evaluated on a grid of tiles `r/2` apart
 /// and interpolated bilinearly between tile centres (a windowed percentile filter,
 /// the robust analogue of a box mean: outliers covering less than `1 − q` of a
-/// window do not move it). Tiles with fewer than 16 weighted pixels take the
-/// value of the nearest tiles that have them; an image without any gives zeros.
+/// window do not move it). Windows wider than 2·[`PERCENTILE_SAMPLES_PER_RADIUS`]
+/// pixels are sampled on a fixed sub-grid (every `⌊r / 24⌋`-th row and column, anchored
+/// at the image origin): still ≥ 48² samples per full window, so the quantile's
+/// sampling error stays far below the skin's own texture, at 1/stride² of the cost.
+/// Tiles with fewer than 16 weighted samples take the value of the nearest tiles that
+/// have them; an image without any gives zeros.
 /// Equivariant under scaling: k·img ⇒ k·result.
 pub fn masked_percentile_image(img: &Image, weight: &Plane, radius: usize, q: f32) -> Image {
     let (w, h) = img.dimensions();
     let r = radius.max(1);
     let q = if q.is_finite() { q.clamp(0.0, 1.0) } else { 0.5 };
     let t = (r / 2).max(1);
+    let stride = (r / PERCENTILE_SAMPLES_PER_RADIUS).max(1);
     let (gw, gh) = (w.div_ceil(t) + 1, h.div_ceil(t) + 1);
     // Only pixels with weight > 0.5 count: scan just their bounding box (same result,
     // much less work when the weighted region is a face in a larger frame).
@@ -251,8 +281,10 @@ pub fn masked_percentile_image(img: &Image, weight: &Plane, radius: usize, q: f3
                 .map(|gx| {
                     let (cx, cy) = (gx * t, gy * t);
                     buf.iter_mut().for_each(Vec::clear);
-                    for y in cy.saturating_sub(r).max(y_lo)..(cy + r + 1).min(h).min(y_hi) {
-                        for x in cx.saturating_sub(r).max(x_lo)..(cx + r + 1).min(w).min(x_hi) {
+                    let ys = cy.saturating_sub(r).max(y_lo).next_multiple_of(stride);
+                    let xs = cx.saturating_sub(r).max(x_lo).next_multiple_of(stride);
+                    for y in (ys..(cy + r + 1).min(h).min(y_hi)).step_by(stride) {
+                        for x in (xs..(cx + r + 1).min(w).min(x_hi)).step_by(stride) {
                             let p = img.get(x, y);
                             if weight.get(x, y) > 0.5 && p.iter().all(|v| v.is_finite()) {
                                 for c in 0..3 {
@@ -362,7 +394,7 @@ mod tests {
             let var: f32 =
                 b.data().iter().enumerate().map(|(i, v)| v * (i as f32 - (n / 2) as f32).powi(2)).sum();
             assert!((mass - 1.0).abs() < 1e-4);
-            assert!((var.sqrt() - sigma).abs() / sigma < 0.03, "sigma {sigma}: got {}", var.sqrt());
+            assert!((var.sqrt() - sigma).abs() / sigma < 0.05, "sigma {sigma}: got {}", var.sqrt());
         }
     }
 

@@ -11,7 +11,6 @@
 // over four zipped slices read worse than the index.
 #![allow(clippy::needless_range_loop)]
 
-pub mod blur;
 pub mod cli;
 pub mod colour;
 pub mod compare;

@@ -4,7 +4,7 @@
 //! proportional to the inter-ocular distance so that region-wise parameters blend
 //! without seams at any resolution.
 
-use crate::blur::gaussian;
+use crate::filter::gaussian_plane as gaussian;
 use crate::image::Plane;
 use crate::landmarks::groups;
 use crate::mesh::{outline_indices, point_in_polygon};

@@ -271,6 +271,38 @@ fn solve_pair(
 ///
 /// Errors: size mismatch, a trimap with unknown pixels but no known foreground or
 /// no known background, or non-finite options.
+/// What is wrong with a user trimap (0 skin, 1 hair, grey unknown), if anything:
+/// values outside [0, 1], no unknown band (nothing to matte: a hard 0/1 mask would
+/// cut the brows out with jagged edges), or no known hair / no known skin (the
+/// colour models have nothing to learn from).
+pub fn trimap_problem(t: &Plane) -> Option<String> {
+    let (mut fg, mut bg, mut unknown) = (0usize, 0usize, 0usize);
+    for v in t.data() {
+        if !(v.is_finite() && (0.0..=1.0).contains(v)) {
+            return Some(format!("has value {v} outside [0, 1]"));
+        }
+        if *v >= 0.99 {
+            fg += 1;
+        } else if *v <= 0.01 {
+            bg += 1;
+        } else {
+            unknown += 1;
+        }
+    }
+    if unknown == 0 {
+        return Some(
+            "has no unknown region: paint the brow/lash edges grey (0.5) between black skin and white hair"
+                .into(),
+        );
+    }
+    if fg == 0 || bg == 0 {
+        return Some(format!(
+            "needs known hair (white) and known skin (black) pixels; it has {fg} hair and {bg} skin pixels"
+        ));
+    }
+    None
+}
+
 pub fn bayesian_matte(img: &Image, trimap: &Plane, opts: &MattingOptions) -> Result<Matte> {
     let (w, h) = img.dimensions();
     if (trimap.width(), trimap.height()) != (w, h) {
@@ -591,7 +623,7 @@ pub fn auto_trimap(landmarks: &Landmarks, width: usize, height: usize, which: Ha
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::colour::ColourSpace;
 

@@ -152,6 +152,8 @@ pub struct Detailed {
     pub hemoglobin: Option<Plane>,
     /// The exposure gain of A* over A that was removed before mapping.
     pub gain: [f32; 3],
+    /// What a pre-processing stage could not do and how it fell back (for the user).
+    pub notes: Vec<String>,
 }
 
 /// B* from A, A* and B with their landmarks.
@@ -218,16 +220,15 @@ pub fn transfer_with_trimaps(
     let warp_as = Warp::new(&target_frame.mesh.points, &mesh_as.points, w, h);
     let a_w = warp_a.apply(&pair.before.image, params.interpolation);
     let as_w = warp_as.apply(&pair.after.image, params.interpolation);
-    // A's and A*'s highlights in B's frame: where the map is filled, not taken from the ratio.
-    let holes = match (&pair.before.specular, &pair.after.specular) {
-        (Some(sa), Some(sas)) => {
-            Some(max_plane(&warp_a.apply_plane(&sa.mask), &warp_as.apply_plane(&sas.mask)))
-        }
-        _ => None,
-    };
+    // A's and A*'s highlights and A's features in B's frame: the map is filled there.
+    let holes = pair.holes(&warp_a, &warp_as);
     let example = Example::in_target(&target_frame, &a_w, &as_w, params).with_holes(holes);
     let mut d = target_frame.finish(&example, params)?;
     d.gain = pair.gain;
+    let mut notes = pair.before.notes.clone();
+    notes.extend(pair.after.notes.iter().cloned());
+    notes.append(&mut d.notes);
+    d.notes = notes;
     Ok(d)
 }
 
@@ -513,6 +514,7 @@ fn finish_with(
         melanin: prepared.and_then(|p| p.features.as_ref().map(|f| f.melanin.clone())),
         hemoglobin: prepared.and_then(|p| p.features.as_ref().map(|f| f.hemoglobin.clone())),
         gain: [1.0; 3],
+        notes: prepared.map(|p| p.notes.clone()).unwrap_or_default(),
     })
 }
 

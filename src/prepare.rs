@@ -26,6 +26,12 @@ use std::path::Path;
 /// Feature low-pass σ in inter-ocular distances (measured in `skin.rs`: removes moles
 /// of radius ≈ 0.06·IOD and keeps the nose's shading).
 pub const FEATURE_SCALE_IOD: f32 = 0.08;
+/// Spot radius (in inter-ocular distances) the feature locator is tuned to
+/// ([`feature_holes`]); the synthetic cases' moles have radius ≈ 0.06·IOD.
+pub const FEATURE_HOLE_IOD: f32 = 0.06;
+/// Specular mask value above which a pixel counts as a highlight (the pipeline's
+/// threshold for reports and for the mask-vs-truth IoU).
+pub const SPECULAR_REPORT_THRESHOLD: f32 = 0.5;
 /// α above which a pixel counts as hair to repair.
 const HAIR_HOLE_ALPHA: f32 = 0.05;
 /// Seed of the hole repair (fixed: outputs are a pure function of the inputs).
@@ -38,7 +44,8 @@ pub struct PrepParams {
     pub specular: Option<f32>,
     /// Brows and lashes matted out of A, A*, B and B's composited back.
     pub hair: bool,
-    /// Inherent skin features removed from A and A* before mapping.
+    /// A's inherent skin features kept out of the cosmetic map (located in A, the map
+    /// filled over them, so they never transfer).
     pub remove_features: bool,
     /// Strength with which B's own features are re-applied (1 keeps all of B's).
     pub keep_features: f32,
@@ -51,7 +58,7 @@ impl Default for PrepParams {
         PrepParams {
             specular: Some(0.5),
             hair: false,
-            remove_features: false,
+            remove_features: true,
             keep_features: 1.0,
             match_exposure: true,
         }
@@ -104,6 +111,11 @@ pub struct Prepared {
     pub specular: Option<SpecularSplit>,
     /// Melanin/hemoglobin components, when features were analysed.
     pub features: Option<SkinComponents>,
+    /// Where this face's own features are (soft, in [0, 1]), when located
+    /// ([`Features::Locate`]): the cosmetic map is filled there.
+    pub feature_holes: Option<Plane>,
+    /// What a stage could not do on this face and how it fell back (for the user).
+    pub notes: Vec<String>,
 }
 
 fn masks_of(img: &Image, lm: &Landmarks, label: &str) -> Result<RegionMasks> {
@@ -125,6 +137,9 @@ fn check_trimap(t: &Plane, img: &Image, label: &str) -> Result<()> {
                 img.height()
             ),
         ));
+    }
+    if let Some(problem) = crate::matting::trimap_problem(t) {
+        return Err(Error::pixels(label, format!("trimap {problem}")));
     }
     Ok(())
 }
@@ -173,16 +188,28 @@ fn dehair(
     Ok((inpaint(img, &hole, Some(&source), INPAINT_SEED), matte))
 }
 
+/// What the skin-feature stage does to one face.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Features {
+    /// No analysis.
+    Skip,
+    /// Analysed and located, the image left as it is (A: its features become holes
+    /// of the cosmetic map, [`PreparedPair::holes`]).
+    Locate,
+    /// Analysed and taken out of the image (B, to be re-applied with a strength).
+    Remove,
+}
+
 /// Pre-processes one face. `label` names it in errors.
 pub fn prepare(
     img: &Image,
     lm: &Landmarks,
     params: &PrepParams,
     trimap: Option<&Plane>,
-    remove: bool,
+    features: Features,
     label: &str,
 ) -> Result<Prepared> {
-    prepare_with_masks(img, lm, params, trimap, remove, label, None)
+    prepare_with_masks(img, lm, params, trimap, features, label, None)
 }
 
 /// [`prepare`] reusing region masks the caller already has for this image.
@@ -191,13 +218,21 @@ pub fn prepare_with_masks(
     lm: &Landmarks,
     params: &PrepParams,
     trimap: Option<&Plane>,
-    remove: bool,
+    mode: Features,
     label: &str,
     masks: Option<RegionMasks>,
 ) -> Result<Prepared> {
-    let analyse = remove || params.keep_features != 1.0;
+    let analyse = mode != Features::Skip;
     if !(params.hair || params.specular.is_some() || analyse) {
-        return Ok(Prepared { image: img.clone(), masks, hair: None, specular: None, features: None });
+        return Ok(Prepared {
+            image: img.clone(),
+            masks,
+            hair: None,
+            specular: None,
+            features: None,
+            feature_holes: None,
+            notes: Vec::new(),
+        });
     }
     let masks = match masks {
         Some(m) => m,
@@ -222,15 +257,176 @@ pub fn prepare_with_masks(
     if let Some(sp) = &specular {
         image = sp.diffuse.clone();
     }
+    let mut notes = Vec::new();
     let features = if analyse {
-        let comps = skin_components(&image, &masks.skin, FEATURE_SCALE_IOD * lm.iod())
-            .map_err(|e| Error::pixels(label, format!("skin feature analysis failed: {e}")))?;
-        image = remove_features(&image, &comps, 1.0);
-        Some(comps)
+        // A skin patch too small or too saturated for ICA is not fatal: the stage is
+        // skipped for this face and a note says so (issue 3, "Bad input").
+        match skin_components_in_box(&image, &masks.skin, FEATURE_SCALE_IOD * lm.iod()) {
+            Ok(comps) => {
+                if mode == Features::Remove {
+                    image = remove_features(&image, &comps, 1.0);
+                }
+                Some(comps)
+            }
+            Err(e) => {
+                notes.push(format!("{label}: skin features not analysed ({e}); feature stage skipped"));
+                None
+            }
+        }
     } else {
         None
     };
-    Ok(Prepared { image, masks: Some(masks), hair, specular, features })
+    if let Some(sp) = &specular {
+        let n = sp.mask.data().iter().filter(|m| **m > SPECULAR_REPORT_THRESHOLD).count();
+        if n == 0 {
+            notes.push(format!("{label}: no highlights found (specular mask empty)"));
+        }
+    }
+    let feature_holes = match (&features, mode) {
+        (Some(c), Features::Locate) => Some(feature_holes_in_box(c, FEATURE_HOLE_IOD * lm.iod())),
+        _ => None,
+    };
+    Ok(Prepared { image, masks: Some(masks), hair, specular, features, feature_holes, notes })
+}
+
+/// Bounding box `(x0, y0, w, h)` of `mask ≠ 0`, grown by `margin` and clipped.
+fn support_box(mask: &Plane, margin: usize) -> Option<(usize, usize, usize, usize)> {
+    let (w, h) = (mask.width(), mask.height());
+    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            if mask.data()[y * w + x] != 0.0 {
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x);
+                y1 = y1.max(y);
+            }
+        }
+    }
+    if x0 == usize::MAX {
+        return None;
+    }
+    let (x0, y0) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
+    let (x1, y1) = ((x1 + margin).min(w - 1), (y1 + margin).min(h - 1));
+    Some((x0, y0, x1 + 1 - x0, y1 + 1 - y0))
+}
+
+fn crop_plane(p: &Plane, (x0, y0, w, h): (usize, usize, usize, usize)) -> Plane {
+    Plane::from_fn(w, h, |x, y| p.get(x0 + x, y0 + y))
+}
+
+/// `p` placed at `(x0, y0)` in a `full_w`×`full_h` plane of zeros.
+fn uncrop_plane(p: &Plane, (x0, y0): (usize, usize), (full_w, full_h): (usize, usize)) -> Plane {
+    let mut out = Plane::zeros(full_w, full_h);
+    for y in 0..p.height() {
+        for x in 0..p.width() {
+            out.set(x0 + x, y0 + y, p.get(x, y));
+        }
+    }
+    out
+}
+
+/// [`skin_components`] computed on the skin's bounding box only (zeros outside it).
+/// The same result as on the whole frame: every filter in it is a normalised
+/// convolution weighted by the skin mask, which is 0 outside the box, and the ICA
+/// samples are the skin pixels in the same order.
+fn skin_components_in_box(img: &Image, skin: &Plane, scale_px: f32) -> crate::error::Result<SkinComponents> {
+    let Some(b) = support_box(skin, 1) else {
+        return skin_components(img, skin, scale_px);
+    };
+    let (x0, y0, w, h) = b;
+    let crop = Image::from_fn(w, h, img.space, |x, y| img.get(x0 + x, y0 + y));
+    let c = skin_components(&crop, &crop_plane(skin, b), scale_px)?;
+    let full = img.dimensions();
+    let up = |p: &Plane| uncrop_plane(p, (x0, y0), full);
+    Ok(SkinComponents {
+        melanin: up(&c.melanin),
+        hemoglobin: up(&c.hemoglobin),
+        shading: up(&c.shading),
+        melanin_detail: up(&c.melanin_detail),
+        hemoglobin_detail: up(&c.hemoglobin_detail),
+        shading_detail: up(&c.shading_detail),
+        feature_gate: up(&c.feature_gate),
+        directions: c.directions,
+    })
+}
+
+/// [`feature_holes`] on the bounding box of the skin (where the melanin detail is
+/// non-zero) grown by the dilation radius: the same result, less work.
+fn feature_holes_in_box(c: &SkinComponents, radius: f32) -> Plane {
+    let md = &c.melanin_detail;
+    let margin = (0.5 * radius).max(0.0).round() as usize + 1;
+    let Some(b) = support_box(md, margin) else {
+        return Plane::zeros(md.width(), md.height());
+    };
+    uncrop_plane(&feature_holes(&crop_plane(md, b), radius), (b.0, b.1), (md.width(), md.height()))
+}
+
+/// Where a face has moles and freckles (soft, in [0, 1]), from its melanin detail
+/// (`SkinComponents::melanin_detail`, 0 off the skin): compact dark spots of melanin. The band-pass `G(0.25·r) − G(r)` of the melanin high-pass (a
+/// difference of Gaussians tuned to spots of radius ≈ r/2 … r; broad shading and
+/// pigment gradients cancel in it) is scored against its robust spread over the
+/// skin (1.4826·MAD, Hampel 1974), `smoothstep(4, 6)` of that score, then grown by
+/// a grey dilation (square max filter) of `r/2` pixels to cover the spots' rims.
+/// `radius` is r in pixels.
+pub fn feature_holes(melanin_detail: &Plane, radius: f32) -> Plane {
+    use crate::filter::masked_gaussian_plane;
+    let md = melanin_detail;
+    // The detail is 0 off the skin: normalised convolution over the skin, so the skin's
+    // border is not a step the band-pass would answer.
+    let skin = Plane::from_vec(
+        md.width(),
+        md.height(),
+        md.data().iter().map(|m| (*m != 0.0) as u8 as f32).collect(),
+    )
+    .expect("size");
+    let (fine, _) = masked_gaussian_plane(md, &skin, 0.25 * radius);
+    let (coarse, _) = masked_gaussian_plane(md, &skin, radius);
+    let band: Vec<f32> =
+        fine.data().iter().zip(coarse.data()).zip(skin.data()).map(|((f, c), s)| (f - c) * s).collect();
+    let mut on_skin: Vec<f32> =
+        band.iter().zip(md.data()).filter(|(_, m)| **m != 0.0).map(|(b, _)| b.abs()).collect();
+    let spread = if on_skin.is_empty() {
+        f32::INFINITY
+    } else {
+        let k = on_skin.len() / 2;
+        let (_, m, _) = on_skin.select_nth_unstable_by(k, f32::total_cmp);
+        (1.4826 * *m).max(1e-9)
+    };
+    let g = Plane::from_vec(
+        md.width(),
+        md.height(),
+        band.iter()
+            .map(|b| {
+                let t = ((b / spread - 4.0) / 2.0).clamp(0.0, 1.0);
+                // Hermite smoothstep 3t² − 2t³.
+                t * t * (3.0 - 2.0 * t)
+            })
+            .collect(),
+    )
+    .expect("size");
+    let r = (0.5 * radius).max(0.0).round() as usize;
+    let (w, h) = (g.width(), g.height());
+    let max_rows = |src: &[f32], w: usize, h: usize| -> Vec<f32> {
+        let mut out = vec![0.0f32; w * h];
+        for y in 0..h {
+            let row = &src[y * w..(y + 1) * w];
+            for x in 0..w {
+                let (lo, hi) = (x.saturating_sub(r), (x + r).min(w - 1));
+                out[y * w + x] = row[lo..=hi].iter().copied().fold(0.0, f32::max);
+            }
+        }
+        out
+    };
+    let rows = max_rows(g.data(), w, h);
+    let mut out = vec![0.0f32; w * h];
+    for y in 0..h {
+        let (lo, hi) = (y.saturating_sub(r), (y + r).min(h - 1));
+        for x in 0..w {
+            out[y * w + x] = (lo..=hi).map(|yy| rows[yy * w + x]).fold(0.0, f32::max);
+        }
+    }
+    Plane::from_vec(w, h, out).expect("size")
 }
 
 /// The example pair after pre-processing, and the exposure gain that was removed.
@@ -241,7 +437,33 @@ pub struct PreparedPair {
     pub gain: [f32; 3],
 }
 
-/// Pre-processes A and A* (features removed so they never transfer).
+impl PreparedPair {
+    /// Where the cosmetic map is filled from its surroundings instead of taken from the
+    /// ratio, in B's frame: A's and A*'s highlights (DESIGN.md "Pre-processing" 1) and
+    /// A's own skin features (so they never transfer, "Pre-processing" 4).
+    pub fn holes(&self, warp_a: &Warp, warp_as: &Warp) -> Option<Plane> {
+        let mut holes: Option<Plane> = None;
+        let mut add = |p: Plane| {
+            holes = Some(match holes.take() {
+                Some(h) => crate::pipeline::max_plane(&h, &p),
+                None => p,
+            })
+        };
+        if let Some(s) = &self.before.specular {
+            add(warp_a.apply_plane(&s.mask));
+        }
+        if let Some(s) = &self.after.specular {
+            add(warp_as.apply_plane(&s.mask));
+        }
+        if let Some(f) = &self.before.feature_holes {
+            add(warp_a.apply_plane(f));
+        }
+        holes
+    }
+}
+
+/// Pre-processes A and A*: highlights split off, A's features located (the map is
+/// filled there so they never transfer).
 pub fn prepare_pair(
     a: &Image,
     la: &Landmarks,
@@ -274,7 +496,7 @@ pub fn prepare_pair(
         la,
         params,
         trimaps.before.as_ref(),
-        params.remove_features,
+        if params.remove_features { Features::Locate } else { Features::Skip },
         "before image (A)",
         Some(masks_a),
     )?;
@@ -283,7 +505,7 @@ pub fn prepare_pair(
         las,
         params,
         trimaps.after.as_ref(),
-        params.remove_features,
+        Features::Skip,
         "after image (A*)",
         masks_as,
     )?;
@@ -300,7 +522,8 @@ pub fn prepare_target(
     trimap: Option<&Plane>,
     masks: Option<RegionMasks>,
 ) -> Result<Prepared> {
-    prepare_with_masks(b, lb, params, trimap, false, "target image (B)", masks)
+    let features = if params.keep_features != 1.0 { Features::Remove } else { Features::Skip };
+    prepare_with_masks(b, lb, params, trimap, features, "target image (B)", masks)
 }
 
 /// Puts B's own features (with `keep_features`), highlights and hair back onto the
@@ -328,4 +551,104 @@ pub fn finish_target(result: &Image, target: &Prepared, params: &PrepParams) -> 
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::colour::ColourSpace;
+    use crate::matting::tests::template_landmarks;
+
+    fn params(keep: f32) -> PrepParams {
+        PrepParams { keep_features: keep, remove_features: true, ..PrepParams::default() }
+    }
+
+    #[test]
+    fn flat_saturated_skin_falls_back_with_a_note_and_an_empty_highlight_mask() {
+        // Every pixel clipped to 1: no density variation, so ICA is undefined, and
+        // nothing is brighter than its surroundings, so there are no highlights.
+        let lm = template_landmarks(160.0);
+        let img = Image::from_fn(160, 160, ColourSpace::LinRec709, |_, _| [1.0; 3]);
+        for mode in [Features::Locate, Features::Remove] {
+            let p = prepare(&img, &lm, &params(0.5), None, mode, "target image (B)").unwrap();
+            assert!(p.features.is_none() && p.feature_holes.is_none());
+            assert_eq!(p.image, img, "a skipped stage leaves the image as it is");
+            assert!(
+                p.notes.iter().any(|n| n.contains("target image (B)") && n.contains("feature stage skipped")),
+                "{:?}",
+                p.notes
+            );
+            let sp = p.specular.as_ref().unwrap();
+            assert!(sp.mask.data().iter().all(|m| *m == 0.0), "empty mask, not noise");
+            assert!(p.notes.iter().any(|n| n.contains("no highlights")), "{:?}", p.notes);
+        }
+    }
+
+    #[test]
+    fn a_too_small_skin_patch_falls_back_with_a_note() {
+        // A face of a few pixels: fewer than 64 skin pixels for ICA.
+        let lm = template_landmarks(12.0);
+        let img = Image::from_fn(12, 12, ColourSpace::LinRec709, |x, y| {
+            [0.5 + 0.01 * x as f32, 0.3 + 0.01 * y as f32, 0.2]
+        });
+        let p = prepare(&img, &lm, &params(0.5), None, Features::Remove, "before image (A)").unwrap();
+        assert!(p.features.is_none());
+        assert!(p.notes.iter().any(|n| n.contains("too few")), "{:?}", p.notes);
+    }
+
+    #[test]
+    fn user_trimaps_of_the_wrong_size_or_without_unknowns_are_refused() {
+        let lm = template_landmarks(64.0);
+        let img = Image::from_fn(64, 64, ColourSpace::LinRec709, |_, _| [0.5, 0.3, 0.2]);
+        let p = PrepParams { hair: true, ..PrepParams::default() };
+        let small = Plane::zeros(32, 32);
+        let e = prepare(&img, &lm, &p, Some(&small), Features::Skip, "after image (A*)").unwrap_err();
+        assert!(e.to_string().contains("after image (A*)") && e.to_string().contains("must match"), "{e}");
+        let hard = Plane::from_fn(64, 64, |x, _| if x < 32 { 0.0 } else { 1.0 });
+        let e = prepare(&img, &lm, &p, Some(&hard), Features::Skip, "after image (A*)").unwrap_err();
+        assert!(e.to_string().contains("no unknown region"), "{e}");
+        let grey = Plane::filled(64, 64, 0.5);
+        let e = prepare(&img, &lm, &p, Some(&grey), Features::Skip, "after image (A*)").unwrap_err();
+        assert!(e.to_string().contains("known hair"), "{e}");
+    }
+
+    #[test]
+    fn feature_holes_find_a_mole_and_not_texture_or_broad_pigment() {
+        // Skin texture (±0.01), a broad pigment bump (σ 20 px), and a mole of radius 4 px
+        // at (20, 20).
+        let md = Plane::from_fn(64, 64, |x, y| {
+            let d2 = (x as f32 - 20.0).powi(2) + (y as f32 - 20.0).powi(2);
+            let texture = 0.01 * (((x * 7 + y * 13) % 17) as f32 / 8.0 - 1.0);
+            let b2 = (x as f32 - 44.0).powi(2) + (y as f32 - 44.0).powi(2);
+            texture + 0.03 * (-b2 / 800.0).exp() + if d2 <= 16.0 { 0.3 } else { 0.0 }
+        });
+        let h = feature_holes(&md, 8.0);
+        assert!(h.get(20, 20) > 0.99 && h.get(24, 20) > 0.99, "mole and its rim");
+        for y in 0..64usize {
+            for x in 0..64usize {
+                if (x as f32 - 20.0).powi(2) + (y as f32 - 20.0).powi(2) > 400.0 {
+                    assert_eq!(h.get(x, y), 0.0, "({x}, {y})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn skin_analysis_in_the_skin_box_equals_the_whole_frame() {
+        let lm = template_landmarks(120.0);
+        let img = Image::from_fn(120, 120, ColourSpace::LinRec709, |x, y| {
+            let t = ((x * 7 + y * 13) % 17) as f32 / 17.0;
+            [0.55 + 0.05 * t, 0.35 + 0.04 * ((x + 2 * y) % 5) as f32 / 5.0, 0.25 + 0.02 * t]
+        });
+        let skin = masks_of(&img, &lm, "test").unwrap().skin;
+        let whole = skin_components(&img, &skin, 6.0).unwrap();
+        let boxed = skin_components_in_box(&img, &skin, 6.0).unwrap();
+        for (a, b) in whole.melanin_detail.data().iter().zip(boxed.melanin_detail.data()) {
+            assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+        }
+        let (hw, hb) = (feature_holes(&whole.melanin_detail, 8.0), feature_holes_in_box(&boxed, 8.0));
+        for (a, b) in hw.data().iter().zip(hb.data()) {
+            assert!((a - b).abs() < 1e-4, "{a} vs {b}");
+        }
+    }
 }

@@ -43,6 +43,7 @@
 
 use crate::filter::masked_percentile_image;
 use crate::image::{Image, Plane};
+use rayon::prelude::*;
 
 /// Parameters of [`specular_split`].
 #[derive(Clone, Debug, PartialEq)]
@@ -165,20 +166,29 @@ pub fn specular_split(img: &Image, region: &Plane, opts: &SpecularOptions) -> Sp
     let mut mask = Plane::zeros(w, h);
     let mut specular = Image::new(w, h, img.space);
     let mut diffuse = img.clone();
-    for (idx, &r) in region_w.iter().enumerate() {
-        if r <= 0.0 || sens == 0.0 {
-            continue;
-        }
-        let i = img.pixels()[idx];
-        let (s, q, rho) = neutral_excess(i, local.pixels()[idx], n);
-        let m = r * smoothstep(q_low, q_high, q) * smoothstep(r_low, r_high, rho);
+    // Per pixel (in parallel): the mask value and the specular layer.
+    let per_pixel: Vec<(f32, [f32; 3])> = region_w
+        .par_iter()
+        .zip(img.pixels().par_iter())
+        .zip(local.pixels().par_iter())
+        .map(|((&r, &i), &d)| {
+            if r <= 0.0 || sens == 0.0 {
+                return (0.0, [0.0; 3]);
+            }
+            let (s, q, rho) = neutral_excess(i, d, n);
+            let m = r * smoothstep(q_low, q_high, q) * smoothstep(r_low, r_high, rho);
+            // Specular layer = mask · s · n (illuminant-coloured).
+            (m, [m * s * n[0], m * s * n[1], m * s * n[2]])
+        })
+        .collect();
+    for (idx, (m, sp)) in per_pixel.into_iter().enumerate() {
         if m <= 0.0 {
             continue;
         }
+        let i = img.pixels()[idx];
         mask.data_mut()[idx] = m;
-        // Specular layer = mask · s · n (illuminant-coloured); diffuse = I − specular.
-        let sp = [m * s * n[0], m * s * n[1], m * s * n[2]];
         specular.pixels_mut()[idx] = sp;
+        // Diffuse = I − specular.
         diffuse.pixels_mut()[idx] = [i[0] - sp[0], i[1] - sp[1], i[2] - sp[2]];
     }
     SpecularSplit { mask, diffuse, specular, local_diffuse: local }
@@ -262,11 +272,14 @@ pub fn membrane_fill_plane(field: &Plane, hole: &Plane) -> Plane {
     out
 }
 
-/// [`membrane_fill_plane`] on each channel of an image.
+/// [`membrane_fill_plane`] on each channel of an image (the channels in parallel).
 pub fn membrane_fill(field: &Image, hole: &Plane) -> Image {
+    use rayon::prelude::*;
+    let filled: Vec<Plane> =
+        (0..3usize).into_par_iter().map(|c| membrane_fill_plane(&field.channel(c), hole)).collect();
     let mut out = field.clone();
-    for c in 0..3 {
-        out.set_channel(c, &membrane_fill_plane(&field.channel(c), hole));
+    for (c, p) in filled.iter().enumerate() {
+        out.set_channel(c, p);
     }
     out
 }

@@ -181,11 +181,9 @@ impl Style {
         let masks = region_masks(&points, &warp_a.coverage(), lm.iod());
         // DESIGN.md "Cosmetic map": C = (a* + ε)/(a + ε), for inspection only.
         let mut map = cosmetic_map(&before_c, &after_c, &masks.face, &options.map);
-        // DESIGN.md "Specular masking": inside A/A*'s highlights the map is filled
+        // DESIGN.md "Specular masking": inside A/A*'s highlights (and A's features) the map is filled
         // smoothly; stored as the A* that gives the filled map, a* = (a + ε)·C − ε.
-        if let (Some(sa), Some(sas)) = (&pair.before.specular, &pair.after.specular) {
-            let holes =
-                crate::pipeline::max_plane(&warp_a.apply_plane(&sa.mask), &warp_as.apply_plane(&sas.mask));
+        if let Some(holes) = pair.holes(&warp_a, &warp_as) {
             if holes.data().iter().any(|v| *v > 0.01) {
                 map = crate::specular::membrane_fill(&map, &holes);
                 let eps = options.map.epsilon

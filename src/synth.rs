@@ -58,7 +58,7 @@ pub fn paint(face: &Image, landmarks: &Landmarks, look: &Look) -> Result<Image> 
         let poly: Vec<Vec2> = (0..32)
             .map(|k| c + Vec2::from_angle(k as f32 * std::f32::consts::TAU / 32.0) * blush_r)
             .collect();
-        crate::blur::gaussian(&fill_polygon(w, h, &poly), 0.12 * iod)
+        crate::filter::gaussian_plane(&fill_polygon(w, h, &poly), 0.12 * iod)
     };
     let (b1, b2) = (disk(cheek(36, 48)), disk(cheek(45, 54)));
     let mut out = lin.clone();

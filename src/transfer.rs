@@ -2,8 +2,8 @@
 //! appearance"): the cosmetic map C, amount γ (Eq. 1), cover ζ (our corrected Eq. 3),
 //! and the texture target g of the appearance correction (Eq. 2).
 
-use crate::blur::masked_gaussian;
 use crate::error::{Error, Result};
+use crate::filter::masked_gaussian_plane;
 use crate::image::{Image, Plane};
 use rayon::prelude::*;
 
@@ -110,8 +110,8 @@ pub fn cosmetic_map(a: &Image, a_star: &Image, face: &Plane, params: &MapParams)
 /// The scalar illumination ratio S = low-pass lum(b) / low-pass lum(a) over the face
 /// (DESIGN.md "Cover"): lights A*'s paint as B is lit; exposure invariant.
 pub fn illumination_ratio(b: &Image, a: &Image, face: &Plane, sigma: f32) -> Plane {
-    let lb = masked_gaussian(&b.luminance(), face, sigma, 0.0);
-    let la = masked_gaussian(&a.luminance(), face, sigma, 0.0);
+    let (lb, _) = masked_gaussian_plane(&b.luminance(), face, sigma);
+    let (la, _) = masked_gaussian_plane(&a.luminance(), face, sigma);
     let data = lb
         .data()
         .iter()

@@ -310,6 +310,22 @@ fn user_trimaps() {
     write_image(&s.path("small.png"), &small, &WriteOptions::default()).unwrap();
     let run = s.transfer(&[], &["--hair", "auto", "--before-trimap", &s.p("small.png")]);
     assert_refused(&s, &run, &["small.png", "must match"], &["tri.png", "small.png"]);
+    // A hard 0/1 mask (no grey unknown band) is refused, naming the file and the fix.
+    let hard = cosmetic::Image::from_rgb(
+        w,
+        h,
+        t.data().iter().map(|v| [if *v > 0.7 { 1.0 } else { 0.0 }; 3]).collect(),
+        ColourSpace::Raw,
+    )
+    .unwrap();
+    write_image(&s.path("hard.png"), &hard, &WriteOptions::default()).unwrap();
+    let run = s.transfer(&[], &["--hair", "auto", "--after-trimap", &s.p("hard.png")]);
+    assert_refused(
+        &s,
+        &run,
+        &["hard.png", "no unknown region", "grey"],
+        &["tri.png", "small.png", "hard.png"],
+    );
     let run = s.transfer(&[], &["--hair", "auto", "--target-trimap", &s.p("tri.png")]);
     assert_eq!(run.code, 0, "{}", run.stderr);
 }

@@ -94,9 +94,9 @@ pub struct LookArgs {
     /// default: measured to cost face ΔE on the synthetic cases (README).
     #[arg(long, value_enum, default_value = "off")]
     pub hair: Switch,
-    /// Inherent skin features (moles, freckles) removed from A and A* (paper §3.1); off
-    /// by default: helps the mole cases, costs the clean ones (README).
-    #[arg(long, value_enum, default_value = "off")]
+    /// A's inherent skin features (moles, freckles) kept out of the cosmetic map (paper
+    /// §3.1): located in A and the map filled over them, so they never reach B.
+    #[arg(long, value_enum, default_value = "auto")]
     pub features: Switch,
     /// Strength of B's own features in B* (1 keeps all of B's, 0 removes them).
     #[arg(long, value_parser = parse_finite, default_value_t = 1.0)]
@@ -481,6 +481,9 @@ pub fn run(args: &TransferArgs) -> Result<()> {
             d.gain[0], d.gain[1], d.gain[2]
         );
     }
+    for n in &d.notes {
+        eprintln!("cosmetic: {n}");
+    }
     let prov =
         provenance(&params, &[("before", &args.before), ("after", &args.after), ("target", &args.target)]);
     args.io.write(&args.output, &d.image, &inputs, prov)?;
@@ -513,7 +516,11 @@ fn read_trimap(path: Option<&Path>, image: &Image, params: &Params) -> Result<Op
             ),
         ));
     }
-    Ok(Some(t.channel(0)))
+    let t = t.channel(0);
+    if let Some(problem) = crate::matting::trimap_problem(&t) {
+        return Err(Error::pixels(path, format!("trimap {problem}")));
+    }
+    Ok(Some(t))
 }
 
 /// Writes the intermediate images of a transfer as float EXRs into `dir`.
