@@ -34,14 +34,14 @@ use std::time::Instant;
 /// A tiny deterministic generator (xorshift64*), so the cases are reproducible.
 struct Rng(u64);
 impl Rng {
-    fn next(&mut self) -> f32 {
+    fn uniform(&mut self) -> f32 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
         self.0 ^= self.0 >> 27;
         (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 40) as f32 / (1u64 << 24) as f32
     }
     fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.next()
+        lo + (hi - lo) * self.uniform()
     }
 }
 
@@ -139,11 +139,9 @@ fn band_hole(w: usize, h: usize, iod: f32) -> Plane {
 
 fn psnr_in(a: &Image, truth: &Image, sel: &Plane) -> f64 {
     let (mut se, mut n) = (0.0f64, 0usize);
-    for i in 0..a.len() {
-        if sel.data()[i] > 0.5 {
-            for c in 0..3 {
-                se += ((a.pixels()[i][c] - truth.pixels()[i][c]) as f64).powi(2);
-            }
+    for ((p, q), m) in a.pixels().iter().zip(truth.pixels()).zip(sel.data()) {
+        if *m > 0.5 {
+            se += (0..3).map(|c| ((p[c] - q[c]) as f64).powi(2)).sum::<f64>();
             n += 3;
         }
     }
@@ -155,9 +153,9 @@ fn hf_energy(img: &Image, sel: &Plane) -> f64 {
     let l = img.luminance();
     let lo = gaussian_plane(&l, 1.5);
     let (mut e, mut n) = (0.0f64, 0usize);
-    for i in 0..l.data().len() {
-        if sel.data()[i] > 0.5 {
-            e += ((l.data()[i] - lo.data()[i]) as f64).powi(2);
+    for ((v, low), m) in l.data().iter().zip(lo.data()).zip(sel.data()) {
+        if *m > 0.5 {
+            e += ((v - low) as f64).powi(2);
             n += 1;
         }
     }
@@ -240,10 +238,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 &peers.join("matting.py"),
                 &["--method", "cf", "--image", &p("image"), "--trimap", &p("trimap"), "--gt", &p("gt")],
             ) {
-                Ok(j) => (
-                    j["sad"].as_f64().or(j["sad_1000"].as_f64().map(|v| v * 1000.0)).unwrap_or(f64::NAN),
-                    j["seconds"].as_f64().unwrap_or(f64::NAN),
-                ),
+                Ok(j) => (j["sad"].as_f64().unwrap_or(f64::NAN), j["seconds"].as_f64().unwrap_or(f64::NAN)),
                 Err(e) => {
                     eprintln!("{name}: matting peer failed: {e}");
                     (f64::NAN, f64::NAN)

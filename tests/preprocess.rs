@@ -19,21 +19,6 @@ fn case_json(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("case.json")).unwrap()).unwrap()
 }
 
-fn spots(case: &serde_json::Value, key: &str) -> Vec<[f32; 3]> {
-    case[key]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .map(|s| {
-                    let v: Vec<f32> =
-                        s.as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect();
-                    [v[0], v[1], *v.get(2).unwrap_or(&3.0)]
-                })
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
 /// IoU of the pipeline's mask (> SPECULAR_REPORT_THRESHOLD) and the true highlights,
 /// (a) on the planted highlights' support (where the true layer is > 0: the truth is
 /// complete there; elsewhere the photos have their own, unlabelled shine) and (b) over
