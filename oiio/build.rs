@@ -2,12 +2,15 @@
 //!
 //! 1. Probes OpenImageIO with pkg-config (`>= 2.0, < 3`), failing with the apt packages
 //!    to install when it is not found.
-//! 2. Compiles the C++17 shim `shim/cosmetic_oiio.cpp` with `cc`.
-//! 3. Emits the link lines *after* the shim, so that `--as-needed` keeps
-//!    `libOpenImageIO` (the static shim archive must come before the library it uses).
-//! 4. With the `regen-bindings` feature only: runs bindgen on `shim/cosmetic_oiio.h`
-//!    (allowlisted by prefix) into `$OUT_DIR/sys.rs`. Without it, the committed
-//!    `src/sys.rs` is used (README.md "Bindings" says why).
+//! 2. Compiles the C++17 shim `shim/cosmetic_oiio.cpp` with `cc` and links it, with
+//!    OpenImageIO, into the shared library `$OUT_DIR/libcosmetic_oiio_shim.so`. The Rust
+//!    crate does NOT link OpenImageIO: it embeds that file and loads it on first use
+//!    (`src/handle.rs` `shim()`), because linking Debian's OIIO 2.4 costs every process
+//!    ~0.3 s CPU and ~130 MB at start (it pulls in ~260 libraries), also processes that
+//!    never read a file through it (README.md "Loaded on first use").
+//! 3. With the `regen-bindings` feature only: runs bindgen on `shim/cosmetic_oiio.h`
+//!    (allowlisted by prefix, as a dynamically loaded library) into `$OUT_DIR/sys.rs`.
+//!    Without it, the committed `src/sys.rs` is used (README.md "Bindings" says why).
 
 const PKG: &str = "OpenImageIO";
 const RANGE: std::ops::Range<&str> = "2.2".."3";
@@ -54,15 +57,29 @@ fn main() {
     for (name, value) in &lib.defines {
         build.define(name, value.as_deref());
     }
-    build.compile("cosmetic_oiio_shim");
+    build.pic(true);
+    let objects = build.compile_intermediates();
 
-    // Link lines after the shim archive (see the module comment).
+    // One shared object: the shim, linked against OpenImageIO (libraries after the
+    // objects, so that `--as-needed` keeps them), with no undefined symbols left.
+    let out = std::path::PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
+    let so = out.join("libcosmetic_oiio_shim.so");
+    let mut link = build.get_compiler().to_command();
+    link.arg("-shared").arg("-Wl,-soname,libcosmetic_oiio_shim.so").arg("-Wl,--no-undefined");
+    link.arg("-o").arg(&so).args(&objects);
     for dir in &lib.link_paths {
-        println!("cargo:rustc-link-search=native={}", dir.display());
+        link.arg(format!("-L{}", dir.display()));
     }
     for name in &lib.libs {
-        println!("cargo:rustc-link-lib={name}");
+        link.arg(format!("-l{name}"));
     }
+    let status = link.status().expect("cannot run the C++ compiler to link the shim");
+    assert!(status.success(), "linking {} failed: {link:?}", so.display());
+
+    // The crate embeds the shared object (`include_bytes!`) and says which OIIO it was
+    // built against without loading it.
+    println!("cargo:rustc-env=COSMETIC_OIIO_SHIM_SO={}", so.display());
+    println!("cargo:rustc-env=COSMETIC_OIIO_BUILT_AGAINST={}", lib.version);
     // `links` metadata for dependants: DEP_OPENIMAGEIO_VERSION.
     println!("cargo:version={}", lib.version);
 
@@ -86,6 +103,10 @@ mod regen {
             // no `unsafe extern` blocks (1.82).
             .rust_target(bindgen::RustTarget::stable(80, 0).expect("rust target"))
             .layout_tests(true)
+            // A struct of function pointers filled by libloading: the shim is loaded on
+            // first use, not linked (see the module comment).
+            .dynamic_library_name("Shim")
+            .dynamic_link_require_all(true)
             .generate()
             .expect("bindgen failed on shim/cosmetic_oiio.h")
             .write_to_file(&out)

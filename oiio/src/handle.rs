@@ -1,9 +1,91 @@
-//! The unsafe boundary: owned handles over the shim's C objects, and the status-code →
-//! error conversion. Everything `pub(crate)`; the public API in `lib.rs` is safe.
+//! The unsafe boundary: loading the shim library, owned handles over its C objects, and
+//! the status-code → error conversion. Everything `pub(crate)`; the public API in
+//! `lib.rs` is safe.
+//!
+//! # Loaded on first use
+//!
+//! The shim is a shared library (`libcosmetic_oiio_shim.so`, linked against
+//! OpenImageIO by `build.rs`) embedded in this crate, not linked into the process:
+//! Debian's OIIO 2.4 pulls in ~260 libraries whose loading costs ~0.3 s CPU and
+//! ~130 MB at every process start, so a process that never reads a file through OIIO
+//! (`cosmetic --help`, a native-only batch, a host loading the plugin) must not pay it.
+//! [`shim`] loads it once per process on the first call, from `$COSMETIC_OIIO_SHIM` if
+//! set (a packaged copy) or else from the embedded bytes through an anonymous in-memory
+//! file (`memfd_create`, Linux), so nothing is written to disk and the binary stays
+//! self-contained. Every FFI call goes through the returned function table.
 
 use crate::raw;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::ptr::{self, NonNull};
+use std::sync::OnceLock;
+
+/// The shim built by `build.rs`.
+static EMBEDDED: &[u8] = include_bytes!(env!("COSMETIC_OIIO_SHIM_SO"));
+
+/// Status of a shim that could not be loaded (not one of the shim's own codes).
+pub(crate) const ERR_LOAD: c_int = -1;
+
+static SHIM: OnceLock<Result<raw::Shim, String>> = OnceLock::new();
+
+/// The shim's function table, loading it on the first call.
+pub(crate) fn shim() -> Result<&'static raw::Shim, Failure> {
+    SHIM.get_or_init(load).as_ref().map_err(|m| Failure { code: ERR_LOAD, message: m.clone() })
+}
+
+/// Whether this process has loaded OpenImageIO (tests and `--version`).
+pub(crate) fn is_loaded() -> bool {
+    SHIM.get().is_some_and(|r| r.is_ok())
+}
+
+const MISSING_HINT: &str = "OpenImageIO is needed at run time for this file: install it (Debian: \
+     apt-get install libopenimageio2.4, or `bash scripts/setup.sh`), or read and write EXR/PNG/JPEG/TIFF \
+     with --io native";
+
+fn load() -> Result<raw::Shim, String> {
+    if let Some(path) = std::env::var_os("COSMETIC_OIIO_SHIM").filter(|p| !p.is_empty()) {
+        // Safety: loading runs the initialisers of the shim, OIIO and its dependencies,
+        // which have no preconditions; `Shim::new` resolves every symbol of the header
+        // by name, so the file must be a build of this crate's shim (same header), which
+        // is what $COSMETIC_OIIO_SHIM documents.
+        return unsafe { raw::Shim::new(&path) }.map_err(|e| {
+            format!("cannot load the OpenImageIO shim $COSMETIC_OIIO_SHIM={}: {e}; {MISSING_HINT}", {
+                std::path::Path::new(&path).display()
+            })
+        });
+    }
+    load_embedded().map_err(|e| format!("cannot load OpenImageIO: {e}; {MISSING_HINT}"))
+}
+
+/// Loads [`EMBEDDED`] from an anonymous memory file (`/proc/self/fd/N`).
+#[cfg(target_os = "linux")]
+fn load_embedded() -> Result<raw::Shim, String> {
+    use std::io::Write;
+    use std::os::fd::FromRawFd;
+    // Safety: a static NUL-terminated name and a valid flag; returns a new fd or -1.
+    let fd = unsafe { libc::memfd_create(c"cosmetic_oiio_shim".as_ptr(), libc::MFD_CLOEXEC) };
+    if fd < 0 {
+        return Err(format!("memfd_create: {}", std::io::Error::last_os_error()));
+    }
+    // Safety: `fd` was just created and is owned by nothing else; the File closes it.
+    let mut file = unsafe { std::fs::File::from_raw_fd(fd) };
+    file.write_all(EMBEDDED).map_err(|e| format!("writing the shim to memory: {e}"))?;
+    let path = format!("/proc/self/fd/{fd}");
+    // Safety: as in `load`; the bytes are this crate's own shim. dlopen maps the file,
+    // so closing `file` afterwards (end of scope) keeps the library loaded.
+    unsafe { raw::Shim::new(&path) }.map_err(|e| e.to_string())
+}
+
+/// Loads [`EMBEDDED`] from a temporary file, removed once loaded (other Unix systems;
+/// only Linux builds are tested).
+#[cfg(not(target_os = "linux"))]
+fn load_embedded() -> Result<raw::Shim, String> {
+    let path = std::env::temp_dir().join(format!("cosmetic-oiio-shim-{}.so", std::process::id()));
+    std::fs::write(&path, EMBEDDED).map_err(|e| format!("{}: {e}", path.display()))?;
+    // Safety: as in `load`; the bytes are this crate's own shim.
+    let shim = unsafe { raw::Shim::new(&path) }.map_err(|e| e.to_string());
+    let _ = std::fs::remove_file(&path);
+    shim
+}
 
 /// A shim failure: status code and OIIO's message.
 #[derive(Debug)]
@@ -14,17 +96,21 @@ pub(crate) struct Failure {
 
 /// Reads and clears the shim's thread-local error message (git2's `try_call!`).
 fn last_error() -> String {
+    let lib = match shim() {
+        Ok(lib) => lib,
+        Err(f) => return f.message,
+    };
     // Safety: `cosmetic_oiio_last_error` returns NULL or a NUL-terminated string owned by
     // this thread's error slot, valid until the next shim call on this thread; it is
     // copied before `cosmetic_oiio_clear_error` (no arguments) empties the slot.
     unsafe {
-        let p = raw::cosmetic_oiio_last_error();
+        let p = lib.cosmetic_oiio_last_error();
         let msg = if p.is_null() {
             "(OpenImageIO gave no message)".to_owned()
         } else {
             CStr::from_ptr(p).to_string_lossy().into_owned()
         };
-        raw::cosmetic_oiio_clear_error();
+        lib.cosmetic_oiio_clear_error();
         msg
     }
 }
@@ -61,9 +147,10 @@ pub(crate) unsafe fn owned(p: *const c_char) -> String {
 
 /// OIIO's header version string and library version number.
 pub(crate) fn version() -> (String, i32) {
+    let Ok(lib) = shim() else { return (String::new(), 0) };
     let (mut s, mut n) = (ptr::null(), 0);
     // Safety: both out-pointers are valid; `s` receives a static string.
-    if check(unsafe { raw::cosmetic_oiio_version(&mut s, &mut n) }).is_err() {
+    if check(unsafe { lib.cosmetic_oiio_version(&mut s, &mut n) }).is_err() {
         return (String::new(), 0);
     }
     // Safety: static NUL-terminated storage.
@@ -75,7 +162,7 @@ pub(crate) fn type_info(type_name: &str) -> Result<(c_int, usize), Failure> {
     let c = cstring(type_name)?;
     let (mut base, mut count) = (0, 0);
     // Safety: `c` is valid for the call; out-pointers valid.
-    check(unsafe { raw::cosmetic_oiio_type_info(c.as_ptr(), &mut base, &mut count) })?;
+    check(unsafe { shim()?.cosmetic_oiio_type_info(c.as_ptr(), &mut base, &mut count) })?;
     Ok((base, usize::try_from(count).unwrap_or(0)))
 }
 
@@ -90,8 +177,11 @@ unsafe impl Send for Input {}
 
 impl Drop for Input {
     fn drop(&mut self) {
-        // Safety: from a successful `cosmetic_oiio_input_open`, freed once here.
-        unsafe { raw::cosmetic_oiio_input_free(self.0.as_ptr()) };
+        // A handle exists only once the shim is loaded, so `shim()` is `Ok` here.
+        if let Ok(lib) = shim() {
+            // Safety: from a successful `cosmetic_oiio_input_open`, freed once here.
+            unsafe { lib.cosmetic_oiio_input_free(self.0.as_ptr()) };
+        }
     }
 }
 
@@ -100,14 +190,14 @@ impl Input {
         let c = cstring(path)?;
         let mut p = ptr::null_mut();
         // Safety: `c` valid for the call; `p` a valid out-pointer.
-        check(unsafe { raw::cosmetic_oiio_input_open(c.as_ptr(), &mut p) })?;
+        check(unsafe { shim()?.cosmetic_oiio_input_open(c.as_ptr(), &mut p) })?;
         NonNull::new(p).map(Input).ok_or_else(|| invalid("the shim returned no input"))
     }
 
     pub fn format_name(&self) -> Result<String, Failure> {
         let mut p = ptr::null();
         // Safety: live handle; valid out-pointer.
-        check(unsafe { raw::cosmetic_oiio_input_format_name(self.0.as_ptr(), &mut p) })?;
+        check(unsafe { shim()?.cosmetic_oiio_input_format_name(self.0.as_ptr(), &mut p) })?;
         // Safety: points to the plugin's static format name.
         Ok(unsafe { owned(p) })
     }
@@ -117,7 +207,7 @@ impl Input {
         let index = c_int::try_from(subimage).map_err(|_| invalid("subimage index too large"))?;
         let mut p = ptr::null_mut();
         // Safety: live handle, exclusively borrowed; valid out-pointer.
-        check(unsafe { raw::cosmetic_oiio_input_subimage_spec(self.0.as_ptr(), index, &mut p) })?;
+        check(unsafe { shim()?.cosmetic_oiio_input_subimage_spec(self.0.as_ptr(), index, &mut p) })?;
         Ok(NonNull::new(p).map(Spec))
     }
 
@@ -126,7 +216,9 @@ impl Input {
         let index = c_int::try_from(subimage).map_err(|_| invalid("subimage index too large"))?;
         // Safety: live handle, exclusively borrowed; `data` is `data.len()` writable f32s
         // and the shim checks that length against the subimage before writing.
-        check(unsafe { raw::cosmetic_oiio_input_read(self.0.as_ptr(), index, data.as_mut_ptr(), data.len()) })
+        check(unsafe {
+            shim()?.cosmetic_oiio_input_read(self.0.as_ptr(), index, data.as_mut_ptr(), data.len())
+        })
     }
 }
 
@@ -151,8 +243,11 @@ unsafe impl Sync for Spec {}
 
 impl Drop for Spec {
     fn drop(&mut self) {
-        // Safety: from a successful shim constructor, freed once here.
-        unsafe { raw::cosmetic_oiio_spec_free(self.0.as_ptr()) };
+        // A handle exists only once the shim is loaded, so `shim()` is `Ok` here.
+        if let Ok(lib) = shim() {
+            // Safety: from a successful shim constructor, freed once here.
+            unsafe { lib.cosmetic_oiio_spec_free(self.0.as_ptr()) };
+        }
     }
 }
 
@@ -163,7 +258,7 @@ impl Spec {
         let n = c_int::try_from(channels).map_err(|_| invalid("too many channels"))?;
         let mut p = ptr::null_mut();
         // Safety: plain integers in, valid out-pointer.
-        check(unsafe { raw::cosmetic_oiio_spec_new(w, h, n, &mut p) })?;
+        check(unsafe { shim()?.cosmetic_oiio_spec_new(w, h, n, &mut p) })?;
         NonNull::new(p).map(Spec).ok_or_else(|| invalid("the shim returned no spec"))
     }
 
@@ -191,18 +286,18 @@ impl Spec {
         };
         // Safety: live spec; `d` a valid out-struct of the header's layout (bindgen's
         // layout tests check it).
-        check(unsafe { raw::cosmetic_oiio_spec_dims(self.0.as_ptr(), &mut d) })?;
+        check(unsafe { shim()?.cosmetic_oiio_spec_dims(self.0.as_ptr(), &mut d) })?;
         Ok(d)
     }
 
     pub fn set_windows(&mut self, x: i32, y: i32, fx: i32, fy: i32, fw: i32, fh: i32) -> Result<(), Failure> {
         // Safety: live spec, exclusively borrowed; plain integers.
-        check(unsafe { raw::cosmetic_oiio_spec_set_windows(self.0.as_ptr(), x, y, fx, fy, fw, fh) })
+        check(unsafe { shim()?.cosmetic_oiio_spec_set_windows(self.0.as_ptr(), x, y, fx, fy, fw, fh) })
     }
 
     pub fn set_format(&mut self, base: c_int) -> Result<(), Failure> {
         // Safety: live spec, exclusively borrowed.
-        check(unsafe { raw::cosmetic_oiio_spec_set_format(self.0.as_ptr(), base) })
+        check(unsafe { shim()?.cosmetic_oiio_spec_set_format(self.0.as_ptr(), base) })
     }
 
     pub fn channel_names(&self, n: usize) -> Result<Vec<String>, Failure> {
@@ -211,7 +306,7 @@ impl Spec {
                 let mut p = ptr::null();
                 let i = c_int::try_from(i).map_err(|_| invalid("channel index"))?;
                 // Safety: live spec; index checked by the shim; valid out-pointer.
-                check(unsafe { raw::cosmetic_oiio_spec_channel_name(self.0.as_ptr(), i, &mut p) })?;
+                check(unsafe { shim()?.cosmetic_oiio_spec_channel_name(self.0.as_ptr(), i, &mut p) })?;
                 // Safety: points into the spec's channel names, alive during the copy.
                 Ok(unsafe { owned(p) })
             })
@@ -222,13 +317,13 @@ impl Spec {
         let c = cstring(name)?;
         let i = c_int::try_from(index).map_err(|_| invalid("channel index"))?;
         // Safety: live spec, exclusively borrowed; `c` valid for the call.
-        check(unsafe { raw::cosmetic_oiio_spec_set_channel_name(self.0.as_ptr(), i, c.as_ptr()) })
+        check(unsafe { shim()?.cosmetic_oiio_spec_set_channel_name(self.0.as_ptr(), i, c.as_ptr()) })
     }
 
     pub fn attrs(&self) -> Result<Vec<RawAttr>, Failure> {
         let mut n = 0;
         // Safety: live spec; valid out-pointer.
-        check(unsafe { raw::cosmetic_oiio_spec_num_attrs(self.0.as_ptr(), &mut n) })?;
+        check(unsafe { shim()?.cosmetic_oiio_spec_num_attrs(self.0.as_ptr(), &mut n) })?;
         let mut out = Vec::with_capacity(usize::try_from(n).unwrap_or(0));
         for i in 0..n {
             let mut a = raw::cosmetic_oiio_attr {
@@ -239,7 +334,7 @@ impl Spec {
                 data: ptr::null(),
             };
             // Safety: live spec; `i` in range; `a` a valid out-struct.
-            check(unsafe { raw::cosmetic_oiio_spec_attr(self.0.as_ptr(), i, &mut a) })?;
+            check(unsafe { shim()?.cosmetic_oiio_spec_attr(self.0.as_ptr(), i, &mut a) })?;
             let count = usize::try_from(a.count).unwrap_or(0);
             let mut attr = RawAttr {
                 // Safety: interned OIIO strings (ustring), alive forever.
@@ -305,13 +400,13 @@ impl Spec {
         let (cn, ct) = (cstring(name)?, cstring(type_name)?);
         // Safety: live spec, exclusively borrowed; `data` points to `len` scalars of the
         // base type that `type_name` was just checked to need; C strings valid.
-        check(unsafe { raw::cosmetic_oiio_spec_set_attr(self.0.as_ptr(), cn.as_ptr(), ct.as_ptr(), data) })
+        check(unsafe { shim()?.cosmetic_oiio_spec_set_attr(self.0.as_ptr(), cn.as_ptr(), ct.as_ptr(), data) })
     }
 
     pub fn erase_attr(&mut self, name: &str) -> Result<(), Failure> {
         let c = cstring(name)?;
         // Safety: live spec, exclusively borrowed; `c` valid for the call.
-        check(unsafe { raw::cosmetic_oiio_spec_erase_attr(self.0.as_ptr(), c.as_ptr()) })
+        check(unsafe { shim()?.cosmetic_oiio_spec_erase_attr(self.0.as_ptr(), c.as_ptr()) })
     }
 }
 
@@ -380,7 +475,7 @@ pub(crate) fn write(
     // Safety: all pointers are valid for the call: C strings owned above, `n` live specs
     // borrowed from `specs`, `n` buffers each checked to hold width*height*channels f32s.
     check(unsafe {
-        raw::cosmetic_oiio_write(
+        shim()?.cosmetic_oiio_write(
             cpath.as_ptr(),
             cformat.as_ref().map_or(ptr::null(), |c| c.as_ptr()),
             spec_ptrs.as_ptr(),

@@ -72,6 +72,9 @@ pub enum Error {
     /// A C++ exception caught in the shim (e.g. `std::bad_alloc` for a huge image).
     #[error("{}: C++ exception in OpenImageIO: {message}", path.display())]
     Cpp { path: PathBuf, message: String },
+    /// OpenImageIO could not be loaded (it is loaded on first use: see [`is_loaded`]).
+    #[error("{}: {message}", path.display())]
+    Unavailable { path: PathBuf, message: String },
 }
 
 /// Result with this crate's [`Error`].
@@ -82,6 +85,7 @@ impl Error {
         let path = path.to_path_buf();
         let message = f.message;
         match f.code {
+            handle::ERR_LOAD => Error::Unavailable { path, message },
             raw::COSMETIC_OIIO_ERR_UNSUPPORTED => Error::Unsupported { path, message },
             raw::COSMETIC_OIIO_ERR_INVALID_ARGUMENT => Error::InvalidData(message),
             raw::COSMETIC_OIIO_ERR_STD | raw::COSMETIC_OIIO_ERR_UNKNOWN => Error::Cpp { path, message },
@@ -101,8 +105,20 @@ enum Stage {
 }
 
 /// OIIO's version: the headers the shim was built with and the library's number.
+/// Loads OpenImageIO if it is not loaded yet (`("", 0)` when it cannot be loaded).
 pub fn version() -> (String, i32) {
     handle::version()
+}
+
+/// The OpenImageIO version this crate was built against (pkg-config), known without
+/// loading the library.
+pub const BUILT_AGAINST: &str = env!("COSMETIC_OIIO_BUILT_AGAINST");
+
+/// Whether this process has loaded OpenImageIO yet. It is loaded on the first call that
+/// needs it (reading, writing, [`version`]), not at process start: linking Debian's
+/// OIIO 2.4 costs ~0.3 s CPU and ~130 MB at start (README.md "Loaded on first use").
+pub fn is_loaded() -> bool {
+    handle::is_loaded()
 }
 
 /// A pixel rectangle: origin and size (OIIO's `x, y, width, height` or `full_*`).

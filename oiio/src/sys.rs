@@ -107,67 +107,47 @@ const _: () = {
         [::std::mem::offset_of!(cosmetic_oiio_attr, count) - 20usize];
     ["Offset of field: cosmetic_oiio_attr::data"][::std::mem::offset_of!(cosmetic_oiio_attr, data) - 24usize];
 };
-extern "C" {
-    pub fn cosmetic_oiio_last_error() -> *const ::std::os::raw::c_char;
-}
-extern "C" {
-    pub fn cosmetic_oiio_clear_error();
-}
-extern "C" {
-    pub fn cosmetic_oiio_version(
+pub struct Shim {
+    __library: ::libloading::Library,
+    pub cosmetic_oiio_last_error: unsafe extern "C" fn() -> *const ::std::os::raw::c_char,
+    pub cosmetic_oiio_clear_error: unsafe extern "C" fn(),
+    pub cosmetic_oiio_version: unsafe extern "C" fn(
         header_version: *mut *const ::std::os::raw::c_char,
         library_version: *mut ::std::os::raw::c_int,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_input_open(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_input_open: unsafe extern "C" fn(
         path: *const ::std::os::raw::c_char,
         out: *mut *mut cosmetic_oiio_input,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_input_free(input: *mut cosmetic_oiio_input) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_input_format_name(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_input_free:
+        unsafe extern "C" fn(input: *mut cosmetic_oiio_input) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_input_format_name: unsafe extern "C" fn(
         input: *const cosmetic_oiio_input,
         out: *mut *const ::std::os::raw::c_char,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_input_subimage_spec(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_input_subimage_spec: unsafe extern "C" fn(
         input: *mut cosmetic_oiio_input,
         subimage: ::std::os::raw::c_int,
         out: *mut *mut cosmetic_oiio_spec,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_input_read(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_input_read: unsafe extern "C" fn(
         input: *mut cosmetic_oiio_input,
         subimage: ::std::os::raw::c_int,
         data: *mut f32,
         nfloats: usize,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_spec_new(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_spec_new: unsafe extern "C" fn(
         width: ::std::os::raw::c_int,
         height: ::std::os::raw::c_int,
         nchannels: ::std::os::raw::c_int,
         out: *mut *mut cosmetic_oiio_spec,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_spec_free(spec: *mut cosmetic_oiio_spec) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_spec_dims(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_spec_free: unsafe extern "C" fn(spec: *mut cosmetic_oiio_spec) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_spec_dims: unsafe extern "C" fn(
         spec: *const cosmetic_oiio_spec,
         out: *mut cosmetic_oiio_dims,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_spec_set_windows(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_spec_set_windows: unsafe extern "C" fn(
         spec: *mut cosmetic_oiio_spec,
         x: ::std::os::raw::c_int,
         y: ::std::os::raw::c_int,
@@ -175,68 +155,268 @@ extern "C" {
         full_y: ::std::os::raw::c_int,
         full_width: ::std::os::raw::c_int,
         full_height: ::std::os::raw::c_int,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_spec_set_format(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_spec_set_format: unsafe extern "C" fn(
         spec: *mut cosmetic_oiio_spec,
         basetype: ::std::os::raw::c_int,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_spec_channel_name(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_spec_channel_name: unsafe extern "C" fn(
         spec: *const cosmetic_oiio_spec,
         index: ::std::os::raw::c_int,
         out: *mut *const ::std::os::raw::c_char,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_spec_set_channel_name(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_spec_set_channel_name: unsafe extern "C" fn(
         spec: *mut cosmetic_oiio_spec,
         index: ::std::os::raw::c_int,
         name: *const ::std::os::raw::c_char,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_spec_num_attrs(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_spec_num_attrs: unsafe extern "C" fn(
         spec: *const cosmetic_oiio_spec,
         out: *mut ::std::os::raw::c_int,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_spec_attr(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_spec_attr: unsafe extern "C" fn(
         spec: *const cosmetic_oiio_spec,
         index: ::std::os::raw::c_int,
         out: *mut cosmetic_oiio_attr,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_spec_set_attr(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_spec_set_attr: unsafe extern "C" fn(
         spec: *mut cosmetic_oiio_spec,
         name: *const ::std::os::raw::c_char,
         type_name: *const ::std::os::raw::c_char,
         data: *const ::std::os::raw::c_void,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_type_info(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_type_info: unsafe extern "C" fn(
         type_name: *const ::std::os::raw::c_char,
         basetype: *mut ::std::os::raw::c_int,
         count: *mut ::std::os::raw::c_int,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_spec_erase_attr(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_spec_erase_attr: unsafe extern "C" fn(
         spec: *mut cosmetic_oiio_spec,
         name: *const ::std::os::raw::c_char,
-    ) -> ::std::os::raw::c_int;
-}
-extern "C" {
-    pub fn cosmetic_oiio_write(
+    ) -> ::std::os::raw::c_int,
+    pub cosmetic_oiio_write: unsafe extern "C" fn(
         path: *const ::std::os::raw::c_char,
         format_name: *const ::std::os::raw::c_char,
         specs: *const *const cosmetic_oiio_spec,
         data: *const *const f32,
         n: ::std::os::raw::c_int,
-    ) -> ::std::os::raw::c_int;
+    ) -> ::std::os::raw::c_int,
+}
+impl Shim {
+    pub unsafe fn new<P>(path: P) -> Result<Self, ::libloading::Error>
+    where
+        P: AsRef<::std::ffi::OsStr>,
+    {
+        let library = ::libloading::Library::new(path)?;
+        Self::from_library(library)
+    }
+    pub unsafe fn from_library<L>(library: L) -> Result<Self, ::libloading::Error>
+    where
+        L: Into<::libloading::Library>,
+    {
+        let __library = library.into();
+        let cosmetic_oiio_last_error = __library.get(b"cosmetic_oiio_last_error\0").map(|sym| *sym)?;
+        let cosmetic_oiio_clear_error = __library.get(b"cosmetic_oiio_clear_error\0").map(|sym| *sym)?;
+        let cosmetic_oiio_version = __library.get(b"cosmetic_oiio_version\0").map(|sym| *sym)?;
+        let cosmetic_oiio_input_open = __library.get(b"cosmetic_oiio_input_open\0").map(|sym| *sym)?;
+        let cosmetic_oiio_input_free = __library.get(b"cosmetic_oiio_input_free\0").map(|sym| *sym)?;
+        let cosmetic_oiio_input_format_name =
+            __library.get(b"cosmetic_oiio_input_format_name\0").map(|sym| *sym)?;
+        let cosmetic_oiio_input_subimage_spec =
+            __library.get(b"cosmetic_oiio_input_subimage_spec\0").map(|sym| *sym)?;
+        let cosmetic_oiio_input_read = __library.get(b"cosmetic_oiio_input_read\0").map(|sym| *sym)?;
+        let cosmetic_oiio_spec_new = __library.get(b"cosmetic_oiio_spec_new\0").map(|sym| *sym)?;
+        let cosmetic_oiio_spec_free = __library.get(b"cosmetic_oiio_spec_free\0").map(|sym| *sym)?;
+        let cosmetic_oiio_spec_dims = __library.get(b"cosmetic_oiio_spec_dims\0").map(|sym| *sym)?;
+        let cosmetic_oiio_spec_set_windows =
+            __library.get(b"cosmetic_oiio_spec_set_windows\0").map(|sym| *sym)?;
+        let cosmetic_oiio_spec_set_format =
+            __library.get(b"cosmetic_oiio_spec_set_format\0").map(|sym| *sym)?;
+        let cosmetic_oiio_spec_channel_name =
+            __library.get(b"cosmetic_oiio_spec_channel_name\0").map(|sym| *sym)?;
+        let cosmetic_oiio_spec_set_channel_name =
+            __library.get(b"cosmetic_oiio_spec_set_channel_name\0").map(|sym| *sym)?;
+        let cosmetic_oiio_spec_num_attrs =
+            __library.get(b"cosmetic_oiio_spec_num_attrs\0").map(|sym| *sym)?;
+        let cosmetic_oiio_spec_attr = __library.get(b"cosmetic_oiio_spec_attr\0").map(|sym| *sym)?;
+        let cosmetic_oiio_spec_set_attr = __library.get(b"cosmetic_oiio_spec_set_attr\0").map(|sym| *sym)?;
+        let cosmetic_oiio_type_info = __library.get(b"cosmetic_oiio_type_info\0").map(|sym| *sym)?;
+        let cosmetic_oiio_spec_erase_attr =
+            __library.get(b"cosmetic_oiio_spec_erase_attr\0").map(|sym| *sym)?;
+        let cosmetic_oiio_write = __library.get(b"cosmetic_oiio_write\0").map(|sym| *sym)?;
+        Ok(Shim {
+            __library,
+            cosmetic_oiio_last_error,
+            cosmetic_oiio_clear_error,
+            cosmetic_oiio_version,
+            cosmetic_oiio_input_open,
+            cosmetic_oiio_input_free,
+            cosmetic_oiio_input_format_name,
+            cosmetic_oiio_input_subimage_spec,
+            cosmetic_oiio_input_read,
+            cosmetic_oiio_spec_new,
+            cosmetic_oiio_spec_free,
+            cosmetic_oiio_spec_dims,
+            cosmetic_oiio_spec_set_windows,
+            cosmetic_oiio_spec_set_format,
+            cosmetic_oiio_spec_channel_name,
+            cosmetic_oiio_spec_set_channel_name,
+            cosmetic_oiio_spec_num_attrs,
+            cosmetic_oiio_spec_attr,
+            cosmetic_oiio_spec_set_attr,
+            cosmetic_oiio_type_info,
+            cosmetic_oiio_spec_erase_attr,
+            cosmetic_oiio_write,
+        })
+    }
+    pub unsafe fn cosmetic_oiio_last_error(&self) -> *const ::std::os::raw::c_char {
+        (self.cosmetic_oiio_last_error)()
+    }
+    pub unsafe fn cosmetic_oiio_clear_error(&self) {
+        (self.cosmetic_oiio_clear_error)()
+    }
+    pub unsafe fn cosmetic_oiio_version(
+        &self,
+        header_version: *mut *const ::std::os::raw::c_char,
+        library_version: *mut ::std::os::raw::c_int,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_version)(header_version, library_version)
+    }
+    pub unsafe fn cosmetic_oiio_input_open(
+        &self,
+        path: *const ::std::os::raw::c_char,
+        out: *mut *mut cosmetic_oiio_input,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_input_open)(path, out)
+    }
+    pub unsafe fn cosmetic_oiio_input_free(&self, input: *mut cosmetic_oiio_input) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_input_free)(input)
+    }
+    pub unsafe fn cosmetic_oiio_input_format_name(
+        &self,
+        input: *const cosmetic_oiio_input,
+        out: *mut *const ::std::os::raw::c_char,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_input_format_name)(input, out)
+    }
+    pub unsafe fn cosmetic_oiio_input_subimage_spec(
+        &self,
+        input: *mut cosmetic_oiio_input,
+        subimage: ::std::os::raw::c_int,
+        out: *mut *mut cosmetic_oiio_spec,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_input_subimage_spec)(input, subimage, out)
+    }
+    pub unsafe fn cosmetic_oiio_input_read(
+        &self,
+        input: *mut cosmetic_oiio_input,
+        subimage: ::std::os::raw::c_int,
+        data: *mut f32,
+        nfloats: usize,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_input_read)(input, subimage, data, nfloats)
+    }
+    pub unsafe fn cosmetic_oiio_spec_new(
+        &self,
+        width: ::std::os::raw::c_int,
+        height: ::std::os::raw::c_int,
+        nchannels: ::std::os::raw::c_int,
+        out: *mut *mut cosmetic_oiio_spec,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_spec_new)(width, height, nchannels, out)
+    }
+    pub unsafe fn cosmetic_oiio_spec_free(&self, spec: *mut cosmetic_oiio_spec) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_spec_free)(spec)
+    }
+    pub unsafe fn cosmetic_oiio_spec_dims(
+        &self,
+        spec: *const cosmetic_oiio_spec,
+        out: *mut cosmetic_oiio_dims,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_spec_dims)(spec, out)
+    }
+    pub unsafe fn cosmetic_oiio_spec_set_windows(
+        &self,
+        spec: *mut cosmetic_oiio_spec,
+        x: ::std::os::raw::c_int,
+        y: ::std::os::raw::c_int,
+        full_x: ::std::os::raw::c_int,
+        full_y: ::std::os::raw::c_int,
+        full_width: ::std::os::raw::c_int,
+        full_height: ::std::os::raw::c_int,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_spec_set_windows)(spec, x, y, full_x, full_y, full_width, full_height)
+    }
+    pub unsafe fn cosmetic_oiio_spec_set_format(
+        &self,
+        spec: *mut cosmetic_oiio_spec,
+        basetype: ::std::os::raw::c_int,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_spec_set_format)(spec, basetype)
+    }
+    pub unsafe fn cosmetic_oiio_spec_channel_name(
+        &self,
+        spec: *const cosmetic_oiio_spec,
+        index: ::std::os::raw::c_int,
+        out: *mut *const ::std::os::raw::c_char,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_spec_channel_name)(spec, index, out)
+    }
+    pub unsafe fn cosmetic_oiio_spec_set_channel_name(
+        &self,
+        spec: *mut cosmetic_oiio_spec,
+        index: ::std::os::raw::c_int,
+        name: *const ::std::os::raw::c_char,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_spec_set_channel_name)(spec, index, name)
+    }
+    pub unsafe fn cosmetic_oiio_spec_num_attrs(
+        &self,
+        spec: *const cosmetic_oiio_spec,
+        out: *mut ::std::os::raw::c_int,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_spec_num_attrs)(spec, out)
+    }
+    pub unsafe fn cosmetic_oiio_spec_attr(
+        &self,
+        spec: *const cosmetic_oiio_spec,
+        index: ::std::os::raw::c_int,
+        out: *mut cosmetic_oiio_attr,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_spec_attr)(spec, index, out)
+    }
+    pub unsafe fn cosmetic_oiio_spec_set_attr(
+        &self,
+        spec: *mut cosmetic_oiio_spec,
+        name: *const ::std::os::raw::c_char,
+        type_name: *const ::std::os::raw::c_char,
+        data: *const ::std::os::raw::c_void,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_spec_set_attr)(spec, name, type_name, data)
+    }
+    pub unsafe fn cosmetic_oiio_type_info(
+        &self,
+        type_name: *const ::std::os::raw::c_char,
+        basetype: *mut ::std::os::raw::c_int,
+        count: *mut ::std::os::raw::c_int,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_type_info)(type_name, basetype, count)
+    }
+    pub unsafe fn cosmetic_oiio_spec_erase_attr(
+        &self,
+        spec: *mut cosmetic_oiio_spec,
+        name: *const ::std::os::raw::c_char,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_spec_erase_attr)(spec, name)
+    }
+    pub unsafe fn cosmetic_oiio_write(
+        &self,
+        path: *const ::std::os::raw::c_char,
+        format_name: *const ::std::os::raw::c_char,
+        specs: *const *const cosmetic_oiio_spec,
+        data: *const *const f32,
+        n: ::std::os::raw::c_int,
+    ) -> ::std::os::raw::c_int {
+        (self.cosmetic_oiio_write)(path, format_name, specs, data, n)
+    }
 }

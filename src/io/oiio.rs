@@ -79,6 +79,8 @@ pub fn map_error(e: o::Error) -> Error {
             format!("no layer or subimage named '{layer}' (available: {available}); choose one with --layer"),
         ),
         o::Error::InvalidData(m) => Error::parameter(m),
+        // OpenImageIO is loaded on first use; a machine without it fails here, not at start.
+        o::Error::Unavailable { path, message } => Error::unsupported(&path, message),
         other => Error::parameter(other.to_string()),
     }
 }
