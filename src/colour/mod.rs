@@ -104,6 +104,23 @@ impl std::str::FromStr for ColourSpace {
     }
 }
 
+// The sRGB rules of the built-in path (README "Colour: the sRGB toe and values below 0"):
+//
+// - Toe: IEC 61966-2-1 to the letter (break 0.04045 encoded / 0.0031308 linear, slope
+//   12.92), as colour-science, the `image` crate and every 8-bit sRGB file assume. OCIO
+//   2.1's `ExponentWithLinearTransform {gamma: 2.4, offset: 0.055}` (in
+//   `ocio/configs/cosmetic.ocio` and in the ACES cg/studio configs) uses the exact
+//   tangent instead (break 0.0392857 / 0.0030399, slope 12.9232): the two differ by at
+//   most 9.8e-6 encoded (0.0032 × 0.00304 at the toe's top) and 7.6e-7 linear, under
+//   1e-5 and far under an 8-bit step (3.9e-3), so the built-in keeps the standard.
+//   Tested: tests/studio.rs `srgb_toe_builtin_is_iec_and_config_within_the_slope_difference`.
+// - Below 0 (out of gamut, e.g. saturated ACEScg → sRGB): odd extension ("mirror"),
+//   f(−x) = −f(x), so a negative keeps its magnitude's curve and round-trips exactly;
+//   `cosmetic.ocio` says `style: mirror` so OCIO does the same (tested:
+//   `srgb_below_zero_is_mirrored_in_builtin_and_config`). colour-science and the ACES
+//   configs instead continue the toe's straight line below 0; the two rules agree for
+//   −0.0031308 ≤ x ≤ 0 and differ beyond (reported by tests/peers_colour.rs).
+
 /// sRGB EOTF (IEC 61966-2-1): encoded value to linear, odd-extended below 0.
 #[inline]
 pub fn srgb_to_linear(v: f32) -> f32 {
