@@ -71,6 +71,11 @@ impl std::fmt::Debug for OcioColour {
     }
 }
 
+/// "OpenColorIO X.Y.Z" of the linked library (`--version`).
+pub fn library() -> String {
+    format!("OpenColorIO {}", c::version())
+}
+
 /// `cosmetic_ocio::Error` → the core's categories (STUDIO_INTEGRATION.md §4), naming
 /// the config.
 fn map_error(e: c::Error, origin: &str) -> Error {

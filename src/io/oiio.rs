@@ -61,6 +61,16 @@ fn is_structural(name: &str) -> bool {
         )
 }
 
+/// Whether OpenImageIO is loaded in this process yet (it is loaded on first use).
+pub fn loaded() -> bool {
+    o::is_loaded()
+}
+
+/// "OpenImageIO X.Y.Z" of the build (`--version`), without loading the library.
+pub fn library() -> String {
+    format!("OpenImageIO {}", o::BUILT_AGAINST)
+}
+
 /// `cosmetic_oiio::Error` → the core's categories (STUDIO_INTEGRATION.md §3.6 table).
 pub fn map_error(e: o::Error) -> Error {
     match e {
