@@ -11,6 +11,27 @@ use exr::prelude::{self as x, ReadChannels, ReadLayers, WritableImage};
 use std::collections::HashMap;
 use std::path::Path;
 
+/// Whether every channel is half, the compression and the pixel count of the first part,
+/// from the header alone (for `--io auto`, `super::auto`); `None` if unreadable.
+#[cfg(feature = "oiio")]
+pub fn summary(path: &Path) -> Option<(bool, ExrCompression, usize)> {
+    let meta = x::MetaData::read_from_file(path, false).ok()?;
+    let h = meta.headers.first()?;
+    let half = h.channels.list.iter().all(|c| c.sample_type == x::SampleType::F16);
+    let compression = match h.compression {
+        x::Compression::Uncompressed => ExrCompression::None,
+        x::Compression::RLE => ExrCompression::Rle,
+        x::Compression::ZIP1 => ExrCompression::Zips,
+        x::Compression::ZIP16 => ExrCompression::Zip,
+        x::Compression::PIZ => ExrCompression::Piz,
+        x::Compression::PXR24 => ExrCompression::Pxr24,
+        x::Compression::B44 => ExrCompression::B44,
+        x::Compression::B44A => ExrCompression::B44a,
+        _ => return None,
+    };
+    Some((half, compression, h.layer_size.area()))
+}
+
 /// Reads the first part that has R, G, B (or Y) channels.
 pub fn read(path: &Path, max_pixels: Option<usize>) -> Result<Image> {
     // Read only the headers first so that a huge plate fails before any allocation.

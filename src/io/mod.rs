@@ -8,6 +8,7 @@
 //! renamed into place, so a reader never sees a partial file and a failed write leaves
 //! nothing behind.
 
+pub mod auto;
 pub mod exr_file;
 #[cfg(feature = "oiio")]
 pub mod oiio;
@@ -40,7 +41,8 @@ pub const OIIO_EXTENSIONS: [&str; 14] =
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Backend {
     /// The native path for the formats it handles (EXR, PNG, JPEG, TIFF) when no layer
-    /// is asked for; OpenImageIO for everything else (when built with `oiio`).
+    /// is asked for; OpenImageIO for everything else (when built with `oiio`), and for
+    /// the EXR cases where it is faster ([`auto`]).
     #[default]
     Auto,
     /// Only the pure-Rust `exr` / `image` crates.
@@ -217,7 +219,8 @@ pub fn read_image(path: &Path, options: &ReadOptions) -> Result<Image> {
         Err(_) if options.backend == Backend::Oiio && cfg!(feature = "oiio") => Format::Other,
         r => r?,
     };
-    let oiio = options.backend.use_oiio(path, format, layer)?;
+    let oiio = options.backend.use_oiio(path, format, layer)?
+        || (options.backend == Backend::Auto && format == Format::Exr && auto_reads_with_oiio(path));
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.is_dir() {
         return Err(Error::io(
@@ -247,6 +250,7 @@ pub fn write_image(path: &Path, image: &Image, options: &WriteOptions) -> Result
         Backend::Auto if format == Format::Exr && !options.compression.native() => {
             Backend::Oiio.use_oiio(path, format, None)?
         }
+        Backend::Auto if format == Format::Exr && auto_writes_with_oiio(image, options) => true,
         b => b.use_oiio(path, format, None)?,
     };
     let tmp = temporary_path(path)?;
@@ -266,6 +270,31 @@ pub fn write_image(path: &Path, image: &Image, options: &WriteOptions) -> Result
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, e)
     })
+}
+
+/// `--io auto` on an EXR both backends read: OpenImageIO where it measured faster
+/// ([`auto`]), judged from the header.
+#[cfg(feature = "oiio")]
+fn auto_reads_with_oiio(path: &Path) -> bool {
+    exr_file::summary(path)
+        .is_some_and(|(half, c, pixels)| auto::prefers_oiio(auto::Op::Read, half, c, pixels, oiio::loaded()))
+}
+
+#[cfg(not(feature = "oiio"))]
+fn auto_reads_with_oiio(_: &Path) -> bool {
+    false
+}
+
+/// `--io auto` on an EXR both backends write: OpenImageIO where it measured faster.
+#[cfg(feature = "oiio")]
+fn auto_writes_with_oiio(image: &Image, options: &WriteOptions) -> bool {
+    let (half, c) = (options.half, options.compression);
+    c.native() && auto::prefers_oiio(auto::Op::Write, half, c, image.len(), oiio::loaded())
+}
+
+#[cfg(not(feature = "oiio"))]
+fn auto_writes_with_oiio(_: &Image, _: &WriteOptions) -> bool {
+    false
 }
 
 /// Checks that `output` is not one of `inputs` (same file, by canonical path).

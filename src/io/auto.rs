@@ -1,0 +1,61 @@
+//! Which library `--io auto` uses for an EXR that both can handle (issue 4 "Speed":
+//! "`--io auto` picks the faster backend per format where both can do the job").
+//!
+//! Both backends read and write scan-line RGB(A) EXR of every lossless compression to
+//! identical pixels, windows and attributes (tests/studio.rs), so the choice is speed
+//! only. It comes from `benches/io_side_by_side.sh` / `examples/io_bench.rs split` on a
+//! 4096×2160 RGBA plate, both backends back to back in one process (README.md "Studio
+//! I/O speed" has the table): the `exr` crate is faster for everything except
+//! [`OIIO_FASTER`]. Formats other than EXR have one capable backend (PNG/JPEG/TIFF the
+//! `image` crate for the native grid and metadata the core expects; DPX and the rest only
+//! OpenImageIO), and `--layer` / DWA need OpenImageIO, as before.
+//!
+//! OpenImageIO is loaded on first use (~0.3 s CPU: `cosmetic-oiio` README), so `auto`
+//! takes it for a faster case only when that load is already paid or the image is large
+//! enough for the saving to cover it ([`MIN_PIXELS`]).
+
+use super::ExrCompression;
+
+/// A read or a write.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Op {
+    Read,
+    Write,
+}
+
+/// (operation, half samples, compression) where OpenImageIO 2.4 measured faster than the
+/// `exr` crate by more than the noise (README.md "Studio I/O speed").
+pub const OIIO_FASTER: [(Op, bool, ExrCompression); 3] = [
+    // OpenEXR's PIZ decoder vs the exr crate's, 32-bit float.
+    (Op::Read, false, ExrCompression::Piz),
+    // zlib (OIIO/OpenEXR, level 4 since 3.x) vs the exr crate's deflate.
+    (Op::Write, true, ExrCompression::Zip),
+    (Op::Write, false, ExrCompression::Zip),
+];
+
+/// Pixels from which a faster OpenImageIO case pays for loading OpenImageIO (0.3 s CPU)
+/// out of its own saving (README.md "Studio I/O speed": the smallest measured saving,
+/// ~0.045 s per Mpx, gives ~6.7 Mpx; rounded to 6 Mpx, under a 4096×2160 frame).
+pub const MIN_PIXELS: usize = 6_000_000;
+
+/// Whether `--io auto` sends this EXR operation to OpenImageIO. `loaded`: OpenImageIO is
+/// already in the process (a batch that used it once keeps using it where faster).
+pub fn prefers_oiio(op: Op, half: bool, compression: ExrCompression, pixels: usize, loaded: bool) -> bool {
+    OIIO_FASTER.contains(&(op, half, compression)) && (loaded || pixels >= MIN_PIXELS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn faster_cases_only_and_only_when_worth_loading() {
+        let big = 4096 * 2160;
+        assert!(prefers_oiio(Op::Read, false, ExrCompression::Piz, big, false));
+        assert!(!prefers_oiio(Op::Read, true, ExrCompression::Zip, big, true));
+        assert!(prefers_oiio(Op::Write, true, ExrCompression::Zip, big, false));
+        // A 1024² still: not worth 0.3 s of loading, unless OIIO is loaded anyway.
+        assert!(!prefers_oiio(Op::Write, false, ExrCompression::Zip, 1024 * 1024, false));
+        assert!(prefers_oiio(Op::Write, false, ExrCompression::Zip, 1024 * 1024, true));
+    }
+}
