@@ -48,9 +48,8 @@ fn load() -> Result<raw::Shim, String> {
         // by name, so the file must be a build of this crate's shim (same header), which
         // is what $COSMETIC_OIIO_SHIM documents.
         return unsafe { raw::Shim::new(&path) }.map_err(|e| {
-            format!("cannot load the OpenImageIO shim $COSMETIC_OIIO_SHIM={}: {e}; {MISSING_HINT}", {
-                std::path::Path::new(&path).display()
-            })
+            let shown = std::path::Path::new(&path).display();
+            format!("cannot load the OpenImageIO shim $COSMETIC_OIIO_SHIM={shown}: {e}; {MISSING_HINT}")
         });
     }
     load_embedded().map_err(|e| format!("cannot load OpenImageIO: {e}; {MISSING_HINT}"))
