@@ -538,3 +538,184 @@ fn unknown_colour_space_names_the_space_and_the_config() {
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert_eq!(read_image(&s.path("il.exr"), &native()).unwrap().space, ColourSpace::Aces2065_1);
 }
+
+// ---- the sRGB toe and values below zero: the rules the built-in follows ----
+
+/// The built-in sRGB is IEC 61966-2-1 to the letter (break 0.04045 / 0.0031308, slope
+/// 12.92); `cosmetic.ocio`'s ExponentWithLinearTransform has OCIO's exact tangent (break
+/// 0.0392857 / 0.0030399, slope 12.9232). Over the toe the two differ by at most
+/// 0.0032 × 0.00304 = 9.8e-6 encoding and 7.6e-7 decoding (README "Colour"); this checks
+/// exactly that band, finely sampled, plus the IEC constants of the built-in.
+#[test]
+fn srgb_toe_builtin_is_iec_and_config_within_the_slope_difference() {
+    use cosmetic::colour::{linear_to_srgb, srgb_to_linear};
+    assert_eq!(linear_to_srgb(0.003_130_8), 0.003_130_8 * 12.92);
+    assert_eq!(srgb_to_linear(0.04045), 0.04045 / 12.92);
+    assert_eq!(linear_to_srgb(0.001), 0.001 * 12.92);
+    let cfg = config(Optimization::None);
+    let n = 20_001;
+    let mut worst = [0.0f32; 2];
+    for (k, (from, to, top)) in [
+        (ColourSpace::LinRec709, ColourSpace::Srgb, 0.01f32),
+        (ColourSpace::Srgb, ColourSpace::LinRec709, 0.1),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let input: Vec<[f32; 3]> = (0..n).map(|i| [top * i as f32 / (n - 1) as f32; 3]).collect();
+        worst[k] = max_diff(&cfg, &input, from, to);
+    }
+    println!("sRGB toe: max |built-in - cosmetic.ocio| encode {:.3e}, decode {:.3e}", worst[0], worst[1]);
+    // Exact-arithmetic bounds plus one f32 ulp of the values involved.
+    assert!(worst[0] <= 9.8e-6 + 1e-8, "encode {:e}", worst[0]);
+    assert!(worst[1] <= 7.6e-7 + 1e-8, "decode {:e}", worst[1]);
+}
+
+/// Below zero both paths are odd-extended ("mirror"): f(−x) = −f(x), i.e. out-of-gamut
+/// negatives after ACEScg → sRGB encode like their magnitude with a minus sign, and
+/// decode back to the same linear value. Built-in and config agree on it to the toe
+/// bound, on every channel, far below the toe too.
+#[test]
+fn srgb_below_zero_is_mirrored_in_builtin_and_config() {
+    use cosmetic::colour::{linear_to_srgb, srgb_to_linear};
+    for v in [0.0005f32, 0.003, 0.01, 0.2, 1.0, 7.5] {
+        assert_eq!(linear_to_srgb(-v), -linear_to_srgb(v));
+        assert_eq!(srgb_to_linear(-v), -srgb_to_linear(v));
+    }
+    let cfg = config(Optimization::Lossless);
+    // Saturated ACEScg colours whose Rec.709 has negatives down to about -1.
+    let input: Vec<[f32; 3]> = (0..4096)
+        .map(|i| {
+            let t = i as f32 / 4095.0;
+            [0.02 + 0.5 * t, 1.2 * (1.0 - t), 0.01 + 2.0 * t * t]
+        })
+        .collect();
+    let conv = Conversion::new(ColourSpace::AcesCg, ColourSpace::Srgb);
+    let negatives = input.iter().flat_map(|p| conv.apply(*p)).filter(|v| *v < -0.05).count();
+    assert!(negatives > 500, "the ramp must reach well below the toe ({negatives})");
+    let enc = max_diff(&cfg, &input, ColourSpace::AcesCg, ColourSpace::Srgb);
+    let encoded: Vec<[f32; 3]> = input.iter().map(|p| conv.apply(*p)).collect();
+    let dec = max_diff(&cfg, &encoded, ColourSpace::Srgb, ColourSpace::AcesCg);
+    println!(
+        "below zero (ACEScg -> sRGB -> ACEScg): max |built-in - config| encode {enc:.2e}, decode {dec:.2e}"
+    );
+    assert!(enc <= 1e-5, "{enc:e}");
+    assert!(dec <= 1e-5, "{dec:e}");
+}
+
+// ---- bad input through the CLI: message names the file, exit code, nothing written ----
+
+#[test]
+fn studio_bad_inputs_name_the_file_and_leave_nothing() {
+    let s = Scratch::new();
+    let face = common::face("eileen_collins_nasa").image;
+    write_image(&s.path("plate.exr"), &face, &WriteOptions::default()).unwrap();
+    let bytes = std::fs::read(s.path("plate.exr")).unwrap();
+    std::fs::write(s.path("cut.exr"), &bytes[..bytes.len() / 3]).unwrap();
+    std::fs::write(s.path("junk.dpx"), b"SDPX but not really a DPX file").unwrap();
+    let (w, h) = face.dimensions();
+    let mut layered = cosmetic_oiio::ImageData::new(
+        w as u32,
+        h as u32,
+        &["R", "G", "B", "diffuse.R", "diffuse.G", "diffuse.B"],
+    );
+    for (i, p) in face.pixels().iter().enumerate() {
+        layered.data[i * 6..i * 6 + 3].copy_from_slice(p);
+        layered.data[i * 6 + 3..i * 6 + 6].copy_from_slice(p);
+    }
+    cosmetic_oiio::write_image(s.path("aovs.exr"), &layered, &Default::default()).unwrap();
+    std::fs::write(
+        s.path("noroles.ocio"),
+        "ocio_profile_version: 2\nroles:\n  default: a\ndisplays:\n  d:\n    - !<View> {name: v, colorspace: a}\ncolorspaces:\n  - !<ColorSpace> {name: a}\n",
+    )
+    .unwrap();
+    std::fs::write(s.path("empty.ocio"), "").unwrap();
+    let before = s.files();
+    let (empty, noroles) = (s.p("empty.ocio"), s.p("noroles.ocio"));
+    // (what, flags replaced, flags added, exit code, words the message must contain)
+    type Case<'a> = (&'a str, Vec<(&'a str, String)>, Vec<&'a str>, i32, Vec<String>);
+    let cases: Vec<Case> = vec![
+        (
+            "missing config",
+            vec![],
+            vec!["--ocio", "/nonexistent/studio.ocio"],
+            3,
+            vec!["/nonexistent/studio.ocio".into()],
+        ),
+        ("empty config", vec![], vec!["--ocio", &empty], 2, vec!["empty.ocio".into()]),
+        (
+            "config without scene_linear",
+            vec![],
+            vec!["--ocio", &noroles],
+            2,
+            vec!["noroles.ocio".into(), "scene_linear".into()],
+        ),
+        (
+            "unknown role",
+            vec![],
+            vec!["--ocio", CONFIG, "--input-space", "matte_painting"],
+            2,
+            vec!["'matte_painting'".into(), "cosmetic.ocio".into()],
+        ),
+        (
+            "truncated EXR via OIIO",
+            vec![("--target", s.p("cut.exr"))],
+            vec!["--io", "oiio"],
+            4,
+            vec!["cut.exr".into()],
+        ),
+        ("junk DPX", vec![("--target", s.p("junk.dpx"))], vec![], 4, vec!["junk.dpx".into()]),
+        (
+            "missing file via OIIO",
+            vec![("--target", s.p("gone.exr"))],
+            vec!["--io", "oiio"],
+            3,
+            vec!["gone.exr".into()],
+        ),
+        (
+            "missing layer",
+            vec![("--target", s.p("aovs.exr"))],
+            vec!["--layer", "beauty"],
+            4,
+            vec!["aovs.exr".into(), "'beauty'".into(), "diffuse".into()],
+        ),
+    ];
+    for (what, over, extra, code, needles) in cases {
+        let over: Vec<(&str, &str)> = over.iter().map(|(k, v)| (*k, v.as_str())).collect();
+        let run = s.transfer(&over, &extra);
+        println!("{what}: exit {} — {}", run.code, run.stderr.trim());
+        assert_eq!(run.code, code, "{what}: {}", run.stderr);
+        for n in needles {
+            assert!(run.stderr.contains(&n), "{what}: message lacks {n}: {}", run.stderr);
+        }
+        assert!(!run.stderr.contains("panicked"), "{what}: {}", run.stderr);
+        assert_eq!(s.files(), before, "{what}: something was written");
+    }
+    // OpenImageIO that cannot be loaded (it is loaded on first use): a clear error
+    // naming the file, not a crash at start-up; the native path still works.
+    let bad = cosmetic(
+        &s.args(&[("--target", &s.p("plate.exr"))], &["--io", "oiio"]),
+        &[("COSMETIC_OIIO_SHIM", "/nonexistent/libcosmetic_oiio_shim.so")],
+    );
+    println!("unloadable OIIO: exit {} — {}", bad.code, bad.stderr.trim());
+    assert_ne!(bad.code, 0);
+    assert!(bad.stderr.contains("plate.exr") && bad.stderr.contains("COSMETIC_OIIO_SHIM"), "{}", bad.stderr);
+    assert_eq!(s.files(), before);
+    let native = cosmetic(
+        &s.args(&[("--target", &s.p("plate.exr"))], &["--io", "native"]),
+        &[("COSMETIC_OIIO_SHIM", "/nonexistent/libcosmetic_oiio_shim.so")],
+    );
+    assert_eq!(native.code, 0, "{}", native.stderr);
+}
+
+#[test]
+fn version_names_the_backends() {
+    let out = Command::new(env!("CARGO_BIN_EXE_cosmetic")).arg("--version").output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    println!("{text}");
+    assert!(out.status.success());
+    assert!(text.starts_with(&format!("cosmetic {}", env!("CARGO_PKG_VERSION"))), "{text}");
+    assert!(text.contains(&format!("OpenImageIO {}", cosmetic_oiio::BUILT_AGAINST)), "{text}");
+    assert!(text.contains(&format!("OpenColorIO {}", cosmetic_ocio::version())), "{text}");
+    assert!(text.contains("native") && text.contains("built-in"), "{text}");
+}
