@@ -699,7 +699,9 @@ fn studio_bad_inputs_name_the_file_and_leave_nothing() {
     );
     println!("unloadable OIIO: exit {} — {}", bad.code, bad.stderr.trim());
     assert_ne!(bad.code, 0);
-    assert!(bad.stderr.contains("plate.exr") && bad.stderr.contains("COSMETIC_OIIO_SHIM"), "{}", bad.stderr);
+    // The first file read through OIIO is A (a.exr).
+    assert!(bad.stderr.contains("a.exr") && bad.stderr.contains("COSMETIC_OIIO_SHIM"), "{}", bad.stderr);
+    assert!(bad.stderr.contains("--io native"), "names the fix: {}", bad.stderr);
     assert_eq!(s.files(), before);
     let native = cosmetic(
         &s.args(&[("--target", &s.p("plate.exr"))], &["--io", "native"]),
