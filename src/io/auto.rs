@@ -5,8 +5,8 @@
 //! identical pixels, windows and attributes (tests/studio.rs), so the choice is speed
 //! only. It comes from `benches/io_side_by_side.sh` / `examples/io_bench.rs split` on a
 //! 4096×2160 RGBA plate, both backends back to back in one process (README.md "Studio
-//! I/O speed" has the table): the `exr` crate is faster for everything except
-//! [`OIIO_FASTER`]. Formats other than EXR have one capable backend (PNG/JPEG/TIFF the
+//! I/O speed" has the table): OpenImageIO for [`OIIO_FASTER`], the `exr` crate for the
+//! rest. Formats other than EXR have one capable backend (PNG/JPEG/TIFF the
 //! `image` crate for the native grid and metadata the core expects; DPX and the rest only
 //! OpenImageIO), and `--layer` / DWA need OpenImageIO, as before.
 //!
@@ -24,18 +24,24 @@ pub enum Op {
 }
 
 /// (operation, half samples, compression) where OpenImageIO 2.4 measured faster than the
-/// `exr` crate by more than the noise (README.md "Studio I/O speed").
-pub const OIIO_FASTER: [(Op, bool, ExrCompression); 3] = [
-    // OpenEXR's PIZ decoder vs the exr crate's, 32-bit float.
+/// `exr` crate by a clear margin (≥ 1.5× wall, `io_bench split`, README.md "Studio I/O
+/// speed"): PIZ reads (1.57× half, 2.08× float) and ZIP / PIZ writes (2.2–3.2×).
+/// Uncompressed writes were 1.27–1.29× (inside this machine's noise) and reads of
+/// uncompressed and ZIP files 1.3–2.3× faster natively, so those stay native; RLE, ZIPS,
+/// PXR24 and B44 were not measured and stay native.
+pub const OIIO_FASTER: [(Op, bool, ExrCompression); 6] = [
+    (Op::Read, true, ExrCompression::Piz),
     (Op::Read, false, ExrCompression::Piz),
-    // zlib (OIIO/OpenEXR, level 4 since 3.x) vs the exr crate's deflate.
     (Op::Write, true, ExrCompression::Zip),
     (Op::Write, false, ExrCompression::Zip),
+    (Op::Write, true, ExrCompression::Piz),
+    (Op::Write, false, ExrCompression::Piz),
 ];
 
 /// Pixels from which a faster OpenImageIO case pays for loading OpenImageIO (0.3 s CPU)
-/// out of its own saving (README.md "Studio I/O speed": the smallest measured saving,
-/// ~0.045 s per Mpx, gives ~6.7 Mpx; rounded to 6 Mpx, under a 4096×2160 frame).
+/// out of its own saving: an estimate (~0.05 s saved per Mpx, so ~6 Mpx, under one
+/// 4096×2160 frame); the savings in README.md "Studio I/O speed" were measured at load
+/// average 15–19, so re-derive this from `benches/io_side_by_side.sh` on a quiet machine.
 pub const MIN_PIXELS: usize = 6_000_000;
 
 /// Whether `--io auto` sends this EXR operation to OpenImageIO. `loaded`: OpenImageIO is
@@ -52,7 +58,10 @@ mod tests {
     fn faster_cases_only_and_only_when_worth_loading() {
         let big = 4096 * 2160;
         assert!(prefers_oiio(Op::Read, false, ExrCompression::Piz, big, false));
+        assert!(prefers_oiio(Op::Read, true, ExrCompression::Piz, big, false));
         assert!(!prefers_oiio(Op::Read, true, ExrCompression::Zip, big, true));
+        assert!(!prefers_oiio(Op::Write, false, ExrCompression::None, big, true));
+        assert!(prefers_oiio(Op::Write, false, ExrCompression::Piz, big, false));
         assert!(prefers_oiio(Op::Write, true, ExrCompression::Zip, big, false));
         // A 1024² still: not worth 0.3 s of loading, unless OIIO is loaded anyway.
         assert!(!prefers_oiio(Op::Write, false, ExrCompression::Zip, 1024 * 1024, false));
