@@ -151,11 +151,12 @@ fn main() {
                     cpu[1][i] = c;
                     let _ = std::fs::remove_file(&q);
                 }
-                for (op, [n, o]) in ["read", "write"].iter().zip(t) {
+                for ((op, [n, o]), [nc, oc]) in ["read", "write"].iter().zip(t).zip(cpu) {
                     println!(
-                        "| {} | {op} | {n:.3} | {o:.3} | {:.2} | {} |",
+                        "| {} | {op} | {n:.3} ({nc:.2}) | {o:.3} ({oc:.2}) | {:.2} ({:.2}) | {} |",
                         name(half, compression),
                         n / o,
+                        nc / oc.max(0.01),
                         load1()
                     );
                 }
