@@ -35,6 +35,9 @@ pub enum Error {
     /// A colour space that is unknown or a conversion that failed.
     #[error("{message}")]
     Colour { message: String },
+    /// The run was stopped by a signal (SIGINT, SIGTERM) before it finished.
+    #[error("{message}")]
+    Interrupted { message: String },
 }
 
 /// Result with the library's [`Error`].
@@ -78,6 +81,8 @@ impl Error {
             Error::Parameter { .. } | Error::Colour { .. } => 2,
             Error::Limits { .. } => 6,
             Error::Encoding { .. } => 7,
+            // 128 + SIGINT, as shells report a process stopped by Ctrl-C.
+            Error::Interrupted { .. } => 130,
         }
     }
 }

@@ -22,6 +22,7 @@ pub mod image;
 pub mod inpaint;
 pub mod io;
 pub mod landmarks;
+pub mod limits;
 pub mod masks;
 pub mod matting;
 pub mod mesh;

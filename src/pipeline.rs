@@ -12,6 +12,7 @@ use crate::colour::{converted, ColourSpace};
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
 use crate::landmarks::Landmarks;
+use crate::limits::Limits;
 use crate::masks::{region_masks, RegionMasks};
 use crate::mesh::FaceMesh;
 use crate::poisson::{solve_screened, Solver};
@@ -164,6 +165,15 @@ const A_NAME: &str = "before image (A)";
 const ASTAR_NAME: &str = "after image (A*)";
 const B_NAME: &str = "target image (B)";
 
+/// Refuses a target (`name`) whose working buffers would exceed `limits`, before any
+/// of them is allocated (src/limits.rs; the estimate is
+/// [`crate::limits::PIPELINE_BYTES_PER_PIXEL`] per pixel of B). The library checks
+/// against the default limits; the CLI and the plugin check their own first.
+pub fn check_size(target: &Image, name: impl AsRef<Path>, limits: &Limits) -> Result<()> {
+    let (w, h) = target.dimensions();
+    limits.check_image(name.as_ref(), w, h, crate::limits::PIPELINE_BYTES_PER_PIXEL, "the transfer")
+}
+
 pub(crate) fn check_pixels(img: &Image, name: impl AsRef<Path>) -> Result<()> {
     if let Some((x, y, c)) = img.find_nonfinite() {
         return Err(Error::pixels(
@@ -265,6 +275,7 @@ impl<'a> TargetFrame<'a> {
     pub fn with_trimap(target: &'a Face, params: &Params, trimap: Option<&Plane>) -> Result<TargetFrame<'a>> {
         params.validate()?;
         check_pixels(&target.image, B_NAME)?;
+        check_size(&target.image, B_NAME, &Limits::default())?;
         let b = converted(&target.image, params.working_space);
         let (w, h) = b.dimensions();
         let mesh = FaceMesh::new(&target.landmarks, Path::new("target landmarks (B)"))?;
@@ -404,6 +415,7 @@ pub fn transfer_aligned(
         check_pixels(img, name)?;
     }
     check_pixels(target, B_NAME)?;
+    check_size(target, B_NAME, &Limits::default())?;
     let ws = params.working_space;
     let (a, a_star, b) = (converted(before, ws), converted(after, ws), converted(target, ws));
     let (w, h) = b.dimensions();

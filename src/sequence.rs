@@ -138,7 +138,9 @@ pub fn parse_frames(spec: &str) -> Result<Vec<i64>> {
             return Err(bad("the last frame is before the first"));
         }
         let step = step.unwrap_or(1);
-        let count = (last - first) / step + 1;
+        // In i128: `last - first` overflows i64 for ranges spanning most of it (fuzz
+        // crasher tests/regression/frames/range_spanning_i64.txt).
+        let count = (last as i128 - first as i128) / step as i128 + 1;
         if count > 10_000_000 {
             return Err(bad("more than 10 million frames"));
         }
@@ -147,7 +149,9 @@ pub fn parse_frames(spec: &str) -> Result<Vec<i64>> {
             if seen.insert(f) {
                 frames.push(f);
             }
-            f += step;
+            // Stops at the end of i64 instead of overflowing (range_ending_at_i64_max.txt).
+            let Some(next) = f.checked_add(step) else { break };
+            f = next;
         }
     }
     Ok(frames)

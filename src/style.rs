@@ -30,6 +30,7 @@ use crate::colour::{converted, Chromaticities, ColourSpace};
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
 use crate::landmarks::Landmarks;
+use crate::limits::Limits;
 use crate::masks::{region_masks, Region, RegionMasks};
 use crate::mesh::{canonical_extended, FaceMesh, N_EXTENDED};
 use crate::pipeline::{check_pixels, Detailed, Example, Face, Params, TargetFrame};
@@ -38,6 +39,7 @@ use crate::warp::{Interpolation, Warp};
 use exr::meta::attribute::{AttributeValue, Text};
 use exr::prelude::{self as x, ReadChannels, ReadLayers, WritableImage};
 use glam::Vec2;
+use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 /// The format name written in `cosmetic/format`.
@@ -296,7 +298,19 @@ impl Style {
     /// Reads a `*.style.exr`; a foreign EXR, a newer version or missing layers are
     /// errors naming the file and what to do.
     pub fn read(path: &Path) -> Result<Style> {
-        let meta = x::MetaData::read_from_file(path, false).map_err(|e| decode_error(path, e))?;
+        Style::read_limited(path, &Limits::default())
+    }
+
+    /// [`Style::read`] held to `limits` (the CLI's `--max-pixels`, `--max-memory`).
+    pub fn read_limited(path: &Path, limits: &Limits) -> Result<Style> {
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        Style::read_from(std::io::BufReader::new(file), path, limits)
+    }
+
+    /// [`Style::read`] from any seekable byte source (the fuzz target feeds bytes);
+    /// `path` names the source in errors.
+    pub fn read_from(mut source: impl Read + Seek, path: &Path, limits: &Limits) -> Result<Style> {
+        let meta = x::MetaData::read_from_buffered(&mut source, false).map_err(|e| decode_error(path, e))?;
         let header =
             meta.headers.iter().find(|h| h.own_attributes.other.contains_key(&Text::from("cosmetic/format")));
         let Some(header) = header else {
@@ -349,6 +363,21 @@ impl Style {
             )));
         }
         check_resolution(resolution).map_err(|e| damaged(e.to_string()))?;
+        // Every part as the crate holds it, then the layers made from it.
+        let mut file_bytes = 0u64;
+        for h in &meta.headers {
+            let n = limits.check_pixels(path, h.layer_size.width(), h.layer_size.height())? as u64;
+            let per: u64 = h.channels.list.iter().map(|c| c.sample_type.bytes_per_sample() as u64).sum();
+            file_bytes = file_bytes.saturating_add(n.saturating_mul(per));
+        }
+        // Made from it: before, after, map (RGB f32) and six mask planes.
+        let made = (resolution * resolution) as u64 * (3 * 12 + 6 * 4);
+        limits.check_memory(path, "reading this style", file_bytes.saturating_add(made))?;
+        for c in &header.channels.list {
+            if c.sampling.x() != 1 || c.sampling.y() != 1 {
+                return Err(damaged(format!("channel {} is subsampled", c.name)));
+            }
+        }
         let working_space = text_attr("cosmetic/workingSpace")
             .ok_or_else(|| damaged("no cosmetic/workingSpace attribute".into()))
             .and_then(|s| ColourSpace::from_name(&s).map_err(|e| damaged(e.to_string())))?;
@@ -362,13 +391,14 @@ impl Style {
             )));
         }
         let points: Vec<Vec2> = points.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+        source.seek(SeekFrom::Start(0)).map_err(|e| Error::io(path, e))?;
         let image = x::read()
             .no_deep_data()
             .largest_resolution_level()
             .all_channels()
             .all_layers()
             .all_attributes()
-            .from_file(path)
+            .from_buffered(source)
             .map_err(|e| decode_error(path, e))?;
         let layer = image
             .layer_data
@@ -381,8 +411,15 @@ impl Style {
                 .list
                 .iter()
                 .find(|c| c.name == *name)
-                .map(|c| c.sample_data.values_as_f32().collect())
+                .map(|c| c.sample_data.values_as_f32().collect::<Vec<f32>>())
                 .ok_or_else(|| damaged(format!("channel {name} is missing")))
+                .and_then(|v| {
+                    if v.len() == resolution * resolution {
+                        Ok(v)
+                    } else {
+                        Err(damaged(format!("channel {name} holds {} samples, not {resolution}²", v.len())))
+                    }
+                })
         };
         let rgb = |layer: &str| -> Result<Image> {
             let [r, g, b] = ["R", "G", "B"].map(|c| channel(&format!("{layer}.{c}")));
@@ -429,6 +466,11 @@ fn decode_error(path: &Path, e: x::Error) -> Error {
         ),
         x::Error::Io(io) => Error::io(path, io),
         x::Error::NotSupported(m) => Error::unsupported(path, format!("EXR feature not supported: {m}")),
+        // The crate's word for a file that ends early (bad-input table: truncated EXR).
+        x::Error::Invalid(m) if m.contains("missing bytes") => Error::decoding(
+            path,
+            "truncated EXR file (ends before its pixel data); re-copy it or re-extract the style",
+        ),
         x::Error::Invalid(m) => Error::decoding(path, format!("damaged or not an EXR file: {m}")),
         x::Error::Aborted => Error::decoding(path, "reading was aborted"),
     }

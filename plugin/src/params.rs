@@ -180,8 +180,12 @@ pub fn frame_path(template: &str, frame: i64) -> String {
 }
 
 fn pad(frame: i64, width: usize) -> String {
+    // At most 18 digits of padding, as src/sequence.rs: `%099999999999d` would allocate
+    // that many characters (fuzz: tests/regression/ofx_params/huge_padding.bin), and
+    // `-frame` overflows at i64::MIN (frame_i64_min.bin).
+    let width = width.min(18);
     if frame < 0 {
-        format!("-{:0width$}", -frame, width = width.saturating_sub(1))
+        format!("-{:0width$}", frame.unsigned_abs(), width = width.saturating_sub(1))
     } else {
         format!("{frame:0width$}")
     }

@@ -133,6 +133,13 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     if jobs == 0 {
         return Err(Error::parameter("--jobs must be at least 1"));
     }
+    // Issue 7: SIGINT/SIGTERM stop the batch cleanly; temporaries of killed runs go.
+    let interrupt = super::interrupt::Interrupt::install()?;
+    let (out_dir, out_prefix) = super::interrupt::output_folder_and_prefix(&output);
+    let stale = super::interrupt::remove_stale_temporaries(&out_dir, &out_prefix);
+    if stale > 0 {
+        eprintln!("cosmetic batch: removed {stale} temporary files of an earlier, killed run");
+    }
     let source = load_source(args)?;
     let params = match &source {
         Source::Styles(r) => r.params.clone(),
@@ -165,6 +172,9 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         // `jobs` workers, each one frame at a time: a bounded number of frames in flight
         // even when a worker steals inner (per-pixel) work while it waits.
         (0..jobs.min(frames.len())).into_par_iter().for_each(|_| loop {
+            if interrupt.requested() {
+                break;
+            }
             let k = next.fetch_add(1, Ordering::Relaxed);
             if k >= frames.len() {
                 break;
@@ -181,6 +191,7 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     results.sort_by_key(|(k, _)| *k);
     let (mut written, mut skipped) = (0usize, 0usize);
     let mut failed: Vec<(i64, Error)> = Vec::new();
+    let done: Vec<i64> = results.iter().filter(|(_, r)| r.is_ok()).map(|(k, _)| frames[*k]).collect();
     for (k, r) in results {
         match r {
             Ok(Outcome::Written) => written += 1,
@@ -195,6 +206,9 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     );
     for (f, e) in &failed {
         eprintln!("  failed frame {f}: {e}");
+    }
+    if interrupt.requested() {
+        return Err(super::interrupt::interrupted(frames, &done));
     }
     match failed.into_iter().next() {
         Some((_, e)) => Err(e),

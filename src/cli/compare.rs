@@ -26,15 +26,27 @@ pub struct CompareArgs {
     /// Landmark origin (0 = pixel centres, 1 = classic iBUG).
     #[arg(long, default_value = "0", value_parser = parse_origin)]
     pub landmark_origin: Origin,
+    /// Refuse images with more pixels than this.
+    #[arg(long, default_value_t = crate::limits::DEFAULT_MAX_PIXELS)]
+    pub max_pixels: usize,
+    /// Refuse reads whose estimated memory exceeds this many GiB (default: the machine's
+    /// physical memory).
+    #[arg(long, value_name = "GIB", value_parser = crate::limits::parse_gib)]
+    pub max_memory: Option<u64>,
 }
 
-fn load_linear(path: &Path) -> Result<Image> {
+fn load_linear(path: &Path, args: &CompareArgs) -> Result<Image> {
     check_exists(path, "image")?;
-    Ok(converted(&read_image(path, &ReadOptions::default())?, ColourSpace::LinRec709))
+    let options = ReadOptions {
+        max_pixels: Some(args.max_pixels),
+        max_memory: args.max_memory,
+        ..ReadOptions::default()
+    };
+    Ok(converted(&read_image(path, &options)?, ColourSpace::LinRec709))
 }
 
 pub fn run(args: &CompareArgs) -> Result<()> {
-    let result = load_linear(&args.result)?;
+    let result = load_linear(&args.result, args)?;
     let (truth_path, lm_path, b, case, name) = match &args.case {
         Some(dir) => {
             let case_path = dir.join("case.json");
@@ -42,7 +54,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             let text = std::fs::read_to_string(&case_path).map_err(|e| Error::io(&case_path, e))?;
             let case: serde_json::Value =
                 serde_json::from_str(&text).map_err(|e| Error::decoding(&case_path, e.to_string()))?;
-            let b = load_linear(&dir.join("B.exr"))?;
+            let b = load_linear(&dir.join("B.exr"), args)?;
             let name = dir.file_name().map(|n| n.to_string_lossy().to_string());
             (
                 args.reference.clone().unwrap_or_else(|| dir.join("truth.exr")),
@@ -62,7 +74,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             None,
         ),
     };
-    let truth = load_linear(&truth_path)?;
+    let truth = load_linear(&truth_path, args)?;
     check_exists(&lm_path, "landmark file")?;
     let lm = read_landmarks(&lm_path, args.landmark_origin, Some(truth.dimensions()))?;
     let stats = score(&result, &truth, &lm, b.as_ref(), case.as_ref())?;

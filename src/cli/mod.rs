@@ -3,6 +3,7 @@
 
 mod batch;
 mod compare;
+mod interrupt;
 mod sheet;
 mod style;
 mod transfer;

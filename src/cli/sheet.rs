@@ -53,7 +53,7 @@ pub fn run(args: &SheetArgs) -> Result<()> {
     let mut styles = Vec::new();
     for p in &args.styles {
         super::check_exists(p, "style file")?;
-        styles.push((label_of(p), Style::read(p)?));
+        styles.push((label_of(p), Style::read_limited(p, &args.io.limits())?));
     }
     let refs: Vec<(String, &Style)> = styles.iter().map(|(l, s)| (l.clone(), s)).collect();
     let options =

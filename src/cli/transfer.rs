@@ -190,8 +190,12 @@ pub struct IoArgs {
     #[arg(long)]
     pub fix_nonfinite: bool,
     /// Refuse images with more pixels than this.
-    #[arg(long, default_value_t = 268_435_456)]
+    #[arg(long, default_value_t = crate::limits::DEFAULT_MAX_PIXELS)]
     pub max_pixels: usize,
+    /// Refuse work whose estimated memory exceeds this many GiB (default: the machine's
+    /// physical memory), before allocating it.
+    #[arg(long, value_name = "GIB", value_parser = crate::limits::parse_gib)]
+    pub max_memory: Option<u64>,
     /// Image library: auto (native for EXR/PNG/JPEG/TIFF, OpenImageIO for other formats
     /// and for --layer), native, or oiio (OpenImageIO for every file).
     #[cfg(feature = "oiio")]
@@ -287,9 +291,21 @@ impl IoArgs {
         let options = ReadOptions {
             space,
             max_pixels: Some(self.max_pixels),
+            max_memory: self.max_memory,
             backend: self.backend(),
             layer: self.layer_for(path),
         };
+        // Every image the CLI reads is then processed at its own size (B by the
+        // transfer, A and A* by their pre-processing): refuse one too large for that
+        // before reading it (src/limits.rs).
+        let (w, h) = io::probe_size(path, &options)?;
+        self.limits().check_image(
+            path,
+            w,
+            h,
+            crate::limits::PIPELINE_BYTES_PER_PIXEL,
+            "processing this image",
+        )?;
         let mut img = io::read_image(path, &options)?;
         if self.fix_nonfinite {
             let n = img.fix_nonfinite();
@@ -315,6 +331,11 @@ impl IoArgs {
         #[cfg(not(feature = "ocio"))]
         let _ = config;
         Ok(img)
+    }
+
+    /// The limits of `--max-pixels` / `--max-memory`.
+    pub fn limits(&self) -> crate::limits::Limits {
+        crate::limits::Limits::with(Some(self.max_pixels), self.max_memory)
     }
 
     pub fn read_landmarks(&self, path: &Path, image: &Image) -> Result<Landmarks> {
@@ -464,9 +485,9 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     crate::mesh::FaceMesh::new(&las, &after_lm)?;
     crate::mesh::FaceMesh::new(&lb, &args.target_landmarks)?;
     let trimaps = crate::prepare::Trimaps {
-        before: read_trimap(args.before_trimap.as_deref(), &a, &params)?,
-        after: read_trimap(args.after_trimap.as_deref(), &a_star, &params)?,
-        target: read_trimap(args.target_trimap.as_deref(), &b, &params)?,
+        before: read_trimap(args.before_trimap.as_deref(), &a, &params, &args.io.limits())?,
+        after: read_trimap(args.after_trimap.as_deref(), &a_star, &params, &args.io.limits())?,
+        target: read_trimap(args.target_trimap.as_deref(), &b, &params, &args.io.limits())?,
     };
     let d = pipeline::transfer_with_trimaps(
         &Face { image: a, landmarks: la },
@@ -491,7 +512,12 @@ pub fn run(args: &TransferArgs) -> Result<()> {
 }
 
 /// Reads a user trimap (first channel, values as stored) that must match `image`.
-fn read_trimap(path: Option<&Path>, image: &Image, params: &Params) -> Result<Option<crate::image::Plane>> {
+fn read_trimap(
+    path: Option<&Path>,
+    image: &Image,
+    params: &Params,
+    max: &crate::limits::Limits,
+) -> Result<Option<crate::image::Plane>> {
     let Some(path) = path else { return Ok(None) };
     if !params.prep.hair {
         return Err(Error::parameter(format!(
@@ -500,7 +526,15 @@ fn read_trimap(path: Option<&Path>, image: &Image, params: &Params) -> Result<Op
         )));
     }
     check_exists(path, "trimap")?;
-    let t = io::read_image(path, &ReadOptions { space: Some(ColourSpace::Raw), ..ReadOptions::default() })?;
+    let t = io::read_image(
+        path,
+        &ReadOptions {
+            space: Some(ColourSpace::Raw),
+            max_pixels: Some(max.max_pixels),
+            max_memory: Some(max.max_memory),
+            ..ReadOptions::default()
+        },
+    )?;
     if t.dimensions() != image.dimensions() {
         return Err(Error::pixels(
             path,

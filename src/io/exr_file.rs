@@ -2,29 +2,58 @@
 //! crate reads, RGB / RGBA / Y layouts, data and display windows and header
 //! attributes kept on the way through, chromaticities used to pick the colour space.
 
-use super::{check_size, ExrCompression, WriteOptions};
+use super::{ExrCompression, WriteOptions};
 use crate::colour::{Chromaticities, ColourSpace};
 use crate::error::{Error, Result};
 use crate::image::{AttrValue, Attributes, Image, Windows};
+use crate::limits::{Limits, IMAGE_BYTES_PER_PIXEL};
 use exr::meta::attribute::{AttributeValue, Text};
 use exr::prelude::{self as x, ReadChannels, ReadLayers, WritableImage};
 use std::collections::HashMap;
+use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 /// Reads the first part that has R, G, B (or Y) channels.
-pub fn read(path: &Path, max_pixels: Option<usize>) -> Result<Image> {
-    // Read only the headers first so that a huge plate fails before any allocation.
+pub fn read(path: &Path, limits: &Limits) -> Result<Image> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    read_from(std::io::BufReader::new(file), path, limits)
+}
+
+/// The largest part's size, from the headers only.
+pub fn probe_size(path: &Path) -> Result<(usize, usize)> {
     let meta = x::MetaData::read_from_file(path, false).map_err(|e| decode_error(path, e))?;
+    Ok(meta.headers.iter().map(|h| (h.layer_size.width(), h.layer_size.height())).fold((0, 0), |a, b| {
+        if b.0.saturating_mul(b.1) > a.0.saturating_mul(a.1) {
+            b
+        } else {
+            a
+        }
+    }))
+}
+
+/// [`read`] from any seekable byte source (the fuzz target feeds bytes); `path` names
+/// the source in errors.
+pub fn read_from(mut source: impl Read + Seek, path: &Path, limits: &Limits) -> Result<Image> {
+    // Read only the headers first so that a huge plate fails before any allocation: the
+    // crate holds every channel of every part, then the image is made from them.
+    let meta = x::MetaData::read_from_buffered(&mut source, false).map_err(|e| decode_error(path, e))?;
+    let mut bytes = 0u64;
     for header in &meta.headers {
-        check_size(path, header.layer_size.width(), header.layer_size.height(), max_pixels)?;
+        let (w, h) = (header.layer_size.width(), header.layer_size.height());
+        let n = limits.check_pixels(path, w, h)? as u64;
+        let per_pixel: u64 =
+            header.channels.list.iter().map(|c| c.sample_type.bytes_per_sample() as u64).sum();
+        bytes = bytes.saturating_add(n.saturating_mul(per_pixel + IMAGE_BYTES_PER_PIXEL));
     }
+    limits.check_memory(path, "reading this image", bytes)?;
+    source.seek(SeekFrom::Start(0)).map_err(|e| Error::io(path, e))?;
     let image = x::read()
         .no_deep_data()
         .largest_resolution_level()
         .all_channels()
         .all_layers()
         .all_attributes()
-        .from_file(path)
+        .from_buffered(source)
         .map_err(|e| decode_error(path, e))?;
 
     let find = |layer: &x::Layer<x::AnyChannels<x::FlatSamples>>, name: &str| {
@@ -47,6 +76,23 @@ pub fn read(path: &Path, max_pixels: Option<usize>) -> Result<Image> {
             .iter()
             .map(|&c| layer.channel_data.list[c].sample_data.values_as_f32().collect())
             .collect();
+        // Subsampled channels (x/y sampling > 1, as in luminance/chroma files) hold fewer
+        // samples than pixels.
+        if let Some(c) = channels.iter().chain(find(layer, "A").iter()).find(|&&c| {
+            let s = layer.channel_data.list[c].sampling;
+            s.x() != 1 || s.y() != 1
+        }) {
+            return Err(Error::unsupported(
+                path,
+                format!(
+                    "channel {} is subsampled; convert the file to full-resolution RGB",
+                    layer.channel_data.list[*c].name
+                ),
+            ));
+        }
+        if values.iter().any(|v| v.len() != w * h) {
+            return Err(Error::decoding(path, "a channel holds fewer samples than the part's size"));
+        }
         let rgb_px: Vec<[f32; 3]> = (0..w * h).map(|i| [values[0][i], values[1][i], values[2][i]]).collect();
         let space = space_from_chromaticities(path, image.attributes.chromaticities)?;
         let mut out = Image::from_rgb(w, h, rgb_px, space)?;
@@ -79,6 +125,10 @@ fn decode_error(path: &Path, e: x::Error) -> Error {
         }
         x::Error::Io(io) => Error::io(path, io),
         x::Error::NotSupported(m) => Error::unsupported(path, format!("EXR feature not supported: {m}")),
+        // The crate's word for a file that ends early (bad-input table: truncated EXR).
+        x::Error::Invalid(m) if m.contains("missing bytes") => {
+            Error::decoding(path, "truncated EXR file (ends before its pixel data); re-export or re-copy it")
+        }
         x::Error::Invalid(m) => Error::decoding(path, format!("damaged or not an EXR file: {m}")),
         x::Error::Aborted => Error::decoding(path, "reading was aborted"),
     }
@@ -355,7 +405,7 @@ mod tests {
             let p = dir.path().join(format!("{i}.exr"));
             write(&p, &img, &WriteOptions::default()).unwrap();
             files.push(std::fs::read(&p).unwrap());
-            let back = read(&p, None).unwrap();
+            let back = read(&p, &Limits::default()).unwrap();
             assert_eq!(back.pixels(), img.pixels());
             assert!(back.attributes.iter().any(|(k, v)| k == "custom/k7" && *v == AttrValue::Int(7)));
         }

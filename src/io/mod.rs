@@ -16,6 +16,7 @@ pub mod raster;
 use crate::colour::ColourSpace;
 use crate::error::{Error, Result};
 use crate::image::Image;
+use crate::limits::Limits;
 use std::path::{Path, PathBuf};
 
 /// File formats the pure-Rust path reads and writes, plus [`Format::Other`].
@@ -122,8 +123,11 @@ impl Format {
 pub struct ReadOptions {
     /// Override the colour space the file is taken to be in.
     pub space: Option<ColourSpace>,
-    /// Largest number of pixels accepted (a guard against plates too large for memory).
+    /// Largest number of pixels accepted (a guard against plates too large for memory;
+    /// `None`: [`crate::limits::DEFAULT_MAX_PIXELS`]).
     pub max_pixels: Option<usize>,
+    /// Largest estimated memory of the read, bytes (`None`: the machine's memory).
+    pub max_memory: Option<u64>,
     /// Which library reads the file.
     pub backend: Backend,
     /// The EXR part or channel layer to read (`diffuse` for `diffuse.R/G/B`); needs
@@ -208,6 +212,13 @@ pub struct WriteOptions {
     pub backend: Backend,
 }
 
+impl ReadOptions {
+    /// The limits this read is held to.
+    pub fn limits(&self) -> Limits {
+        Limits::with(self.max_pixels, self.max_memory)
+    }
+}
+
 /// Reads an image file, tagging it with its colour space (file metadata, then the
 /// format default, unless `options.space` overrides).
 pub fn read_image(path: &Path, options: &ReadOptions) -> Result<Image> {
@@ -225,18 +236,44 @@ pub fn read_image(path: &Path, options: &ReadOptions) -> Result<Image> {
             std::io::Error::new(std::io::ErrorKind::InvalidInput, "is a directory, not an image file"),
         ));
     }
+    let limits = options.limits();
     let mut image = match format {
         #[cfg(feature = "oiio")]
-        _ if oiio => oiio::read(path, layer, options.max_pixels, options.space.is_some())?,
+        _ if oiio => oiio::read(path, layer, &limits, options.space.is_some())?,
         _ if oiio => unreachable!("use_oiio refuses OpenImageIO without the oiio feature"),
-        Format::Exr => exr_file::read(path, options.max_pixels)?,
+        Format::Exr => exr_file::read(path, &limits)?,
         Format::Other => unreachable!("Format::Other always goes to OpenImageIO"),
-        _ => raster::read(path, format, options.max_pixels)?,
+        _ => raster::read(path, format, &limits)?,
     };
     if let Some(space) = options.space {
         image.space = space;
     }
     Ok(image)
+}
+
+/// The size (width, height) of the image `read_image` would read, from the file's
+/// headers only (no pixels decoded): the largest part of an EXR. Lets a caller check
+/// what it will allocate for the image before it is read (src/limits.rs).
+pub fn probe_size(path: &Path, options: &ReadOptions) -> Result<(usize, usize)> {
+    let format = match Format::from_path(path) {
+        Err(_) if options.backend == Backend::Oiio && cfg!(feature = "oiio") => Format::Other,
+        r => r?,
+    };
+    let oiio = options.backend.use_oiio(path, format, options.layer.as_deref())?;
+    if std::fs::metadata(path).map_err(|e| Error::io(path, e))?.is_dir() {
+        return Err(Error::io(
+            path,
+            std::io::Error::new(std::io::ErrorKind::InvalidInput, "is a directory, not an image file"),
+        ));
+    }
+    match format {
+        #[cfg(feature = "oiio")]
+        _ if oiio => oiio::probe_size(path),
+        _ if oiio => unreachable!("use_oiio refuses OpenImageIO without the oiio feature"),
+        Format::Other => unreachable!("Format::Other always goes to OpenImageIO"),
+        Format::Exr => exr_file::probe_size(path),
+        _ => raster::probe_size(path, format),
+    }
 }
 
 /// Writes `image` atomically (temporary file + rename). Refuses to overwrite `inputs`.
@@ -324,22 +361,16 @@ fn relabel(e: Error, tmp: &Path, path: &Path) -> Error {
     }
 }
 
-/// Checks a pixel count against a limit before allocating.
-pub(crate) fn check_size(path: &Path, width: usize, height: usize, max_pixels: Option<usize>) -> Result<()> {
-    if width == 0 || height == 0 {
-        return Err(Error::decoding(path, format!("image is empty ({width}x{height})")));
-    }
-    let n = width.checked_mul(height).ok_or_else(|| Error::limits("image size overflows"))?;
-    if let Some(max) = max_pixels {
-        if n > max {
-            return Err(Error::limits(format!(
-                "{}: {width}x{height} = {n} pixels exceeds the limit of {max} (raise --max-pixels if the \
-                 machine has the memory)",
-                path.display()
-            )));
-        }
-    }
-    Ok(())
+/// Checks an image size against `limits` before allocating: the pixel count, and the
+/// memory of the read at `bytes_per_pixel`.
+pub(crate) fn check_size(
+    path: &Path,
+    width: usize,
+    height: usize,
+    limits: &Limits,
+    bytes_per_pixel: u64,
+) -> Result<()> {
+    limits.check_image(path, width, height, bytes_per_pixel, "reading this image")
 }
 
 /// Writes a file through `write` (given a temporary path beside `path`) and renames it

@@ -23,6 +23,7 @@ use super::{check_size, WriteOptions};
 use crate::colour::{Chromaticities, ColourSpace};
 use crate::error::{Error, Result};
 use crate::image::{AttrValue, Attributes, Image, Windows};
+use crate::limits::Limits;
 use cosmetic_oiio as o;
 use std::path::Path;
 
@@ -202,11 +203,13 @@ pub fn attributes_from_oiio(attrs: &[(String, o::AttrValue)]) -> Attributes {
 }
 
 /// Reads `path` (subimage 0, or `layer`) into an [`Image`].
-pub fn read(path: &Path, layer: Option<&str>, max_pixels: Option<usize>, space_given: bool) -> Result<Image> {
+pub fn read(path: &Path, layer: Option<&str>, limits: &Limits, space_given: bool) -> Result<Image> {
     // Headers first (no pixels decoded), so a huge plate fails before any allocation.
     let subs = o::list_subimages(path).map_err(map_error)?;
     for s in &subs {
-        check_size(path, s.data_window.width as usize, s.data_window.height as usize, max_pixels)?;
+        // OIIO reads the subimage as float channels, then the image is made from them.
+        let bpp = 4 * s.channels.len().max(4) as u64 + crate::limits::IMAGE_BYTES_PER_PIXEL;
+        check_size(path, s.data_window.width as usize, s.data_window.height as usize, limits, bpp)?;
     }
     let is_exr = subs.first().is_some_and(|s| s.format_name == "openexr");
     // `--layer` applies to files that have layers or named parts; a plain single-layer
@@ -312,4 +315,19 @@ pub fn write(tmp: &Path, dest: &Path, img: &Image, options: &WriteOptions) -> Re
         bits: (!float_file).then_some(if max == 255.0 { 8 } else { 16 }),
     };
     o::write_image(tmp, &d, &opts).map_err(map_error)
+}
+
+/// The largest data window of `path`'s subimages, from the headers only.
+pub fn probe_size(path: &Path) -> Result<(usize, usize)> {
+    let subs = o::list_subimages(path).map_err(map_error)?;
+    Ok(subs.iter().map(|s| (s.data_window.width as usize, s.data_window.height as usize)).fold(
+        (0, 0),
+        |a, b| {
+            if b.0.saturating_mul(b.1) > a.0.saturating_mul(a.1) {
+                b
+            } else {
+                a
+            }
+        },
+    ))
 }

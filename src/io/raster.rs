@@ -7,18 +7,34 @@ use super::{check_size, Format, WriteOptions};
 use crate::colour::ColourSpace;
 use crate::error::{Error, Result};
 use crate::image::Image;
+use crate::limits::{Limits, RASTER_READ_BYTES_PER_PIXEL};
 use std::path::Path;
 
-/// Reads an integer-format image.
-pub fn read(path: &Path, format: Format, max_pixels: Option<usize>) -> Result<Image> {
+/// The image's size, from its header only.
+pub fn probe_size(path: &Path, format: Format) -> Result<(usize, usize)> {
     let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, e))?;
     let reader = reader.with_guessed_format().map_err(|e| Error::io(path, e))?;
     let (w, h) = reader
         .into_dimensions()
         .map_err(|e| Error::decoding(path, format!("not a readable {format:?} file: {e}")))?;
-    check_size(path, w as usize, h as usize, max_pixels)?;
+    Ok((w as usize, h as usize))
+}
+
+/// Reads an integer-format image.
+pub fn read(path: &Path, format: Format, limits: &Limits) -> Result<Image> {
     let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, e))?;
     let reader = reader.with_guessed_format().map_err(|e| Error::io(path, e))?;
+    let (w, h) = reader
+        .into_dimensions()
+        .map_err(|e| Error::decoding(path, format!("not a readable {format:?} file: {e}")))?;
+    check_size(path, w as usize, h as usize, limits, RASTER_READ_BYTES_PER_PIXEL)?;
+    let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, e))?;
+    let mut reader = reader.with_guessed_format().map_err(|e| Error::io(path, e))?;
+    // The decoder's own allocation cap follows ours (its default, 512 MiB, would refuse
+    // a legal 16-bit 8K plate).
+    let mut decoder_limits = image::Limits::default();
+    decoder_limits.max_alloc = Some(limits.max_memory);
+    reader.limits(decoder_limits);
     let dynamic =
         reader.decode().map_err(|e| Error::decoding(path, format!("cannot decode {format:?} file: {e}")))?;
     let has_alpha = dynamic.color().has_alpha();

@@ -7,7 +7,7 @@
 pub mod canonical;
 mod read;
 
-pub use read::{read_landmarks, Origin};
+pub use read::{parse_landmarks, read_landmarks, Origin};
 
 use glam::Vec2;
 

@@ -19,9 +19,21 @@ pub enum Origin {
 /// `width`×`height` image (pass `None` to skip the bounds check).
 pub fn read_landmarks(path: &Path, origin: Origin, bounds: Option<(usize, usize)>) -> Result<Landmarks> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_landmarks(&text, path, origin, bounds)
+}
+
+/// [`read_landmarks`] of a file's text (`path` names it in errors and, by its `.json`
+/// extension, picks the JSON reader; text starting with `{` and naming `"points"` is
+/// JSON too).
+pub fn parse_landmarks(
+    text: &str,
+    path: &Path,
+    origin: Origin,
+    bounds: Option<(usize, usize)>,
+) -> Result<Landmarks> {
     let is_json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"))
         || text.trim_start().starts_with('{') && text.contains("\"points\"");
-    let mut pts = if is_json { parse_json(&text, path)? } else { parse_pts(&text, path)? };
+    let mut pts = if is_json { parse_json(text, path)? } else { parse_pts(text, path)? };
     if origin == Origin::OneBased {
         for p in &mut pts {
             *p -= Vec2::ONE;

@@ -2,6 +2,8 @@
 //! `tests/data/`, the project's procedural looks, and `../shared` when present.
 #![allow(dead_code)]
 
+pub mod cli;
+
 use cosmetic::colour::{converted, ColourSpace};
 use cosmetic::io::{read_image, ReadOptions};
 use cosmetic::landmarks::{read_landmarks, Landmarks, Origin};
