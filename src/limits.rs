@@ -20,8 +20,9 @@ pub const FALLBACK_MEMORY: u64 = 16 << 30;
 
 /// Bytes per pixel the transfer pipeline holds at its peak, per pixel of B (working
 /// copies of B, warped A and A*, the cosmetic map, masks, pre-processing planes and
-/// the multigrid hierarchy). Measured: peak RSS of `cosmetic transfer` on a 2048² plate
-/// (notes/reliab.md) divided by its pixel count, rounded up.
+/// the multigrid hierarchy). Measured: peak RSS of `cosmetic transfer` with the
+/// defaults on `shared/data/synthetic/c01` (B 584×764, A 601×720) was 230.5 MB, 516 B
+/// per pixel of B (notes/reliab.md); rounded up.
 pub const PIPELINE_BYTES_PER_PIXEL: u64 = 520;
 
 /// Bytes per pixel an integer-format (PNG/TIFF/JPEG) read holds: the decoded buffer
