@@ -19,8 +19,11 @@ pub fn fuzz_limits() -> Limits {
     Limits { max_pixels: 1 << 20, max_memory: 256 << 20 }
 }
 
+/// What a target does with one input.
+pub type Target = fn(&[u8]) -> cosmetic::Result<()>;
+
 /// The targets, by the name of their folder under `tests/regression/`.
-pub const TARGETS: [(&str, fn(&[u8]) -> cosmetic::Result<()>); 6] = [
+pub const TARGETS: [(&str, Target); 6] = [
     ("pts", pts),
     ("landmark_json", landmark_json),
     ("exr_image", exr_image),
