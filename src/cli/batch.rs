@@ -158,6 +158,13 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         let expected = |f: i64| frame_provenance(args, &source, &params, &target.path(f), f);
         return super::verify::run(frames, &output, jobs, expected);
     }
+    // Issue 7 (after --verify, which lists temporaries rather than removing them): SIGINT/SIGTERM stop the batch cleanly; temporaries of killed runs go.
+    let interrupt = super::interrupt::Interrupt::install()?;
+    let (out_dir, out_prefix) = super::interrupt::output_folder_and_prefix(&output);
+    let stale = super::interrupt::remove_stale_temporaries(&out_dir, &out_prefix);
+    if stale > 0 {
+        eprintln!("cosmetic batch: removed {stale} temporary files of an earlier, killed run");
+    }
 
     // Landmarks smoothed over the whole frame list (not just this chunk), so a chunked
     // run writes the same bytes as a whole one (DESIGN.md "Scale-out": pure function of
@@ -186,6 +193,9 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         // number of frames in flight even when a worker steals inner (per-pixel) work
         // while it waits; all `jobs` threads still run the per-pixel loops.
         (0..workers.min(frames.len())).into_par_iter().for_each(|_| loop {
+            if interrupt.requested() {
+                break;
+            }
             let k = next.fetch_add(1, Ordering::Relaxed);
             if k >= frames.len() {
                 break;
@@ -202,6 +212,7 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     results.sort_by_key(|(k, _)| *k);
     let (mut written, mut skipped) = (0usize, 0usize);
     let mut failed: Vec<(i64, Error)> = Vec::new();
+    let done: Vec<i64> = results.iter().filter(|(_, r)| r.is_ok()).map(|(k, _)| frames[*k]).collect();
     for (k, r) in results {
         match r {
             Ok(Outcome::Written) => written += 1,
@@ -216,6 +227,9 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     );
     for (f, e) in &failed {
         eprintln!("  failed frame {f}: {e}");
+    }
+    if interrupt.requested() {
+        return Err(super::interrupt::interrupted(frames, &done));
     }
     match failed.into_iter().next() {
         Some((_, e)) => Err(e),

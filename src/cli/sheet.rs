@@ -209,7 +209,7 @@ pub fn run(args: &SheetArgs) -> Result<()> {
         }
         let path = &files[k - offset];
         super::check_exists(path, "style file")?;
-        let style = Style::read(path)?;
+        let style = Style::read_limited(path, &args.io.limits())?;
         let out = apply_mixed_in(&frame, &RegionStyles::single(&style), &params)?.image;
         let prov = provenance(&params, &[("target", &args.target), ("style", path)]);
         web.write(&staging.path(&images[k]), &out, &[], prov)?;
