@@ -117,7 +117,7 @@ fn moles_and_highlights_with_each_cases_parameters() {
     ];
     for (name, face, leak, bmole, aspec, bspec) in bounds {
         let dir = root.join(name);
-        let s = run_case(&dir, |_| {});
+        let s = run_case(&dir, |p| p.prep.remove_features = true);
         let get = |k: &str| s.iter().find(|(n, _)| n == k).map(|v| v.1).unwrap_or(f64::NAN);
         eprintln!(
             "{name}: face {:.3} leak {:.3} bmole {:.3} aspec {:.3} bspec {:.3}",

@@ -158,13 +158,8 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         let expected = |f: i64| frame_provenance(args, &source, &params, &target.path(f), f);
         return super::verify::run(frames, &output, jobs, expected);
     }
-    // Issue 7 (after --verify, which lists temporaries rather than removing them): SIGINT/SIGTERM stop the batch cleanly; temporaries of killed runs go.
+    // Issue 7: SIGINT/SIGTERM stop the batch cleanly.
     let interrupt = super::interrupt::Interrupt::install()?;
-    let (out_dir, out_prefix) = super::interrupt::output_folder_and_prefix(&output);
-    let stale = super::interrupt::remove_stale_temporaries(&out_dir, &out_prefix);
-    if stale > 0 {
-        eprintln!("cosmetic batch: removed {stale} temporary files of an earlier, killed run");
-    }
 
     // Landmarks smoothed over the whole frame list (not just this chunk), so a chunked
     // run writes the same bytes as a whole one (DESIGN.md "Scale-out": pure function of
