@@ -295,15 +295,7 @@ pub(crate) fn whole_residual(b: &[f32], g: &[f32], x: &[f32], lambda: f32, w: us
         })
         .collect();
     let (num, den) = parts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
-    if den == 0.0 {
-        if num == 0.0 {
-            0.0
-        } else {
-            f64::INFINITY
-        }
-    } else {
-        (num / den).sqrt()
-    }
+    super::relative_norm(num, den)
 }
 
 #[cfg(test)]

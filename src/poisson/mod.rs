@@ -302,6 +302,12 @@ pub fn relative_residual(x: &Plane, b: &Plane, g: &Plane, mask: &Plane, lambda: 
         .collect::<Vec<(f64, f64)>>()
         .iter()
         .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    relative_norm(num, den)
+}
+
+/// `sqrt(num / den)`, the relative residual ‖r‖/‖rhs‖ from squared sums (peers/README.md
+/// "Discretisation"); 0 for an exact zero system, ∞ for a residual against a zero rhs.
+pub(crate) fn relative_norm(num: f64, den: f64) -> f64 {
     if den == 0.0 {
         if num == 0.0 {
             0.0
