@@ -91,14 +91,16 @@ pub fn gain_estimate(a: &Image, a_star: &Image, untouched: &Plane) -> Result<Gai
     Ok(out)
 }
 
-/// Median of a non-empty slice (sorts it).
+/// Median of a non-empty slice (reorders it; O(n) selection, the same order
+/// statistics as a sort).
 fn median(v: &mut [f32]) -> f32 {
-    v.sort_unstable_by(f32::total_cmp);
     let n = v.len();
+    let (below, &mut upper, _) = v.select_nth_unstable_by(n / 2, f32::total_cmp);
     if n % 2 == 1 {
-        v[n / 2]
+        upper
     } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
+        // The lower middle is the largest value below the upper one.
+        0.5 * (below.iter().copied().fold(f32::NEG_INFINITY, f32::max) + upper)
     }
 }
 

@@ -110,16 +110,36 @@ fn conv_cols(src: &[f32], w: usize, h: usize, kernel: &[f32], dst: &mut [f32]) {
 fn box_row(src: &[f32], dst: &mut [f32], r: usize) {
     let w = src.len();
     let mut acc: f64 = src[..(r + 1).min(w)].iter().map(|v| *v as f64).sum();
-    for x in 0..w {
-        // Window [x − r, x + r] clipped to the row: its sample count.
-        let (lo, hi) = (x.saturating_sub(r), (x + r).min(w - 1));
-        dst[x] = (acc / (hi + 1 - lo) as f64) as f32;
-        if x + r + 1 < w {
-            acc += src[x + r + 1] as f64;
+    // Interior: x ≥ r and x + r + 1 < w, a full window of 2r + 1 samples.
+    let (i0, i1) = (r.min(w), w.saturating_sub(r + 1).max(r.min(w)));
+    for x in 0..i0 {
+        box_border_step(src, dst, r, x, &mut acc);
+    }
+    if i1 > i0 {
+        let inv = 1.0 / (2 * r + 1) as f64;
+        let (head, tail) = (&src[i0 + r + 1..], &src[i0 - r..]);
+        for ((d, &add), &sub) in dst[i0..i1].iter_mut().zip(head).zip(tail) {
+            *d = (acc * inv) as f32;
+            // The difference is formed off the running sum's dependency chain.
+            acc += add as f64 - sub as f64;
         }
-        if x >= r {
-            acc -= src[x - r] as f64;
-        }
+    }
+    for x in i1..w {
+        box_border_step(src, dst, r, x, &mut acc);
+    }
+}
+
+/// One [`box_row`] step at a border: the window [x − r, x + r] clipped to the row,
+/// divided by its sample count; then the running sum moves on by one.
+fn box_border_step(src: &[f32], dst: &mut [f32], r: usize, x: usize, acc: &mut f64) {
+    let w = src.len();
+    let (lo, hi) = (x.saturating_sub(r), (x + r).min(w - 1));
+    dst[x] = (*acc / (hi + 1 - lo) as f64) as f32;
+    if x + r + 1 < w {
+        *acc += src[x + r + 1] as f64;
+    }
+    if x >= r {
+        *acc -= src[x - r] as f64;
     }
 }
 
@@ -442,6 +462,28 @@ mod tests {
         let left = Plane::from_fn(60, 40, |x, _| if x < 20 { 1.0 } else { 0.0 });
         let m3 = masked_percentile_image(&img, &left, 6, 0.5);
         assert!((m3.get(59, 20)[1] - 0.4).abs() < 1e-6);
+    }
+
+    #[test]
+    fn box_row_matches_brute_force_at_every_width_and_radius() {
+        // Widths below, at and above the full window 2r + 1 (border-only, one interior
+        // sample, long interior).
+        for w in 1usize..24 {
+            for r in 0usize..12 {
+                let src: Vec<f32> = (0..w).map(|i| ((i * 37 % 11) as f32) - 4.5).collect();
+                let mut dst = vec![f32::NAN; w];
+                box_row(&src, &mut dst, r);
+                for x in 0..w {
+                    let (lo, hi) = (x.saturating_sub(r), (x + r).min(w - 1));
+                    let want = src[lo..=hi].iter().map(|&v| f64::from(v)).sum::<f64>() / (hi + 1 - lo) as f64;
+                    assert!(
+                        (f64::from(dst[x]) - want).abs() < 1e-5,
+                        "w {w} r {r} x {x}: {} vs {want}",
+                        dst[x]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

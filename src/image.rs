@@ -7,6 +7,7 @@
 
 use crate::colour::ColourSpace;
 use crate::error::{Error, Result};
+use rayon::prelude::*;
 
 /// A single-channel `f32` raster (masks, alpha, one colour channel, solver fields).
 #[derive(Clone, Debug, PartialEq)]
@@ -207,15 +208,13 @@ impl Image {
 
     /// One channel (0 = R, 1 = G, 2 = B) as a plane.
     pub fn channel(&self, c: usize) -> Plane {
-        Plane { width: self.width, height: self.height, data: self.rgb.iter().map(|p| p[c]).collect() }
+        Plane { width: self.width, height: self.height, data: self.rgb.par_iter().map(|p| p[c]).collect() }
     }
 
     /// Replaces one channel from a plane of the same size.
     pub fn set_channel(&mut self, c: usize, plane: &Plane) {
         debug_assert_eq!(plane.data.len(), self.rgb.len());
-        for (p, v) in self.rgb.iter_mut().zip(&plane.data) {
-            p[c] = *v;
-        }
+        self.rgb.par_iter_mut().zip(plane.data.par_iter()).for_each(|(p, v)| p[c] = *v);
     }
 
     /// Rec.709 luminance of every pixel as a plane (DESIGN.md "Mapping": ε, S).

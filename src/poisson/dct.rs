@@ -52,12 +52,23 @@ impl Real for f64 {
     }
 }
 
-/// Row pairs per rayon task (one batched FFT call each).
+/// Row pairs per rayon task in the row stages (one batched FFT call each).
 const PAIRS_PER_TASK: usize = 8;
-/// Tile edge of the transposes.
-const TILE: usize = 32;
+/// Columns per rayon task in the column stage: 16 f64 = two cache lines of each row.
+const BLOCK: usize = 16;
 
-/// DCT-II and its exact inverse along rows of length `n`.
+/// Makhoul's position of sample `m` in the reordered signal: `v_j = x_{2j}`,
+/// `v_{N−1−j} = x_{2j+1}`.
+#[inline]
+fn packed_index(m: usize, n: usize) -> usize {
+    if m % 2 == 0 {
+        m / 2
+    } else {
+        n - 1 - m / 2
+    }
+}
+
+/// DCT-II and its exact inverse along signals of length `n`.
 struct RowDct<T: Real> {
     n: usize,
     forward: Arc<dyn Fft<T>>,
@@ -81,8 +92,9 @@ impl<T: Real> RowDct<T> {
         self.forward.get_inplace_scratch_len().max(self.inverse.get_inplace_scratch_len())
     }
 
-    /// Makhoul's reordering of two rows into one complex signal: `v_m = x_{2m}`,
-    /// `v_{N−1−m} = x_{2m+1}`; row `a` in the real part, `b` in the imaginary part.
+    /// Makhoul's reordering of two signals into one complex signal (`a` in the real
+    /// part, `b` in the imaginary part; [`packed_index`]).
+    #[inline]
     fn pack(&self, a: &[T], b: &[T], z: &mut [Complex<T>]) {
         let n = self.n;
         for m in 0..n.div_ceil(2) {
@@ -93,38 +105,42 @@ impl<T: Real> RowDct<T> {
         }
     }
 
-    /// The inverse of [`Self::pack`], scaled by `s` (the inverse FFT's 1/N).
-    fn unpack(&self, z: &[Complex<T>], a: &mut [T], b: &mut [T], s: T) {
+    /// The inverse of [`Self::pack`], scaled by `s` (the inverse FFT's 1/N): calls
+    /// `put(m, s·a_m, s·b_m)` for every sample `m`, in order.
+    #[inline]
+    fn unpack(&self, z: &[Complex<T>], s: T, mut put: impl FnMut(usize, T, T)) {
         let n = self.n;
-        for m in 0..n.div_ceil(2) {
-            a[2 * m] = z[m].re * s;
-            b[2 * m] = z[m].im * s;
-        }
-        for m in 0..n / 2 {
-            a[2 * m + 1] = z[n - 1 - m].re * s;
-            b[2 * m + 1] = z[n - 1 - m].im * s;
+        for m in 0..n {
+            let v = z[packed_index(m, n)];
+            put(m, v.re * s, v.im * s);
         }
     }
 
-    /// DCT-II spectra of both rows from the FFT `z` of their packed signal:
+    /// DCT-II spectra of both signals from the FFT `z` of their packed signal:
     /// `V_a = (Z_k + conj Z_{N−k}) / 2`, `V_b = (Z_k − conj Z_{N−k}) / 2i`, then
     /// `X_k = Re(e^{−iπk/2N} V_k)` (Makhoul 1980, Eq. 20).
+    #[inline]
     fn spectra(&self, z: &[Complex<T>], a: &mut [T], b: &mut [T]) {
-        let n = self.n;
         let half = T::of_f64(0.5);
-        for k in 0..n {
-            let (zk, zn) = (z[k], z[(n - k) % n]);
-            let (c, s) = self.twiddle[k];
+        let one = |zk: Complex<T>, zn: Complex<T>, (c, s): (T, T)| {
             let (ar, ai) = ((zk.re + zn.re) * half, (zk.im - zn.im) * half);
             let (br, bi) = ((zk.im + zn.im) * half, (zn.re - zk.re) * half);
-            a[k] = c * ar + s * ai;
-            b[k] = c * br + s * bi;
+            (c * ar + s * ai, c * br + s * bi)
+        };
+        // Z_{N−k} for k = 0 is Z_0 itself (indices mod N).
+        (a[0], b[0]) = one(z[0], z[0], self.twiddle[0]);
+        let mirror = z[1..].iter().rev();
+        for ((((zk, zn), &tw), a), b) in
+            z[1..].iter().zip(mirror).zip(&self.twiddle[1..]).zip(&mut a[1..]).zip(&mut b[1..])
+        {
+            (*a, *b) = one(*zk, *zn, tw);
         }
     }
 
-    /// The FFT input whose inverse FFT is the packed signal of the rows with DCT-II
+    /// The FFT input whose inverse FFT is the packed signal of the signals with DCT-II
     /// spectra `a`, `b`: `V_k = e^{iπk/2N} (X_k − i X_{N−k})`, `X_N = 0` (the inverse
     /// of [`Self::spectra`], since `X_{N−k} = −Im(e^{−iπk/2N} V_k)` for a real signal).
+    #[inline]
     fn unspectra(&self, a: &[T], b: &[T], z: &mut [Complex<T>]) {
         let n = self.n;
         let zero = T::zero();
@@ -138,65 +154,33 @@ impl<T: Real> RowDct<T> {
     }
 
     /// DCT-II (`inverse` false) or its exact inverse of every row of `data`
-    /// (rows of length n), in parallel.
+    /// (rows of length n), in parallel (the tests' reference for the fused stages).
+    #[cfg(test)]
     fn rows(&self, data: &mut [T], inverse: bool) {
         let n = self.n;
         let scratch_len = self.scratch_len();
         let scale = T::of_f64(1.0 / n as f64);
-        data.par_chunks_mut(2 * n * PAIRS_PER_TASK).for_each(|chunk| {
-            let rows = chunk.len() / n;
-            let pairs = rows.div_ceil(2);
-            let mut z = vec![Complex::new(T::zero(), T::zero()); pairs * n];
+        data.par_chunks_mut(2 * n).for_each(|pair| {
+            let mut z = vec![Complex::new(T::zero(), T::zero()); n];
             let mut scratch = vec![Complex::new(T::zero(), T::zero()); scratch_len];
-            // Stands in for the missing partner of an odd last row: zeros when read
-            // first (a zero row, zero spectrum), overwritten by the second pass.
+            let zeros = vec![T::zero(); n];
+            let (a, b) = pair.split_at_mut(n);
             let mut spare = vec![T::zero(); n];
+            let b: &mut [T] = if b.is_empty() { &mut spare } else { b };
             if inverse {
-                pairs_of(chunk, &mut z, &mut spare, n, &mut |a, b, zp| self.unspectra(a, b, zp));
+                self.unspectra(a, if b.is_empty() { &zeros } else { b }, &mut z);
                 self.inverse.process_with_scratch(&mut z, &mut scratch);
-                pairs_of(chunk, &mut z, &mut spare, n, &mut |a, b, zp| self.unpack(zp, a, b, scale));
+                self.unpack(&z, scale, |m, va, vb| {
+                    a[m] = va;
+                    b[m] = vb;
+                });
             } else {
-                pairs_of(chunk, &mut z, &mut spare, n, &mut |a, b, zp| self.pack(a, b, zp));
+                self.pack(a, b, &mut z);
                 self.forward.process_with_scratch(&mut z, &mut scratch);
-                pairs_of(chunk, &mut z, &mut spare, n, &mut |a, b, zp| self.spectra(zp, a, b));
+                self.spectra(&z, a, b);
             }
         });
     }
-}
-
-/// Calls `f(row 2p, row 2p + 1, z's p-th length-n block)` for each pair of rows of
-/// `chunk`; an odd last row is paired with `spare`.
-#[allow(clippy::type_complexity)]
-fn pairs_of<T: Real>(
-    chunk: &mut [T],
-    z: &mut [Complex<T>],
-    spare: &mut [T],
-    n: usize,
-    f: &mut dyn FnMut(&mut [T], &mut [T], &mut [Complex<T>]),
-) {
-    for (p, zp) in z.chunks_mut(n).enumerate() {
-        let (lo, hi) = chunk.split_at_mut((2 * p + 1) * n);
-        let a = &mut lo[2 * p * n..];
-        let b = if hi.len() >= n { &mut hi[..n] } else { &mut *spare };
-        f(a, b, zp);
-    }
-}
-
-/// `out` (w rows of length h) = the transpose of `data` (h rows of length w), in
-/// parallel over bands of output rows, in TILE×TILE tiles.
-fn transpose<T: Real>(data: &[T], w: usize, h: usize, out: &mut [T]) {
-    out.par_chunks_mut(h * TILE).enumerate().for_each(|(band, o)| {
-        let x0 = band * TILE;
-        let bw = o.len() / h;
-        for y0 in (0..h).step_by(TILE) {
-            for y in y0..(y0 + TILE).min(h) {
-                let row = &data[y * w + x0..][..bw];
-                for (dx, &v) in row.iter().enumerate() {
-                    o[dx * h + y] = v;
-                }
-            }
-        }
-    });
 }
 
 /// A plan for one image size: both row transforms and the eigenvalues.
@@ -225,32 +209,151 @@ impl<T: Real> Plan<T> {
 
     /// `x = g + C⁻¹ [C(λ (b − g)) / (λ + e_y + e_x)]` (module header) for one channel
     /// of `w`×`h` row-major f32 data; λ > 0.
+    ///
+    /// Three passes over memory: the row DCTs of `λ (b − g)` into `d`; per block of
+    /// [`BLOCK`] columns, the column DCT, the division and the inverse column DCT, into
+    /// `t` (column blocks stored one after the other, each `h` rows of its width); the
+    /// inverse row DCTs of `t` plus `g` into `x`. No transposes, no whole-image
+    /// temporaries beyond `d` and `t`.
     pub(crate) fn solve(&self, b: &[f32], g: &[f32], lambda: f32, x: &mut [f32]) {
         let (w, h) = (self.w, self.h);
         let lam = f64::from(lambda);
-        let lt = T::of_f64(lam);
         let mut d: Vec<T> = vec![T::zero(); w * h];
-        d.par_chunks_mut(w).zip(b.par_chunks(w).zip(g.par_chunks(w))).for_each(|(d, (b, g))| {
-            for ((d, &b), &g) in d.iter_mut().zip(b).zip(g) {
-                *d = lt * (T::of_f32(b) - T::of_f32(g));
+        self.rows_forward(b, g, T::of_f64(lam), &mut d);
+        let mut t: Vec<T> = vec![T::zero(); w * h];
+        self.columns(&d, lam, &mut t);
+        drop(d);
+        self.rows_inverse(&t, g, x);
+    }
+
+    /// `d` = the DCT-II along rows of `λ (b − g)`.
+    fn rows_forward(&self, b: &[f32], g: &[f32], lt: T, d: &mut [T]) {
+        let (w, h) = (self.w, self.h);
+        let scratch_len = self.rows.scratch_len();
+        let zero = Complex::new(T::zero(), T::zero());
+        d.par_chunks_mut(2 * w * PAIRS_PER_TASK).enumerate().for_each(|(ci, chunk)| {
+            let y0 = ci * 2 * PAIRS_PER_TASK;
+            let pairs = (chunk.len() / w).div_ceil(2);
+            let mut z = vec![zero; pairs * w];
+            let mut scratch = vec![zero; scratch_len];
+            let (mut ra, mut rb) = (vec![T::zero(); w], vec![T::zero(); w]);
+            for (p, zp) in z.chunks_mut(w).enumerate() {
+                let fill = |r: &mut [T], y: usize| {
+                    if y < h {
+                        let (br, gr) = (&b[y * w..][..w], &g[y * w..][..w]);
+                        for ((v, &bv), &gv) in r.iter_mut().zip(br).zip(gr) {
+                            *v = lt * (T::of_f32(bv) - T::of_f32(gv));
+                        }
+                    } else {
+                        r.fill(T::zero());
+                    }
+                };
+                fill(&mut ra, y0 + 2 * p);
+                fill(&mut rb, y0 + 2 * p + 1);
+                self.rows.pack(&ra, &rb, zp);
+            }
+            self.rows.forward.process_with_scratch(&mut z, &mut scratch);
+            for (p, zp) in z.chunks(w).enumerate() {
+                self.rows.spectra(zp, &mut ra, &mut rb);
+                chunk[2 * p * w..][..w].copy_from_slice(&ra);
+                if let Some(row) = chunk.get_mut((2 * p + 1) * w..(2 * p + 2) * w) {
+                    row.copy_from_slice(&rb);
+                }
             }
         });
-        self.rows.rows(&mut d, false);
-        let mut t = vec![T::zero(); w * h];
-        transpose(&d, w, h, &mut t);
-        self.cols.rows(&mut t, false);
-        // Divide by the eigenvalues of λ + L; t's row kx holds the column spectrum.
-        t.par_chunks_mut(h).zip(self.ex.par_iter()).for_each(|(row, &ex)| {
-            for (v, &ey) in row.iter_mut().zip(&self.ey) {
-                *v = T::of_f64(v.to_f64() / (lam + ey + ex));
+    }
+
+    /// `t` = per block of columns of `d`: the inverse column DCT of (the column DCT of
+    /// `d` divided by `λ + e_y + e_x`) (module header). Block `k` covers columns
+    /// `k·BLOCK ..` and is stored at `t[k·BLOCK·h ..]` as `h` rows of its width.
+    fn columns(&self, d: &[T], lam: f64, t: &mut [T]) {
+        let (w, h) = (self.w, self.h);
+        let scratch_len = self.cols.scratch_len();
+        let zero = Complex::new(T::zero(), T::zero());
+        t.par_chunks_mut(h * BLOCK).enumerate().for_each(|(k, block)| {
+            let c0 = k * BLOCK;
+            let bw = block.len() / h;
+            let pairs = bw.div_ceil(2);
+            let mut z = vec![zero; pairs * h];
+            let mut scratch = vec![zero; scratch_len];
+            // Gather: each row of d contributes one contiguous run of bw values.
+            for y in 0..h {
+                let row = &d[y * w + c0..][..bw];
+                let py = packed_index(y, h);
+                for p in 0..pairs {
+                    let im = if 2 * p + 1 < bw { row[2 * p + 1] } else { T::zero() };
+                    z[p * h + py] = Complex::new(row[2 * p], im);
+                }
+            }
+            self.cols.forward.process_with_scratch(&mut z, &mut scratch);
+            let (mut ca, mut cb) = (vec![T::zero(); h], vec![T::zero(); h]);
+            for (p, zp) in z.chunks_mut(h).enumerate() {
+                self.cols.spectra(zp, &mut ca, &mut cb);
+                // Divide by the eigenvalues of λ + L (module header).
+                let exa = self.ex[c0 + 2 * p];
+                let exb = self.ex.get(c0 + 2 * p + 1).copied().unwrap_or(exa);
+                for ((a, b), &ey) in ca.iter_mut().zip(cb.iter_mut()).zip(&self.ey) {
+                    *a = T::of_f64(a.to_f64() / (lam + ey + exa));
+                    *b = T::of_f64(b.to_f64() / (lam + ey + exb));
+                }
+                self.cols.unspectra(&ca, &cb, zp);
+            }
+            self.cols.inverse.process_with_scratch(&mut z, &mut scratch);
+            let s = T::of_f64(1.0 / h as f64);
+            for (p, zp) in z.chunks(h).enumerate() {
+                let has_b = 2 * p + 1 < bw;
+                self.cols.unpack(zp, s, |m, va, vb| {
+                    block[m * bw + 2 * p] = va;
+                    if has_b {
+                        block[m * bw + 2 * p + 1] = vb;
+                    }
+                });
             }
         });
-        self.cols.rows(&mut t, true);
-        transpose(&t, h, w, &mut d);
-        self.rows.rows(&mut d, true);
-        x.par_chunks_mut(w).zip(d.par_chunks(w).zip(g.par_chunks(w))).for_each(|(x, (d, g))| {
-            for ((x, &d), &g) in x.iter_mut().zip(d).zip(g) {
-                *x = (f64::from(g) + d.to_f64()) as f32;
+    }
+
+    /// `x = g +` the inverse DCT-II along rows of `t` (in [`Self::columns`]' layout).
+    fn rows_inverse(&self, t: &[T], g: &[f32], x: &mut [f32]) {
+        let (w, h) = (self.w, self.h);
+        let scratch_len = self.rows.scratch_len();
+        let zero = Complex::new(T::zero(), T::zero());
+        let s = T::of_f64(1.0 / w as f64);
+        x.par_chunks_mut(2 * w * PAIRS_PER_TASK).enumerate().for_each(|(ci, chunk)| {
+            let y0 = ci * 2 * PAIRS_PER_TASK;
+            let pairs = (chunk.len() / w).div_ceil(2);
+            let mut z = vec![zero; pairs * w];
+            let mut scratch = vec![zero; scratch_len];
+            let (mut ra, mut rb) = (vec![T::zero(); w], vec![T::zero(); w]);
+            let gather = |r: &mut [T], y: usize| {
+                if y >= h {
+                    r.fill(T::zero());
+                    return;
+                }
+                for (k, seg) in r.chunks_mut(BLOCK).enumerate() {
+                    let bw = seg.len();
+                    seg.copy_from_slice(&t[k * BLOCK * h + y * bw..][..bw]);
+                }
+            };
+            for (p, zp) in z.chunks_mut(w).enumerate() {
+                gather(&mut ra, y0 + 2 * p);
+                gather(&mut rb, y0 + 2 * p + 1);
+                self.rows.unspectra(&ra, &rb, zp);
+            }
+            self.rows.inverse.process_with_scratch(&mut z, &mut scratch);
+            for (p, zp) in z.chunks(w).enumerate() {
+                let (ya, yb) = (y0 + 2 * p, y0 + 2 * p + 1);
+                let (lo, hi) = chunk.split_at_mut((2 * p + 1) * w);
+                let xa = &mut lo[2 * p * w..];
+                let ga = &g[ya * w..][..w];
+                if yb < h {
+                    let (xb, gb) = (&mut hi[..w], &g[yb * w..][..w]);
+                    self.rows.unpack(zp, s, |m, va, vb| {
+                        xa[m] = (f64::from(ga[m]) + va.to_f64()) as f32;
+                        xb[m] = (f64::from(gb[m]) + vb.to_f64()) as f32;
+                    });
+                } else {
+                    self.rows.unpack(zp, s, |m, va, _| xa[m] = (f64::from(ga[m]) + va.to_f64()) as f32);
+                }
             }
         });
     }
@@ -261,38 +364,44 @@ impl<T: Real> Plan<T> {
 /// `n_p u_p − Σ_{q~p} u_q` with in-image neighbours only.
 pub(crate) fn whole_residual(b: &[f32], g: &[f32], x: &[f32], lambda: f32, w: usize, h: usize) -> f64 {
     let lam = f64::from(lambda);
-    let lap = |u: &[f32], xx: usize, y: usize| -> f64 {
-        let p = y * w + xx;
-        let up = f64::from(u[p]);
-        let mut s = 0.0;
-        if xx > 0 {
-            s += up - f64::from(u[p - 1]);
+    // out = L u on row y (module header), branch-free inner loops.
+    let lap_row = |u: &[f32], y: usize, out: &mut [f64]| {
+        let row = &u[y * w..][..w];
+        out.iter_mut().for_each(|o| *o = 0.0);
+        for (o, pair) in out.iter_mut().zip(row.windows(2)) {
+            *o += f64::from(pair[0]) - f64::from(pair[1]);
         }
-        if xx + 1 < w {
-            s += up - f64::from(u[p + 1]);
+        for (o, pair) in out[1..].iter_mut().zip(row.windows(2)) {
+            *o += f64::from(pair[1]) - f64::from(pair[0]);
         }
-        if y > 0 {
-            s += up - f64::from(u[p - w]);
+        for ny in [y.wrapping_sub(1), y + 1] {
+            if ny < h {
+                let nb = &u[ny * w..][..w];
+                for ((o, &c), &n) in out.iter_mut().zip(row).zip(nb) {
+                    *o += f64::from(c) - f64::from(n);
+                }
+            }
         }
-        if y + 1 < h {
-            s += up - f64::from(u[p + w]);
-        }
-        s
     };
     let parts: Vec<(f64, f64)> = (0..h)
         .into_par_iter()
-        .map(|y| {
-            let (mut num, mut den) = (0.0f64, 0.0f64);
-            for xx in 0..w {
-                let p = y * w + xx;
-                // rhs = λ b + L g; A x = λ x + L x (module header).
-                let rhs = lam * f64::from(b[p]) + lap(g, xx, y);
-                let r = rhs - lam * f64::from(x[p]) - lap(x, xx, y);
-                num += r * r;
-                den += rhs * rhs;
-            }
-            (num, den)
-        })
+        .map_init(
+            || (vec![0.0f64; w], vec![0.0f64; w]),
+            |(lg, lx), y| {
+                lap_row(g, y, lg);
+                lap_row(x, y, lx);
+                let (br, xr) = (&b[y * w..][..w], &x[y * w..][..w]);
+                let (mut num, mut den) = (0.0f64, 0.0f64);
+                for (((&bv, &xv), &lgv), &lxv) in br.iter().zip(xr).zip(lg.iter()).zip(lx.iter()) {
+                    // rhs = λ b + L g; A x = λ x + L x (module header).
+                    let rhs = lam * f64::from(bv) + lgv;
+                    let r = rhs - lam * f64::from(xv) - lxv;
+                    num += r * r;
+                    den += rhs * rhs;
+                }
+                (num, den)
+            },
+        )
         .collect();
     let (num, den) = parts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
     super::relative_norm(num, den)
@@ -339,20 +448,52 @@ mod tests {
         }
     }
 
-    #[test]
-    fn transpose_round_trip() {
-        for (w, h) in [(1usize, 1usize), (33, 7), (5, 70), (64, 64)] {
-            let data: Vec<f32> = (0..w * h).map(|i| i as f32).collect();
-            let mut t = vec![0.0f32; w * h];
-            transpose(&data, w, h, &mut t);
+    /// The 2-D solve by whole-image row transforms and explicit transposes, f64.
+    fn reference_solve(b: &[f32], g: &[f32], lam: f64, w: usize, h: usize) -> Vec<f64> {
+        let mut planner = FftPlanner::new();
+        let (rows, cols) = (RowDct::<f64>::new(w, &mut planner), RowDct::<f64>::new(h, &mut planner));
+        let transpose = |d: &[f64], w: usize, h: usize| {
+            let mut t = vec![0.0; w * h];
             for y in 0..h {
                 for x in 0..w {
-                    assert_eq!(t[x * h + y], data[y * w + x]);
+                    t[x * h + y] = d[y * w + x];
                 }
             }
-            let mut back = vec![0.0f32; w * h];
-            transpose(&t, h, w, &mut back);
-            assert_eq!(back, data);
+            t
+        };
+        let mut d: Vec<f64> = b.iter().zip(g).map(|(&b, &g)| lam * (f64::from(b) - f64::from(g))).collect();
+        rows.rows(&mut d, false);
+        let mut t = transpose(&d, w, h);
+        cols.rows(&mut t, false);
+        let (ex, ey) = (eigenvalues(w), eigenvalues(h));
+        for kx in 0..w {
+            for ky in 0..h {
+                t[kx * h + ky] /= lam + ey[ky] + ex[kx];
+            }
+        }
+        cols.rows(&mut t, true);
+        let mut d = transpose(&t, h, w);
+        rows.rows(&mut d, true);
+        d.iter().zip(g).map(|(&d, &g)| d + f64::from(g)).collect()
+    }
+
+    #[test]
+    fn fused_stages_match_the_row_transform_reference() {
+        // Widths below, at and across BLOCK, odd row and column counts, one-pixel sides.
+        for (w, h) in [(1usize, 1usize), (1, 9), (9, 1), (33, 7), (5, 70), (16, 16), (17, 35), (48, 3)] {
+            let b: Vec<f32> = (0..w * h).map(|i| ((i * 31 % 17) as f32) * 0.1 + 0.2).collect();
+            let g: Vec<f32> = (0..w * h).map(|i| ((i * 7 % 13) as f32) * 0.05).collect();
+            let want = reference_solve(&b, &g, 0.05, w, h);
+            let mut x = vec![0.0f32; w * h];
+            Plan::<f64>::new(w, h).solve(&b, &g, 0.05, &mut x);
+            for (i, (&got, &want)) in x.iter().zip(&want).enumerate() {
+                assert!(
+                    (f64::from(got) - want).abs() <= 1e-6 * want.abs().max(1.0),
+                    "{w}x{h} pixel {i}: {got} vs {want}"
+                );
+            }
+            let rr = whole_residual(&b, &g, &x, 0.05, w, h);
+            assert!(rr < 1e-5, "{w}x{h}: relative residual {rr}");
         }
     }
 }

@@ -338,7 +338,10 @@ fn validate(b: &Plane, g: &Plane, mask: &Plane, lambda: f32, init: Option<&Plane
         return Err(Error::parameter(format!("poisson: λ must be finite and ≥ 0, got {lambda}")));
     }
     for (name, p) in [("b", Some(b)), ("g", Some(g)), ("init", init)] {
-        if let Some(p) = p {
+        // A branch-free parallel scan first; the position only when something is wrong.
+        let finite =
+            |p: &Plane| p.data().par_chunks(4096).all(|c| c.iter().fold(true, |a, v| a & v.is_finite()));
+        if let Some(p) = p.filter(|p| !finite(p)) {
             if let Some(i) = p.data().iter().position(|v| !v.is_finite()) {
                 return Err(Error::parameter(format!(
                     "poisson: {name} has a non-finite value at ({}, {})",
