@@ -24,6 +24,7 @@
 
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
+use rayon::prelude::*;
 
 /// Upper bound on the samples used per channel (a deterministic stride above it).
 const MAX_SAMPLES: usize = 1 << 20;
@@ -79,8 +80,9 @@ pub fn gain_estimate(a: &Image, a_star: &Image, untouched: &Plane) -> Result<Gai
         return Err(Error::parameter("the untouched mask does not have A's size"));
     }
     let mut out = GainEstimate { gain: [1.0; 3], samples: [0; 3], inliers: [0; 3], log_sigma: [0.0; 3] };
-    for c in 0..3 {
-        let (g, n, k, s) = channel_gain(a, a_star, untouched, c).ok_or_else(|| {
+    let per_channel: Vec<_> = (0..3).into_par_iter().map(|c| channel_gain(a, a_star, untouched, c)).collect();
+    for (c, found) in per_channel.into_iter().enumerate() {
+        let (g, n, k, s) = found.ok_or_else(|| {
             Error::parameter(format!("too few valid pixels to match channel {c} of A and A*"))
         })?;
         out.gain[c] = g;
@@ -140,6 +142,7 @@ fn half_sample_mode(sorted: &[f32]) -> f32 {
 /// `(gain, samples, inliers, σ)` of one channel, `None` below 16 valid samples.
 fn channel_gain(a: &Image, b: &Image, untouched: &Plane, c: usize) -> Option<(f32, usize, usize, f32)> {
     let cand: Vec<usize> = (0..a.len())
+        .into_par_iter()
         .filter(|&i| {
             let (x, y) = (a.pixels()[i][c], b.pixels()[i][c]);
             untouched.data()[i] > 0.5 && x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0
@@ -151,7 +154,7 @@ fn channel_gain(a: &Image, b: &Image, untouched: &Plane, c: usize) -> Option<(f3
     let stats = |img: &Image| {
         let mut v: Vec<f32> = cand.iter().map(|&i| img.pixels()[i][c]).collect();
         let med = median(&mut v);
-        let max = img.pixels().iter().map(|p| p[c]).filter(|v| v.is_finite()).fold(0.0f32, f32::max);
+        let max = img.pixels().par_iter().map(|p| p[c]).filter(|v| v.is_finite()).reduce(|| 0.0f32, f32::max);
         // Noise floor 2 % of the median, clip level 99.5 % of the maximum (module docs).
         (0.02 * med, 0.995 * max)
     };
@@ -170,7 +173,7 @@ fn channel_gain(a: &Image, b: &Image, untouched: &Plane, c: usize) -> Option<(f3
     if r.len() < 16 {
         return None;
     }
-    r.sort_unstable_by(f32::total_cmp);
+    r.par_sort_unstable_by(f32::total_cmp);
     let mode = half_sample_mode(&r);
     let mut dev: Vec<f32> = r.iter().map(|v| (v - mode).abs()).collect();
     // σ = 1.4826·MAD (Hampel 1974), floored so identical ratios still work.

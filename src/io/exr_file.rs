@@ -2,6 +2,7 @@
 //! crate reads, RGB / RGBA / Y layouts, data and display windows and header
 //! attributes kept on the way through, chromaticities used to pick the colour space.
 
+use super::exr_zip::{recompress, Zip};
 use super::{ExrCompression, WriteOptions};
 use crate::colour::{Chromaticities, ColourSpace};
 use crate::error::{Error, Result};
@@ -249,7 +250,31 @@ fn collect_attributes(shared: &x::ImageAttributes, own: &x::LayerAttributes) -> 
 }
 
 /// Writes RGB(A) as one scan-line part, half or float, with the chosen compression.
+/// ZIP and ZIPS are written uncompressed by the `exr` crate and compressed here in
+/// parallel ([`super::exr_zip`]: the same bytes, faster).
 pub fn write(path: &Path, img: &Image, options: &WriteOptions) -> Result<()> {
+    let zip = match options.compression {
+        ExrCompression::Zip => Some(Zip::Lines16),
+        ExrCompression::Zips => Some(Zip::Single),
+        _ => None,
+    };
+    let bytes = match zip {
+        Some(zip) => {
+            let raw =
+                encode(path, img, &WriteOptions { compression: ExrCompression::None, ..options.clone() })?;
+            match recompress(&raw, zip) {
+                Some(bytes) => bytes,
+                // Not the layout recompress expects (not seen): the crate's own writer.
+                None => encode(path, img, options)?,
+            }
+        }
+        None => encode(path, img, options)?,
+    };
+    write_sorted(path, bytes)
+}
+
+/// The EXR file of `img` as the `exr` crate writes it (header attributes unsorted).
+fn encode(path: &Path, img: &Image, options: &WriteOptions) -> Result<Vec<u8>> {
     let (w, h) = img.dimensions();
     let samples = |values: Vec<f32>| {
         if options.half {
@@ -351,7 +376,7 @@ pub fn write(path: &Path, img: &Image, options: &WriteOptions) -> Result<()> {
         x::Error::Io(io) => Error::io(path, io),
         other => Error::encoding(path, other.to_string()),
     })?;
-    write_sorted(path, buf.into_inner())
+    Ok(buf.into_inner())
 }
 
 /// Writes EXR bytes whose header attributes are put in name order first: the `exr`
@@ -413,6 +438,77 @@ fn sort_header_attributes(bytes: &mut [u8]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Pixels that compress (smooth), do not (hashed noise: raw blocks), or mix.
+    fn zip_case(w: usize, h: usize, noise: f32, alpha: bool, origin: [i32; 2]) -> Image {
+        let mut img = Image::from_fn(w, h, ColourSpace::LinRec709, |x, y| {
+            let n = ((x * 7919 + y * 104_729) % 1013) as f32 / 1013.0;
+            [x as f32 * 0.01 + noise * n, y as f32 * 0.02, 0.5 + noise * (1.0 - n)]
+        });
+        if alpha {
+            img.set_alpha(Some((0..w * h).map(|i| (i % 3) as f32 * 0.5).collect())).unwrap();
+        }
+        img.windows = Some(Windows { data_origin: origin, display: [0, 0, w as i32 + 40, h as i32 + 40] });
+        img
+    }
+
+    #[test]
+    fn parallel_zip_writes_the_bytes_of_the_crates_own_zip_writer() {
+        let path = Path::new("unused.exr");
+        for (w, h, noise, alpha, origin) in [
+            (1usize, 1usize, 0.0f32, false, [0, 0]),
+            (37, 17, 0.0, true, [0, 0]),
+            (64, 33, 1.0, false, [5, -7]),
+            (20, 16, 0.3, true, [-3, 11]),
+        ] {
+            let img = zip_case(w, h, noise, alpha, origin);
+            for half in [false, true] {
+                for (ours, theirs) in [
+                    (ExrCompression::Zip, x::Compression::ZIP16),
+                    (ExrCompression::Zips, x::Compression::ZIP1),
+                ] {
+                    let options = WriteOptions { half, compression: ours, ..WriteOptions::default() };
+                    let raw = encode(
+                        path,
+                        &img,
+                        &WriteOptions { compression: ExrCompression::None, ..options.clone() },
+                    )
+                    .unwrap();
+                    let zip = if ours == ExrCompression::Zip { Zip::Lines16 } else { Zip::Single };
+                    let fast = recompress(&raw, zip).expect("the crate's uncompressed layout");
+                    let crate_zip = encode(path, &img, &options).unwrap();
+                    assert_eq!(fast.len(), crate_zip.len(), "{w}x{h} half {half} {theirs:?}");
+                    let first = fast.iter().zip(&crate_zip).position(|(a, b)| a != b);
+                    assert!(
+                        first.is_none(),
+                        "{w}x{h} half {half} {theirs:?}: bytes differ from {first:?}: {:?}",
+                        first
+                            .map(|i| String::from_utf8_lossy(&crate_zip[i.saturating_sub(40)..i + 8])
+                                .to_string())
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn parallel_zip_files_read_back_exactly() {
+        let dir = std::env::temp_dir().join(format!("cosmetic-zip-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let img = zip_case(53, 41, 0.5, true, [2, 3]);
+        for compression in [ExrCompression::Zip, ExrCompression::Zips] {
+            let path = dir.join(format!("{}.exr", compression.name()));
+            write(&path, &img, &WriteOptions { compression, ..WriteOptions::default() }).unwrap();
+            let back = read(&path, &Limits::default()).unwrap();
+            assert_eq!(back.pixels(), img.pixels());
+            assert_eq!(back.alpha(), img.alpha());
+            let meta = x::MetaData::read_from_file(&path, false).unwrap();
+            let want =
+                if compression == ExrCompression::Zip { x::Compression::ZIP16 } else { x::Compression::ZIP1 };
+            assert_eq!(meta.headers[0].compression, want);
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn attribute_order_does_not_depend_on_the_hash_map() {

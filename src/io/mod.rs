@@ -10,6 +10,7 @@
 
 pub mod auto;
 pub mod exr_file;
+mod exr_zip;
 #[cfg(feature = "oiio")]
 pub mod oiio;
 pub mod raster;
