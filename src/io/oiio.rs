@@ -25,6 +25,7 @@ use crate::error::{Error, Result};
 use crate::image::{AttrValue, Attributes, Image, Windows};
 use crate::limits::Limits;
 use cosmetic_oiio as o;
+use rayon::prelude::*;
 use std::path::Path;
 
 /// Standard EXR header attributes: (the core's name = the OpenEXR spelling, OIIO's
@@ -257,10 +258,11 @@ pub fn read(path: &Path, layer: Option<&str>, limits: &Limits, space_given: bool
         }
     };
     let px = |i: usize, c: usize| d.data[i * n + c];
-    let rgb: Vec<[f32; 3]> = (0..w * h).map(|i| rgb_channels.map(|c| px(i, c))).collect();
+    // The copies out of OIIO's interleaved buffer run on rayon (issue 4: copies only).
+    let rgb: Vec<[f32; 3]> = (0..w * h).into_par_iter().map(|i| rgb_channels.map(|c| px(i, c))).collect();
     let mut img = Image::from_rgb(w, h, rgb, default_space(path, &d, space_given)?)?;
     if let Some(a) = channel(&d, "A") {
-        img.set_alpha(Some((0..w * h).map(|i| px(i, a)).collect()))?;
+        img.set_alpha(Some((0..w * h).into_par_iter().map(|i| px(i, a)).collect()))?;
     }
     let (dw, fw) = (d.data_window, d.display_window);
     let trivial = dw == fw && dw.x == 0 && dw.y == 0;
@@ -291,14 +293,14 @@ pub fn write(tmp: &Path, dest: &Path, img: &Image, options: &WriteOptions) -> Re
     let max = if options.eight_bit || format == super::Format::Jpeg { 255.0 } else { 65535.0 };
     let q = |v: f32| if float_file { v } else { quantise(v, max) };
     let n = names.len();
-    for (i, p) in img.pixels().iter().enumerate() {
+    d.data.par_chunks_mut(n).zip(img.pixels().par_iter()).enumerate().for_each(|(i, (out, p))| {
         for c in 0..3 {
-            d.data[i * n + c] = q(p[c]);
+            out[c] = q(p[c]);
         }
         if let Some(a) = alpha {
-            d.data[i * n + 3] = q(a[i]);
+            out[3] = q(a[i]);
         }
-    }
+    });
     if let Some(win) = img.windows {
         d.data_window.x = win.data_origin[0];
         d.data_window.y = win.data_origin[1];
