@@ -24,20 +24,20 @@ pub enum Op {
 }
 
 /// (operation, half samples, compression) where OpenImageIO 2.4 measured faster than the
-/// `exr` crate by a clear margin (≥ 1.5× wall, `io_bench split`, README.md "Studio I/O
-/// speed"): PIZ reads (1.57× half, 2.08× float) and ZIP / PIZ writes (2.2–3.2×).
-/// Uncompressed writes were 1.27–1.29× (inside this machine's noise) and reads of
-/// uncompressed and ZIP files 1.3–2.3× faster natively, so those stay native; RLE, ZIPS,
-/// PXR24 and B44 were not measured and stay native.
-pub const OIIO_FASTER: [(Op, bool, ExrCompression); 6] = [
+/// `exr` crate by a clear margin (≥ 1.4× wall, `io_bench split`, README.md "Studio I/O
+/// speed"): PIZ reads (1.43–1.57× half, 1.55–2.08× float) and PIZ writes (1.3–3.2×).
+/// ZIP writes went to OpenImageIO until the `exr` crate path compressed its blocks in
+/// parallel (`super::exr_zip`); since then a ZIP round trip of a 4096×2160 RGBA plate
+/// is faster natively (float 3.5–3.9 s against 4.3 s, half 1.7 s against 2.0–2.1 s,
+/// `benches/io_side_by_side.sh`, 2026-12-13), so ZIP stays native. Uncompressed and ZIP
+/// reads are 1.1–2.2× faster natively; RLE, ZIPS, PXR24 and B44 were not measured and
+/// stay native.
+pub const OIIO_FASTER: [(Op, bool, ExrCompression); 4] = [
     (Op::Read, true, ExrCompression::Piz),
     (Op::Read, false, ExrCompression::Piz),
-    (Op::Write, true, ExrCompression::Zip),
-    (Op::Write, false, ExrCompression::Zip),
     (Op::Write, true, ExrCompression::Piz),
     (Op::Write, false, ExrCompression::Piz),
 ];
-
 /// Pixels from which a faster OpenImageIO case pays for loading OpenImageIO (0.3 s CPU)
 /// out of its own saving: an estimate (~0.05 s saved per Mpx, so ~6 Mpx, under one
 /// 4096×2160 frame); the savings in README.md "Studio I/O speed" were measured at load
@@ -62,9 +62,9 @@ mod tests {
         assert!(!prefers_oiio(Op::Read, true, ExrCompression::Zip, big, true));
         assert!(!prefers_oiio(Op::Write, false, ExrCompression::None, big, true));
         assert!(prefers_oiio(Op::Write, false, ExrCompression::Piz, big, false));
-        assert!(prefers_oiio(Op::Write, true, ExrCompression::Zip, big, false));
+        assert!(!prefers_oiio(Op::Write, true, ExrCompression::Zip, big, true));
         // A 1024² still: not worth 0.3 s of loading, unless OIIO is loaded anyway.
-        assert!(!prefers_oiio(Op::Write, false, ExrCompression::Zip, 1024 * 1024, false));
-        assert!(prefers_oiio(Op::Write, false, ExrCompression::Zip, 1024 * 1024, true));
+        assert!(!prefers_oiio(Op::Write, false, ExrCompression::Piz, 1024 * 1024, false));
+        assert!(prefers_oiio(Op::Write, false, ExrCompression::Piz, 1024 * 1024, true));
     }
 }

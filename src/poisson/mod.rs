@@ -21,7 +21,8 @@
 //! system is `(λ + L) x = λ b + L g` on the rectangle with Neumann border, which the
 //! DCT-II diagonalises, so it is solved exactly by one forward and one inverse 2-D DCT
 //! per channel (`dct` module: Makhoul's FFT form on `rustfft`, two rows per complex FFT,
-//! rows in parallel, tiled transposes). [`solve_screened`] and [`solve_screened_rgb`]
+//! three fused passes: row DCTs, per column block the column DCT + division + inverse,
+//! inverse rows). [`solve_screened`] and [`solve_screened_rgb`]
 //! take this route by themselves; the answer is the one multigrid converges to (tested
 //! against multigrid, an independent f64 CG and a known discrete solution). The
 //! transforms run in f64 (`DctReal`), so the result differs from the peers' exact f64
@@ -81,11 +82,12 @@
 //!
 //! # Measured
 //!
-//! DCT path, 2026-12-13 13:19 UTC, load average 15–23 on 2 cores
-//! (`benches/poisson_side_by_side.sh`, peers' 1024² inputs): 3 channels 0.70 s wall
-//! (best of 3), 0.25 s CPU (0.27 s CPU on one thread) against scipy's 0.62 s in the
-//! same minute: 0.9×, not the 3× asked. The table below is the multigrid solver before
-//! this path existed (whole-image rows now go to the DCT).
+//! DCT path, 2026-12-13 session 3 (`benches/poisson_side_by_side.sh`, peers' inputs,
+//! 3 channels, back to back with scipy): 1024² 0.087 s wall against scipy's 0.100 s with
+//! the machine quiet (1.1×); at load 8 (nice'd builds) 1.0–1.3× at 1024², 2048² and
+//! 2160×4096. Not the 3× asked. Masked multigrid in the same runs: 16.4× pyamg quiet at
+//! 1024², 10–12× at load 8 (README "Performance"). The table below is older: the
+//! multigrid solver before the DCT path existed (whole-image rows now go to the DCT).
 //!
 //! Run on 2026-12-13 on this project's 2-core Xeon VM (default x86-64 target, SSE2).
 //! Other sessions' builds ran the whole time (1-minute load average 5.3–9 on 2 cores),
@@ -117,9 +119,8 @@
 //! "The same relative residual" as pyamg (5e-7) cannot be reached by any f32 result on
 //! these inputs (floor ≈ 1.2e-6, see Precision). At the residual an f32 result can
 //! have, the Rust answer is 2–5× closer to the exact one than pyamg's f64 answer.
-//! Not done: a DCT path for whole-image masks (DESIGN.md allows "DCT/FFT where the
-//! domain allows"; it needs an FFT with radix 2, 3, 5, as 2160 = 2⁴·3³·5), solving the
-//! three channels in one interleaved sweep (they share the stencil), and AVX2 builds.
+//! (The DCT path for whole-image masks has since been added, above.) Not done: solving
+//! the three channels in one interleaved sweep (they share the stencil), and AVX2 builds.
 
 mod dct;
 mod multigrid;
