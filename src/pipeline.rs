@@ -15,7 +15,7 @@ use crate::landmarks::Landmarks;
 use crate::limits::Limits;
 use crate::masks::{region_masks, RegionMasks};
 use crate::mesh::FaceMesh;
-use crate::poisson::{solve_screened_rgb, Solver};
+use crate::poisson::{solve_screened_rgb, SolveMemo, Solver};
 use crate::prepare::{finish_target, prepare_pair, prepare_target, PrepParams, Prepared, Trimaps};
 use crate::specular::membrane_fill;
 use crate::transfer::{apply, cosmetic_map, illumination_ratio, Fields, MapParams, RegionParams};
@@ -389,6 +389,9 @@ pub struct Staged {
     notes: Vec<String>,
     /// The parameters the staging depended on ([`staging_params`]).
     staged_with: Params,
+    /// Appearance solves kept for re-renders after a texture change
+    /// ([`Staged::remember_solves`]); shared by clones.
+    memo: Option<std::sync::Arc<SolveMemo>>,
 }
 
 /// The part of `params` a [`Staged`] transfer depends on: everything but the per-region
@@ -520,6 +523,7 @@ impl Staged {
             gain: [1.0; 3],
             notes: Vec::new(),
             staged_with: staging_params(params),
+            memo: None,
         })
     }
 
@@ -549,6 +553,7 @@ impl Staged {
             gain: [1.0; 3],
             notes: Vec::new(),
             staged_with: staging_params(params),
+            memo: None,
         }
     }
 
@@ -556,6 +561,13 @@ impl Staged {
     /// applies (per-region amount, texture, cover; the appearance solver).
     pub fn accepts(&self, params: &Params) -> bool {
         staging_params(params) == self.staged_with
+    }
+
+    /// Keeps the appearance solves of later [`Staged::finish`] calls, so that a
+    /// texture (β) change re-renders by linearity instead of a new solve
+    /// ([`SolveMemo`]; for interactive hosts: it holds up to five images more).
+    pub fn remember_solves(&mut self) {
+        self.memo = Some(std::sync::Arc::new(SolveMemo::default()));
     }
 
     /// B* for `params` (Eq. 1, corrected Eq. 3, Eq. 2 and B's features, highlights and
@@ -570,6 +582,7 @@ impl Staged {
             self.iod,
             params,
             self.prepared.as_ref(),
+            self.memo.as_deref(),
         )
         .map(|(image, _)| image)
     }
@@ -620,6 +633,7 @@ impl Staged {
             + img(&e.after_warped)
             + e.specular_holes.as_ref().map_or(0, plane)
             + prepared
+            + self.memo.as_ref().map_or(0, |m| m.approx_bytes())
     }
 
     fn check(&self, params: &Params) -> Result<()> {
@@ -643,7 +657,7 @@ fn finish_with(
     params: &Params,
     prepared: Option<&Prepared>,
 ) -> Result<Detailed> {
-    let (image, amount) = finish_image(b, example, &masks.weights(), original, iod, params, prepared)?;
+    let (image, amount) = finish_image(b, example, &masks.weights(), original, iod, params, prepared, None)?;
     Ok(Detailed {
         image,
         map: example.map.clone(),
@@ -664,6 +678,7 @@ fn finish_with(
 /// The downstream steps shared by every entry point: fields from the masks, Eq. 1 and
 /// the corrected Eq. 3, the appearance correction (Eq. 2), back to B's space. Returns
 /// B* and the per-pixel amount γ.
+#[allow(clippy::too_many_arguments)] // one argument per field of `Staged` it reads
 fn finish_image(
     b: &Image,
     example: &Example,
@@ -672,6 +687,7 @@ fn finish_image(
     iod: f32,
     params: &Params,
     prepared: Option<&Prepared>,
+    memo: Option<&SolveMemo>,
 ) -> Result<(Image, Plane)> {
     let (w, h) = b.dimensions();
     let fields = Fields::blend(weights, &params.regions());
@@ -689,7 +705,10 @@ fn finish_image(
         Appearance::Off => t.colour.clone(),
         Appearance::Screened { scale, solver } => {
             let lambda = 1.0 / (scale * iod).powi(2);
-            solve_rgb(&t.colour, &t.texture, &unknown, lambda, solver)?
+            match memo {
+                Some(m) => m.solve(&t.colour, &t.texture, &unknown, lambda, solver)?.0,
+                None => solve_rgb(&t.colour, &t.texture, &unknown, lambda, solver)?,
+            }
         }
         Appearance::PaperGaussSeidel { iterations } => {
             solve_rgb(&t.colour, &t.texture, &unknown, 0.0, Solver::GaussSeidel { iterations })?

@@ -84,9 +84,11 @@ fn digest(inputs: &Inputs) -> u64 {
 }
 
 /// Stages the transfer of `inputs` with `params` (the slow, parameter-independent part).
+/// The staging remembers its appearance solves, so a texture slider drag re-renders by
+/// linearity after its first step (`cosmetic::poisson::SolveMemo`).
 pub fn stage(inputs: &Inputs, params: &Params) -> Result<Staged> {
     let target = |lm: &Landmarks| Face { image: inputs.source.clone(), landmarks: lm.clone() };
-    match &inputs.example {
+    let mut staged = match &inputs.example {
         Example::Aligned { before, after, source_landmarks } => {
             Staged::aligned(before, after, &inputs.source, source_landmarks.as_ref(), params)
         }
@@ -96,7 +98,9 @@ pub fn stage(inputs: &Inputs, params: &Params) -> Result<Staged> {
         Example::Styled { style, source_landmarks, .. } => {
             Staged::styled(style, &target(source_landmarks), params)
         }
-    }
+    }?;
+    staged.remember_solves();
+    Ok(staged)
 }
 
 /// Computes B* (same size as `inputs.source`, unpremultiplied RGB) with the core's

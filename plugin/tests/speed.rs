@@ -172,12 +172,17 @@ fn report_1080p_render_against_the_cli_and_slider_rerenders() {
         scene.inst.set_param("lipsCover", Value::Double(cover));
         scene.render_ok();
     });
+    // A texture drag: the first step solves (a new base), the second solves the drag's
+    // direction, later steps reuse it by linearity (`cosmetic::poisson::SolveMemo`).
     let mut texture = 1.0;
-    let texture_rerender = best(3, || {
-        texture -= 0.2;
+    let mut texture_step = || {
+        texture -= 0.1;
         scene.inst.set_param("skinTexture", Value::Double(texture));
         scene.render_ok();
-    });
+    };
+    let texture_first = best(1, &mut texture_step);
+    let texture_second = best(1, &mut texture_step);
+    let texture_rerender = best(3, &mut texture_step);
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     eprintln!("1920×1080 Source, 1024² Before/After (wall: best of 2–3 runs; CPU: mean, all threads):");
     show("cosmetic transfer (CLI in-process, EXR read+write)", cli);
@@ -193,7 +198,9 @@ fn report_1080p_render_against_the_cli_and_slider_rerenders() {
     show("Staged::finish alone (core part of a re-render)", finish_only);
     show("re-render after a skinAmount change (cached)", amount_rerender);
     show("re-render after a lipsCover change (cached)", cover_rerender);
-    show("re-render after a skinTexture change (cached, Poisson)", texture_rerender);
+    show("re-render, first skinTexture step (cached staging, full Poisson solve)", texture_first);
+    show("re-render, second skinTexture step (one solve of the drag direction)", texture_second);
+    show("re-render, further skinTexture steps (by linearity, no solve)", texture_rerender);
     eprintln!("  staged transfer held in the cache: {:.0} MB", staged_bytes as f64 / (1 << 20) as f64);
     eprintln!("  plugin vs CLI max abs: {d:.2e}");
     eprintln!("load average after: {}", load.trim());

@@ -123,6 +123,7 @@
 //! the three channels in one interleaved sweep (they share the stencil), and AVX2 builds.
 
 mod dct;
+mod memo;
 mod multigrid;
 
 /// Working precision of the whole-image DCT solve (see "Whole image" in the module header).
@@ -130,6 +131,7 @@ type DctReal = f64;
 
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
+pub use memo::{Route, SolveMemo};
 use multigrid::{Hierarchy, Level};
 use rayon::prelude::*;
 
