@@ -158,31 +158,60 @@ fn boxes_rows(src: &[f32], w: usize, radii: &[usize]) -> Vec<f32> {
     out
 }
 
-/// Transpose of a `w`×`h` row-major buffer (blocked, parallel over output rows).
-fn transpose(src: &[f32], w: usize, h: usize) -> Vec<f32> {
-    let mut out = vec![0.0; w * h];
-    const B: usize = 32;
-    out.par_chunks_mut(h * B).enumerate().for_each(|(bx, chunk)| {
-        let x0 = bx * B;
-        for y0 in (0..h).step_by(B) {
-            for x in x0..(x0 + B).min(w) {
-                for y in y0..(y0 + B).min(h) {
-                    chunk[(x - x0) * h + y] = src[y * w + x];
+/// Fewest rows per rayon task of [`box_cols`]; each band starts its own running sums.
+const BAND: usize = 64;
+
+/// Box mean of radius `r` down every column, count-normalised at the top and bottom:
+/// running sums over whole rows (f64, one per column), so the inner loops run along
+/// memory and no transpose is needed. Bands of output rows run in parallel, each
+/// starting from the sum of its first window (2r + 1 rows), so a band is at least 4r
+/// rows: that start costs at most about half a pass more.
+fn box_cols(src: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
+    let mut out = vec![0.0; src.len()];
+    let row = |y: usize| &src[y * w..][..w];
+    let rows_per_band = (4 * r).max(BAND);
+    out.par_chunks_mut(w * rows_per_band).enumerate().for_each(|(band, o)| {
+        let y0 = band * rows_per_band;
+        let mut acc = vec![0.0f64; w];
+        // The window of y0 is [y0 − r, y0 + r] clipped to the image.
+        for y in y0.saturating_sub(r)..=(y0 + r).min(h - 1) {
+            for (a, &v) in acc.iter_mut().zip(row(y)) {
+                *a += f64::from(v);
+            }
+        }
+        for (k, out_row) in o.chunks_mut(w).enumerate() {
+            let y = y0 + k;
+            let (lo, hi) = (y.saturating_sub(r), (y + r).min(h - 1));
+            let inv = 1.0 / (hi + 1 - lo) as f64;
+            for (v, &a) in out_row.iter_mut().zip(&acc) {
+                *v = (a * inv) as f32;
+            }
+            // Slide the window down by one row: add y + r + 1, drop y − r.
+            match (y + r + 1 < h, y >= r) {
+                (true, true) => {
+                    for ((a, &add), &sub) in acc.iter_mut().zip(row(y + r + 1)).zip(row(y - r)) {
+                        *a += f64::from(add) - f64::from(sub);
+                    }
                 }
+                (true, false) => acc.iter_mut().zip(row(y + r + 1)).for_each(|(a, &v)| *a += f64::from(v)),
+                (false, true) => acc.iter_mut().zip(row(y - r)).for_each(|(a, &v)| *a -= f64::from(v)),
+                (false, false) => {}
             }
         }
     });
     out
 }
 
-/// Separable box passes of `radii` along rows, then columns (through a transpose).
-/// Count normalisation is separable (a clipped window has clipped width × clipped
-/// height samples), so this is the 2-D count-normalised box mean, applied in turn.
+/// Separable box passes of `radii` along rows, then down columns. Count normalisation
+/// is separable (a clipped window has clipped width × clipped height samples), so this
+/// is the 2-D count-normalised box mean, applied in turn.
 fn boxes(p: &Plane, radii: &[usize]) -> Plane {
     let (w, h) = (p.width(), p.height());
-    let rows = boxes_rows(p.data(), w, radii);
-    let cols = boxes_rows(&transpose(&rows, w, h), h, radii);
-    Plane::from_vec(w, h, transpose(&cols, h, w)).expect("size preserved")
+    let mut data = boxes_rows(p.data(), w, radii);
+    for &r in radii {
+        data = box_cols(&data, w, h, r);
+    }
+    Plane::from_vec(w, h, data).expect("size preserved")
 }
 
 /// Box mean over the `(2r+1)²` window, count-normalised at the image border.
@@ -481,6 +510,26 @@ mod tests {
                         "w {w} r {r} x {x}: {} vs {want}",
                         dst[x]
                     );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn box_cols_match_brute_force_across_bands() {
+        // Heights below, at and across BAND; radii from 0 to beyond the height.
+        for h in [1usize, 2, 7, 63, 64, 65, 130, 200] {
+            for r in [0usize, 1, 3, 40, 70, 250] {
+                let w = 5;
+                let src: Vec<f32> = (0..w * h).map(|i| ((i * 53 % 19) as f32) - 9.0).collect();
+                let got = box_cols(&src, w, h, r);
+                for y in 0..h {
+                    let (lo, hi) = (y.saturating_sub(r), (y + r).min(h - 1));
+                    for x in 0..w {
+                        let want = (lo..=hi).map(|yy| f64::from(src[yy * w + x])).sum::<f64>()
+                            / (hi + 1 - lo) as f64;
+                        assert!((f64::from(got[y * w + x]) - want).abs() < 1e-5, "h {h} r {r} ({x}, {y})");
+                    }
                 }
             }
         }
