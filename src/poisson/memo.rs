@@ -86,22 +86,29 @@ fn combine(base: &Image, k: f64, d: &Image) -> Image {
     out
 }
 
-/// `(⟨u, v⟩, ⟨v, v⟩, ⟨u, u⟩)` over all channels, f64.
-fn dots(u: &Image, v: &Image) -> (f64, f64, f64) {
-    u.pixels()
-        .par_iter()
-        .zip(v.pixels().par_iter())
-        .map(|(a, b)| {
-            let mut s = (0.0, 0.0, 0.0);
-            for c in 0..3 {
-                let (x, y) = (f64::from(a[c]), f64::from(b[c]));
-                s.0 += x * y;
-                s.1 += y * y;
-                s.2 += x * x;
-            }
-            s
-        })
-        .reduce(|| (0.0, 0.0, 0.0), |p, q| (p.0 + q.0, p.1 + q.1, p.2 + q.2))
+/// With `u = g − g₀` (not formed): `(⟨u, v⟩, ⟨v, v⟩, ⟨u, u⟩)` over all channels, f64,
+/// in one parallel pass (`v` absent: zeros).
+fn dots(g: &Image, g0: &Image, v: Option<&Image>) -> (f64, f64, f64) {
+    let term = |a: &[f32; 3], b: &[f32; 3], q: Option<&[f32; 3]>| {
+        let mut s = (0.0, 0.0, 0.0);
+        for c in 0..3 {
+            let x = f64::from(a[c] - b[c]);
+            let y = q.map_or(0.0, |q| f64::from(q[c]));
+            s.0 += x * y;
+            s.1 += y * y;
+            s.2 += x * x;
+        }
+        s
+    };
+    let add = |p: (f64, f64, f64), q: (f64, f64, f64)| (p.0 + q.0, p.1 + q.1, p.2 + q.2);
+    let pairs = g.pixels().par_iter().zip(g0.pixels().par_iter());
+    match v {
+        Some(v) => pairs
+            .zip(v.pixels().par_iter())
+            .map(|((a, b), q)| term(a, b, Some(q)))
+            .reduce(|| (0.0, 0.0, 0.0), add),
+        None => pairs.map(|(a, b)| term(a, b, None)).reduce(|| (0.0, 0.0, 0.0), add),
+    }
 }
 
 impl SolveMemo {
@@ -117,7 +124,12 @@ impl SolveMemo {
     ) -> Result<(Image, Route)> {
         let mut state = self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         let same = state.as_ref().is_some_and(|s| {
-            s.lambda == lambda && s.solver == solver && s.mask == *mask && s.b.pixels() == b.pixels()
+            s.lambda == lambda
+                && s.solver == solver
+                && (s.mask.width(), s.mask.height()) == (mask.width(), mask.height())
+                && s.mask.data().par_iter().zip(mask.data().par_iter()).all(|(p, q)| p == q)
+                && s.b.pixels().len() == b.pixels().len()
+                && s.b.pixels().par_iter().zip(b.pixels().par_iter()).all(|(p, q)| p == q)
         });
         let Some(s) = state.as_mut().filter(|_| same) else {
             let (x, _) = solve_screened_rgb(b, g, mask, lambda, solver, None)?;
@@ -132,22 +144,19 @@ impl SolveMemo {
             });
             return Ok((x, Route::Full));
         };
-        let dg = difference(g, &s.g0);
-        let (_, _, norm2) = dots(&dg, &dg);
-        if norm2 == 0.0 {
+        let (uv, vv, uu) = dots(g, &s.g0, s.direction.as_ref().map(|(dg1, _)| dg1));
+        if uu == 0.0 {
             return Ok((s.x0.clone(), Route::Base));
         }
-        if let Some((dg1, d1)) = &s.direction {
-            let (uv, vv, uu) = dots(&dg, dg1);
-            if vv > 0.0 {
-                let k = uv / vv;
-                // ‖Δg − k Δg₁‖² = ‖Δg‖² − k ⟨Δg, Δg₁⟩ at the least-squares k.
-                let off = (uu - k * uv).max(0.0);
-                if off <= PARALLEL * PARALLEL * uu {
-                    return Ok((combine(&s.x0, k, d1), Route::Reused));
-                }
+        if let (Some((_, d1)), true) = (&s.direction, vv > 0.0) {
+            let k = uv / vv;
+            // ‖Δg − k Δg₁‖² = ‖Δg‖² − k ⟨Δg, Δg₁⟩ at the least-squares k.
+            let off = (uu - k * uv).max(0.0);
+            if off <= PARALLEL * PARALLEL * uu {
+                return Ok((combine(&s.x0, k, d1), Route::Reused));
             }
         }
+        let dg = difference(g, &s.g0);
         let zero = Image::from_fn(b.width(), b.height(), b.space, |_, _| [0.0; 3]);
         let (d, _) = solve_screened_rgb(&zero, &dg, mask, lambda, solver, None)?;
         let x = combine(&s.x0, 1.0, &d);
