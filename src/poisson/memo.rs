@@ -11,7 +11,7 @@
 //!
 //! [`SolveMemo`] keeps the first full solve (`b`, `g₀`, `x₀`) and the last direction
 //! solved (`Δg₁`, `d₁ = S(0, Δg₁)`). For a new `g` with the same `b`, mask, λ and solver:
-//! `Δg = g − g₀`; zero gives `x₀`; a multiple `k` of `Δg₁` (to 1e-6 of its norm) gives
+//! `Δg = g − g₀`; zero gives `x₀`; a multiple `k` of `Δg₁` (to 1e-6 of `‖g‖`) gives
 //! `x₀ + k d₁`; anything else solves `S(0, Δg)` once and keeps it as the direction.
 //! Combinations never chain (always from `x₀`), so errors do not accumulate; each term
 //! is solved to the solver's tolerance, so the answer differs from a fresh solve by
@@ -24,7 +24,10 @@ use crate::image::{Image, Plane};
 use rayon::prelude::*;
 use std::sync::Mutex;
 
-/// How close `Δg` must be to a multiple of the stored direction (relative, in norm).
+/// How close `Δg` must be to a multiple of the stored direction: the remainder's norm
+/// relative to `‖g‖`. `g` is formed in f32, so `Δg` of a pure slider move carries
+/// rounding noise of ~1e-7 `‖g‖`, which can be 1e-5 of a small `‖Δg‖`; a remainder
+/// below 1e-6 `‖g‖` changes `x` by about the solver's own tolerance.
 const PARALLEL: f64 = 1e-6;
 
 /// The memo of one staged transfer's appearance solves (module docs).
@@ -86,28 +89,29 @@ fn combine(base: &Image, k: f64, d: &Image) -> Image {
     out
 }
 
-/// With `u = g − g₀` (not formed): `(⟨u, v⟩, ⟨v, v⟩, ⟨u, u⟩)` over all channels, f64,
-/// in one parallel pass (`v` absent: zeros).
-fn dots(g: &Image, g0: &Image, v: Option<&Image>) -> (f64, f64, f64) {
+/// With `u = g − g₀` (not formed): `(⟨u, v⟩, ⟨v, v⟩, ⟨u, u⟩, ⟨g, g⟩)` over all
+/// channels, f64, in one parallel pass (`v` absent: zeros).
+fn dots(g: &Image, g0: &Image, v: Option<&Image>) -> (f64, f64, f64, f64) {
     let term = |a: &[f32; 3], b: &[f32; 3], q: Option<&[f32; 3]>| {
-        let mut s = (0.0, 0.0, 0.0);
+        let mut s = (0.0, 0.0, 0.0, 0.0);
         for c in 0..3 {
             let x = f64::from(a[c] - b[c]);
             let y = q.map_or(0.0, |q| f64::from(q[c]));
             s.0 += x * y;
             s.1 += y * y;
             s.2 += x * x;
+            s.3 += f64::from(a[c]) * f64::from(a[c]);
         }
         s
     };
-    let add = |p: (f64, f64, f64), q: (f64, f64, f64)| (p.0 + q.0, p.1 + q.1, p.2 + q.2);
+    let add = |p: (f64, f64, f64, f64), q: (f64, f64, f64, f64)| (p.0 + q.0, p.1 + q.1, p.2 + q.2, p.3 + q.3);
     let pairs = g.pixels().par_iter().zip(g0.pixels().par_iter());
     match v {
         Some(v) => pairs
             .zip(v.pixels().par_iter())
             .map(|((a, b), q)| term(a, b, Some(q)))
-            .reduce(|| (0.0, 0.0, 0.0), add),
-        None => pairs.map(|(a, b)| term(a, b, None)).reduce(|| (0.0, 0.0, 0.0), add),
+            .reduce(|| (0.0, 0.0, 0.0, 0.0), add),
+        None => pairs.map(|(a, b)| term(a, b, None)).reduce(|| (0.0, 0.0, 0.0, 0.0), add),
     }
 }
 
@@ -144,7 +148,7 @@ impl SolveMemo {
             });
             return Ok((x, Route::Full));
         };
-        let (uv, vv, uu) = dots(g, &s.g0, s.direction.as_ref().map(|(dg1, _)| dg1));
+        let (uv, vv, uu, gg) = dots(g, &s.g0, s.direction.as_ref().map(|(dg1, _)| dg1));
         if uu == 0.0 {
             return Ok((s.x0.clone(), Route::Base));
         }
@@ -152,7 +156,7 @@ impl SolveMemo {
             let k = uv / vv;
             // ‖Δg − k Δg₁‖² = ‖Δg‖² − k ⟨Δg, Δg₁⟩ at the least-squares k.
             let off = (uu - k * uv).max(0.0);
-            if off <= PARALLEL * PARALLEL * uu {
+            if off <= PARALLEL * PARALLEL * gg {
                 return Ok((combine(&s.x0, k, d1), Route::Reused));
             }
         }
