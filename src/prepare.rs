@@ -58,9 +58,9 @@ impl Default for PrepParams {
         PrepParams {
             specular: Some(0.5),
             hair: false,
-            // Off: the spot gate (smoothstep of a robust z-score) breaks DESIGN.md's
-            // exposure-invariance contract for A/A* by ~0.1 % (tests/properties.rs).
-            remove_features: false,
+            // On: keeps A's moles out of the map (c03/c06 leak halved, README); exposure
+            // exact (densities over the skin's median, spreads floored in density units).
+            remove_features: true,
             keep_features: 1.0,
             match_exposure: true,
         }
@@ -369,7 +369,10 @@ fn feature_holes_in_box(c: &SkinComponents, radius: f32) -> Plane {
 /// (`SkinComponents::melanin_detail`, 0 off the skin): compact dark spots of melanin. The band-pass `G(0.25·r) − G(r)` of the melanin high-pass (a
 /// difference of Gaussians tuned to spots of radius ≈ r/2 … r; broad shading and
 /// pigment gradients cancel in it) is scored against its robust spread over the
-/// skin (1.4826·MAD, Hampel 1974), `smoothstep(4, 6)` of that score, then grown by
+/// skin (1.4826·MAD, Hampel 1974; floored at [`crate::skin::MIN_DETAIL_OD`], so a
+/// skin without pigment texture has no spots rather than spots of rounding noise, and
+/// the mask is exposure invariant: densities do not change with exposure),
+/// `smoothstep(3, 4)` of that score, then grown by
 /// a grey dilation (square max filter) of `r/2` pixels to cover the spots' rims.
 /// `radius` is r in pixels.
 pub fn feature_holes(melanin_detail: &Plane, radius: f32) -> Plane {
@@ -394,14 +397,16 @@ pub fn feature_holes(melanin_detail: &Plane, radius: f32) -> Plane {
     } else {
         let k = on_skin.len() / 2;
         let (_, m, _) = on_skin.select_nth_unstable_by(k, f32::total_cmp);
-        (1.4826 * *m).max(1e-9)
+        // Floored in density units, which exposure does not change (skin.rs "Exposure").
+        (1.4826 * *m).max(crate::skin::MIN_DETAIL_OD)
     };
     let g = Plane::from_vec(
         md.width(),
         md.height(),
         band.iter()
             .map(|b| {
-                let t = ((b / spread - 4.0) / 2.0).clamp(0.0, 1.0);
+                // smoothstep(3, 4) of the score (measured, README: 4–6 left c03's leak at 1.71).
+                let t = (b / spread - 3.0).clamp(0.0, 1.0);
                 // Hermite smoothstep 3t² − 2t³.
                 t * t * (3.0 - 2.0 * t)
             })
@@ -641,6 +646,64 @@ mod tests {
         }
     }
 
+    /// A face with pigment texture (melanin and hemoglobin, each ±3 % density) under
+    /// smooth shading, and a mole of radius 3 px on the left cheek at (36, 67).
+    fn mole_face(n: usize) -> Image {
+        let hash = |x: usize, y: usize, s: usize| ((x * 73 + y * 151 + s * 29) % 101) as f32 / 50.0 - 1.0;
+        Image::from_fn(n, n, ColourSpace::LinRec709, |x, y| {
+            let (u, v) = (x as f32 / n as f32, y as f32 / n as f32);
+            let shade = 0.7 + 0.3 * (2.0 * u).sin() * (1.5 * v).cos();
+            let d2 = (x as f32 - 36.0).powi(2) + (y as f32 - 67.0).powi(2);
+            let m = 0.03 * hash(x, y, 1) + if d2 <= 9.0 { 0.6 } else { 0.0 };
+            let hb = 0.03 * hash(y, x, 2);
+            // Density along melanin (1, 1.52, 2.56)/3.1 and hemoglobin (0.20, 0.78, 0.59).
+            let od = [0.32 * m + 0.20 * hb, 0.49 * m + 0.78 * hb, 0.81 * m + 0.59 * hb];
+            let base = [0.55, 0.36, 0.27];
+            std::array::from_fn(|c| base[c] * shade * (-od[c]).exp())
+        })
+    }
+
+    #[test]
+    fn feature_holes_do_not_change_with_exposure() {
+        let n = 128;
+        let lm = template_landmarks(n as f32);
+        let img = mole_face(n);
+        let p = params(1.0);
+        let holes = |k: f32| {
+            let pr = prepare(&img.scaled(k), &lm, &p, None, Features::Locate, "before image (A)").unwrap();
+            assert!(pr.notes.iter().all(|n| !n.contains("feature")), "{:?}", pr.notes);
+            pr.feature_holes.expect("located")
+        };
+        let base = holes(1.0);
+        assert!(base.get(36, 67) > 0.99, "the mole is found: {}", base.get(36, 67));
+        let found = base.data().iter().filter(|v| **v > 0.5).count();
+        assert!(found < 200, "{found} px flagged: only the mole (and its dilated rim)");
+        // Powers of two scale the skin's median exactly: the same bits.
+        for k in [0.25, 4.0, 16.0] {
+            assert!(holes(k).data() == base.data(), "k = {k}: masks differ");
+        }
+        // Any other k rounds `v / median` once: the masks agree to rounding.
+        for k in [0.3, 3.7] {
+            let d = holes(k).data().iter().zip(base.data()).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+            assert!(d < 1e-4, "k = {k}: max |Δ| {d}");
+        }
+    }
+
+    #[test]
+    fn shading_only_skin_has_no_pigment_directions_and_no_holes() {
+        // Every pixel one colour times a shading factor: chromatic spread at rounding
+        // level, so ICA is undefined (a note), not run on rounding noise.
+        let n = 96;
+        let lm = template_landmarks(n as f32);
+        let img = Image::from_fn(n, n, ColourSpace::LinRec709, |x, y| {
+            let t = 0.6 + 0.4 * ((x * 7 + y * 13) % 17) as f32 / 17.0;
+            [0.45 * t, 0.30 * t, 0.22 * t]
+        });
+        let pr = prepare(&img, &lm, &params(1.0), None, Features::Locate, "before image (A)").unwrap();
+        assert!(pr.feature_holes.is_none());
+        assert!(pr.notes.iter().any(|n| n.contains("varies only with shading")), "{:?}", pr.notes);
+    }
+
     #[test]
     fn skin_analysis_in_the_skin_box_equals_the_whole_frame() {
         let lm = template_landmarks(120.0);
@@ -657,8 +720,8 @@ mod tests {
         let (hw, hb) = (feature_holes(&whole.melanin_detail, 8.0), feature_holes_in_box(&boxed, 8.0));
         for (a, b) in hw.data().iter().zip(hb.data()) {
             // The box blurs' running sums round differently over a shorter row, and the
-            // smoothstep(4, 6) gate amplifies that ~10×: 2e-3 on a gate in [0, 1].
-            assert!((a - b).abs() < 2e-3, "{a} vs {b}");
+            // smoothstep(3, 4) gate amplifies that ~20×: 4e-3 on a gate in [0, 1].
+            assert!((a - b).abs() < 4e-3, "{a} vs {b}");
         }
     }
 }

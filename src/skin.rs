@@ -62,7 +62,15 @@
 //!
 //! Exposure: scaling the image adds `−ln k` along `(1,1,1)`, which only moves the
 //! shading coordinate, so directions, densities and features are unchanged, and
-//! removing or applying features commutes with exposure.
+//! removing or applying features commutes with exposure. In floating point the
+//! densities are taken of `v / median` (the skin's median of the channel means): for
+//! a power of two k that quotient has the same bits, so every output is bit for bit
+//! the same; for any other k the quotient is rounded once (~6e-8). Spreads that
+//! normalise a z-score (the feature gate, the spot detector in `prepare.rs`) and the
+//! ICA's chromatic spread are floored at [`MIN_DETAIL_OD`] in density units (which
+//! exposure does not change): without it, a face whose colour varies only with shading
+//! would have its rounding noise scored against itself, and a rescaled copy's different
+//! rounding would light other pixels (what broke tests/properties.rs before).
 
 use crate::error::{Error, Result};
 use crate::filter::masked_gaussian_plane;
@@ -71,6 +79,11 @@ use glam::{DMat3, DVec3};
 
 /// Upper bound on the pixels used for ICA (a deterministic stride above it).
 const MAX_ICA_SAMPLES: usize = 1 << 16;
+/// Smallest robust spread of a density detail that counts as texture, in optical
+/// density (module docs, "Exposure"): 0.1 % of the light, ~10⁴ × f32 rounding. A
+/// density difference does not change with exposure, so this absolute floor keeps the
+/// z-score gates exposure invariant where a spread of pure rounding noise would not be.
+pub const MIN_DETAIL_OD: f32 = 1e-3;
 
 /// Pigment directions in optical-density space (unit vectors, R G B).
 #[derive(Clone, Debug, PartialEq)]
@@ -110,7 +123,7 @@ pub struct SkinComponents {
     pub melanin: Plane,
     /// Hemoglobin density per pixel.
     pub hemoglobin: Plane,
-    /// Shading coordinate along (1,1,1)/√3 (includes exposure).
+    /// Shading coordinate along (1,1,1)/√3, of the image over its skin's median.
     pub shading: Plane,
     /// Melanin minus its low-pass, inside the skin mask (0 outside).
     pub melanin_detail: Plane,
@@ -160,9 +173,11 @@ pub fn skin_components(img: &Image, skin_mask: &Plane, scale_px: f32) -> Result<
     skin_components_with(img, skin_mask, scale_px, &SkinOptions::default())
 }
 
-/// `od = −ln(max(v, floor))` per channel (Tsumura 2003, §3).
-fn density(p: [f32; 3], floor: f32) -> DVec3 {
-    DVec3::new(-(p[0].max(floor) as f64).ln(), -(p[1].max(floor) as f64).ln(), -(p[2].max(floor) as f64).ln())
+/// `od = −ln(max(v / reference, floor))` per channel (Tsumura 2003, §3; relative to
+/// `reference` so that exposure is exact, module docs).
+fn density_over(p: [f32; 3], reference: f64, floor: f64) -> DVec3 {
+    let d = |v: f32| -((v as f64 / reference).max(floor)).ln();
+    DVec3::new(d(p[0]), d(p[1]), d(p[2]))
 }
 
 /// [`skin_components`] with explicit options.
@@ -185,17 +200,28 @@ pub fn skin_components_with(
     if skin.len() < 64 {
         return Err(Error::parameter(format!("only {} skin pixels: too few for ICA", skin.len())));
     }
-    // Relative floor: 1e-3 of the mean skin value (keeps exposure invariance).
-    let mean_v =
-        skin.iter().map(|&i| img.pixels()[i].iter().map(|v| *v as f64).sum::<f64>() / 3.0).sum::<f64>()
-            / skin.len() as f64;
-    if mean_v.is_nan() || mean_v <= 0.0 {
+    // Densities are taken of the image over its skin's median (module docs, "Exposure"):
+    // a median is one of the values, so scaling by a power of two k scales it by k
+    // exactly, and `v / median` has the same bits; any k only moves the shading
+    // coordinate by a constant the detail high-passes cancel.
+    let median = {
+        let mut v: Vec<f32> = skin.iter().map(|&i| img.pixels()[i].iter().sum::<f32>() / 3.0).collect();
+        let k = v.len() / 2;
+        *v.select_nth_unstable_by(k, f32::total_cmp).1
+    };
+    if median.is_nan() || median <= 0.0 {
         return Err(Error::parameter("skin pixels are not positive"));
     }
-    let floor = (1e-3 * mean_v) as f32;
+    let reference = median as f64;
+    // Relative floor: 1e-3 of the median skin value.
+    let floor = 1e-3;
+    let density = |p: [f32; 3]| density_over(p, reference, floor);
     let samples: Vec<usize> = {
-        let ok: Vec<usize> =
-            skin.iter().copied().filter(|&i| img.pixels()[i].iter().all(|v| *v > floor)).collect();
+        let ok: Vec<usize> = skin
+            .iter()
+            .copied()
+            .filter(|&i| img.pixels()[i].iter().all(|v| *v as f64 / reference > floor))
+            .collect();
         let stride = ok.len().div_ceil(MAX_ICA_SAMPLES).max(1);
         ok.into_iter().step_by(stride).collect()
     };
@@ -207,7 +233,7 @@ pub fn skin_components_with(
     let ys: Vec<[f64; 2]> = samples
         .iter()
         .map(|&i| {
-            let od = density(img.pixels()[i], floor);
+            let od = density(img.pixels()[i]);
             [od.dot(u1), od.dot(u2)]
         })
         .collect();
@@ -236,7 +262,7 @@ pub fn skin_components_with(
         let inv = m.inverse();
         let mut c = [Plane::zeros(w, h), Plane::zeros(w, h), Plane::zeros(w, h)];
         for (i, p) in img.pixels().iter().enumerate() {
-            let v = if finite(p) { inv * density(*p, floor) } else { DVec3::ZERO };
+            let v = if finite(p) { inv * density(*p) } else { DVec3::ZERO };
             c[0].data_mut()[i] = v.x as f32;
             c[1].data_mut()[i] = v.y as f32;
             c[2].data_mut()[i] = v.z as f32;
@@ -310,7 +336,7 @@ pub fn skin_components_with(
             .collect();
         let k = v.len() / 2;
         let (_, m, _) = v.select_nth_unstable_by(k, f32::total_cmp);
-        (1.4826 * *m).max(1e-6)
+        (1.4826 * *m).max(MIN_DETAIL_OD)
     };
     let feature_gate = Plane::from_vec(
         w,
@@ -368,6 +394,17 @@ fn fastica_plane(ys: &[[f64; 2]], opts: &SkinOptions) -> Result<([f64; 2], [f64;
     let (l1, l2) = (tr / 2.0 + disc, tr / 2.0 - disc);
     if l2.is_nan() || l2 <= 1e-14 * l1.max(1e-300) {
         return Err(Error::parameter("skin densities span less than two directions: ICA is undefined"));
+    }
+    // A chromatic spread at rounding level has no pigment directions to find, and
+    // rounding (e.g. of an exposure change) would move them anywhere (module docs,
+    // "Exposure"): below MIN_DETAIL_OD in the weaker direction, ICA is undefined.
+    if l2.sqrt() < MIN_DETAIL_OD as f64 {
+        return Err(Error::parameter(format!(
+            "skin colour varies only with shading (chromatic spread {:.1e} optical density, below {:.0e}): \
+             ICA is undefined",
+            l2.sqrt(),
+            MIN_DETAIL_OD
+        )));
     }
     let e1 = if cxy.abs() > 1e-300 {
         let v = [l1 - cyy, cxy];

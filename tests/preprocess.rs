@@ -109,15 +109,16 @@ fn moles_and_highlights_with_each_cases_parameters() {
     let bounds = [
         ("c01-natural-clean", 0.45, n, n, n, n),
         ("c02-evening-specular", 1.6, n, n, 0.8, 0.95),
-        ("c03-foundation-moles", 1.75, 1.85, 1.85, n, n),
+        ("c03-foundation-moles", 1.65, 1.45, 1.85, n, n),
         ("c04-evening-spec-moles", 1.05, 1.0, 1.0, 0.95, 0.7),
         ("c05-natural-specular", 1.1, n, n, 2.9, 1.7),
-        ("c06-foundation-all", 1.85, 3.0, 1.75, 4.8, 3.45),
+        ("c06-foundation-all", 1.78, 2.15, 1.75, 4.8, 3.45),
         ("c07-natural-exposure", 1.0, n, n, 1.15, 0.8),
     ];
     for (name, face, leak, bmole, aspec, bspec) in bounds {
         let dir = root.join(name);
-        let s = run_case(&dir, |p| p.prep.remove_features = true);
+        // The defaults: skin features located in A (`remove_features`) and filled.
+        let s = run_case(&dir, |p| assert!(p.prep.remove_features));
         let get = |k: &str| s.iter().find(|(n, _)| n == k).map(|v| v.1).unwrap_or(f64::NAN);
         eprintln!(
             "{name}: face {:.3} leak {:.3} bmole {:.3} aspec {:.3} bspec {:.3}",

@@ -26,14 +26,25 @@ fn landmarks(dx: f32, dy: f32, sx: f32) -> Landmarks {
     .unwrap()
 }
 
-/// A skin-like procedural image: smooth shading, some texture, lit by `gain`.
+/// A skin-like procedural image: smooth shading, some texture, lit by `gain`; pigment
+/// texture (melanin and hemoglobin, ±2 % optical density) and a mole on the left cheek,
+/// so that the skin-feature stage finds pigment directions and a spot to fill.
 fn skin(seed: u32, gain: f32) -> Image {
     let s = seed as f32 * 0.37;
+    let hash = |x: usize, y: usize, k: usize| {
+        ((x * 73 + y * 151 + k * 29 + seed as usize) % 101) as f32 / 50.0 - 1.0
+    };
     Image::from_fn(W, H, ColourSpace::LinRec709, |x, y| {
         let (u, v) = (x as f32 / W as f32, y as f32 / H as f32);
         let shade = 0.6 + 0.4 * (3.0 * u + s).sin() * (2.0 * v + 0.5 * s).cos();
         let tex = 1.0 + 0.05 * ((x * 7 + y * 13 + seed as usize) % 17) as f32 / 17.0;
-        [gain * 0.45 * shade * tex, gain * 0.30 * shade * tex, gain * 0.22 * shade * tex]
+        let d2 = (x as f32 - 34.0).powi(2) + (y as f32 - 60.0).powi(2);
+        let m = 0.02 * hash(x, y, 1) + if d2 <= 2.0 { 0.5 } else { 0.0 };
+        let hb = 0.02 * hash(y, x, 2);
+        // Density along melanin (0.32, 0.49, 0.81) and hemoglobin (0.20, 0.78, 0.59).
+        let od = [0.32 * m + 0.20 * hb, 0.49 * m + 0.78 * hb, 0.81 * m + 0.59 * hb];
+        let base = [0.45, 0.30, 0.22];
+        std::array::from_fn(|c| gain * base[c] * shade * tex * (-od[c]).exp())
     })
 }
 

@@ -95,9 +95,8 @@ pub struct LookArgs {
     #[arg(long, value_enum, default_value = "off")]
     pub hair: Switch,
     /// A's inherent skin features (moles, freckles) kept out of the cosmetic map (paper
-    /// §3.1): located in A and the map filled over them, so they never reach B. Off by
-    /// default: its spot gate breaks exposure invariance of A/A* by ~0.1 % (property test).
-    #[arg(long, value_enum, default_value = "off")]
+    /// §3.1): located in A and the map filled over them, so they never reach B.
+    #[arg(long, value_enum, default_value = "auto")]
     pub features: Switch,
     /// Strength of B's own features in B* (1 keeps all of B's, 0 removes them).
     #[arg(long, value_parser = parse_finite, default_value_t = 1.0)]
