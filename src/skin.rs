@@ -205,7 +205,12 @@ pub fn skin_components_with(
     // exactly, and `v / median` has the same bits; any k only moves the shading
     // coordinate by a constant the detail high-passes cancel.
     let median = {
-        let mut v: Vec<f32> = skin.iter().map(|&i| img.pixels()[i].iter().sum::<f32>() / 3.0).collect();
+        // Of the positive pixels: black ones (clipped shadows) have no density.
+        let mut v: Vec<f32> =
+            skin.iter().map(|&i| img.pixels()[i].iter().sum::<f32>() / 3.0).filter(|v| *v > 0.0).collect();
+        if v.is_empty() {
+            return Err(Error::parameter("skin pixels are not positive"));
+        }
         let k = v.len() / 2;
         *v.select_nth_unstable_by(k, f32::total_cmp).1
     };
