@@ -103,8 +103,14 @@ fn find_printf(s: &str) -> std::result::Result<Option<(usize, usize, usize)>, &'
     Ok(None)
 }
 
+/// Most frames a frame list may hold, in all its items together: 11½ hours at 24 fps,
+/// far beyond any shot, small enough that expanding the list is instant (fuzz input
+/// tests/regression/frames/five_million_frames.txt took > 10 s; a list of several
+/// 10-million-frame items was unbounded).
+pub const MAX_FRAMES: usize = 1_000_000;
+
 /// Parses a frame list: `A`, `A-B`, `A-BxS`, comma-separated (frames may be negative:
-/// `-5--1`). Order kept, duplicates dropped.
+/// `-5--1`). Order kept, duplicates dropped; at most [`MAX_FRAMES`] items in all.
 pub fn parse_frames(spec: &str) -> Result<Vec<i64>> {
     let bad = |m: &str| {
         Error::parameter(format!(
@@ -141,8 +147,8 @@ pub fn parse_frames(spec: &str) -> Result<Vec<i64>> {
         // In i128: `last - first` overflows i64 for ranges spanning most of it (fuzz
         // crasher tests/regression/frames/range_spanning_i64.txt).
         let count = (last as i128 - first as i128) / step as i128 + 1;
-        if count > 10_000_000 {
-            return Err(bad("more than 10 million frames"));
+        if count + frames.len() as i128 > MAX_FRAMES as i128 {
+            return Err(bad(&format!("more than {MAX_FRAMES} frames")));
         }
         let mut f = first;
         while f <= last {
@@ -256,6 +262,18 @@ pub fn exists(path: &Path) -> bool {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn frame_lists_hold_at_most_max_frames_in_all() {
+        assert_eq!(parse_frames("1-1000000").unwrap().len(), MAX_FRAMES);
+        // One item too long (the fuzzer's timeout), or several items too many together.
+        for spec in ["11-5141002", "1-1000001", "1-600000,700000-1300000", "1-1000000,0"] {
+            let e = parse_frames(spec).unwrap_err().to_string();
+            assert!(e.contains("more than 1000000 frames") && e.contains(spec), "{spec}: {e}");
+        }
+        // Duplicates are counted as written: a list is refused before it is expanded.
+        assert!(parse_frames("1-600000,1-600000").is_err());
+    }
 
     #[test]
     fn patterns() {
