@@ -110,19 +110,38 @@ impl Scene {
     }
 
     fn render(&self, time: f64, window: OfxRectI) -> OfxStatus {
-        let args = PropSet::new();
-        args.set(kOfxPropTime, vec![Value::Double(time)]);
-        args.set(
-            kOfxImageEffectPropRenderWindow,
-            vec![Value::Int(window.x1), Value::Int(window.y1), Value::Int(window.x2), Value::Int(window.y2)],
-        );
-        args.set(kOfxImageEffectPropRenderScale, vec![Value::Double(1.0), Value::Double(1.0)]);
-        args.set(kOfxImageEffectPropFieldToRender, vec![Value::string("OfxFieldNone")]);
-        self.plugin.action(kOfxImageEffectActionRender, self.inst.handle(), &*args, std::ptr::null())
+        render_instance(&self.plugin, &self.inst, time, window)
+    }
+
+    /// A further instance of the scene's effect: the same clip images and regions, the
+    /// scene's parameters, created.
+    fn another_instance(&self) -> Box<EffectObj> {
+        let inst = EffectObj::instance_of(&self.desc, kOfxImageEffectContextGeneral);
+        for name in self.inst.clip_names() {
+            let from = self.inst.clip(&name).unwrap();
+            let to = inst.clip(&name).unwrap();
+            *to.rod.lock().unwrap() = *from.rod.lock().unwrap();
+            for (k, v) in from.images.lock().unwrap().iter() {
+                to.images.lock().unwrap().insert(*k, v.clone());
+            }
+        }
+        let st =
+            self.plugin.action(kOfxActionCreateInstance, inst.handle(), std::ptr::null(), std::ptr::null());
+        assert_eq!(st, kOfxStatOK);
+        inst.set_param("preAligned", Value::Int(1));
+        inst.set_param("skinAmount", Value::Double(0.8));
+        inst
+    }
+
+    /// Destroys an instance made by [`Scene::another_instance`], asserting that every
+    /// image it fetched was released.
+    fn destroy_instance(&self, inst: Box<EffectObj>) {
+        assert_eq!(inst.live_images(), 0, "every fetched image released");
+        self.plugin.destroy(&inst);
     }
 
     fn live_images(&self) -> isize {
-        self.inst.clip_names().iter().map(|n| self.inst.clip(n).unwrap().live.load(Ordering::SeqCst)).sum()
+        self.inst.live_images()
     }
 
     fn persistent_message(&self) -> Option<String> {
@@ -130,14 +149,26 @@ impl Scene {
     }
 
     fn destroy(self) {
-        let st = self.plugin.action(
-            kOfxActionDestroyInstance,
-            self.inst.handle(),
-            std::ptr::null(),
-            std::ptr::null(),
-        );
-        assert_eq!(st, kOfxStatOK);
+        self.plugin.destroy(&self.inst);
     }
+}
+
+/// Renders `window` of `inst` at `time` at full scale, as a host's render thread does.
+fn render_instance(plugin: &Plugin, inst: &EffectObj, time: f64, window: OfxRectI) -> OfxStatus {
+    let args = PropSet::new();
+    args.set(kOfxPropTime, vec![Value::Double(time)]);
+    args.set(
+        kOfxImageEffectPropRenderWindow,
+        vec![Value::Int(window.x1), Value::Int(window.y1), Value::Int(window.x2), Value::Int(window.y2)],
+    );
+    args.set(kOfxImageEffectPropRenderScale, vec![Value::Double(1.0), Value::Double(1.0)]);
+    args.set(kOfxImageEffectPropFieldToRender, vec![Value::string("OfxFieldNone")]);
+    plugin.action(kOfxImageEffectActionRender, inst.handle(), &*args, std::ptr::null())
+}
+
+/// Every pixel of `buf` inside `r`, row by row.
+fn pixels_in(buf: &Buffer, r: OfxRectI) -> Vec<Vec<f32>> {
+    (r.y1..r.y2).flat_map(|y| (r.x1..r.x2).map(move |x| (x, y))).map(|(x, y)| buf.get(x, y)).collect()
 }
 
 /// The output the scene should produce, from the core's `process` on the same
@@ -251,10 +282,7 @@ fn load_fetches_suites_and_unknown_actions_reply_default() {
         std::ptr::null(),
     );
     assert_eq!(st, kOfxStatErrBadHandle);
-    assert_eq!(
-        plugin.action(kOfxActionDestroyInstance, inst.handle(), std::ptr::null(), std::ptr::null()),
-        kOfxStatOK
-    );
+    plugin.destroy(&inst);
 }
 
 #[test]
@@ -540,29 +568,13 @@ fn panics_never_escape_into_the_host() {
 #[test]
 fn concurrent_renders_match_single_threaded() {
     let scene = Scene::new();
-    let second = EffectObj::instance_of(&scene.desc, kOfxImageEffectContextGeneral);
-    for name in scene.inst.clip_names() {
-        let from = scene.inst.clip(&name).unwrap();
-        let to = second.clip(&name).unwrap();
-        *to.rod.lock().unwrap() = *from.rod.lock().unwrap();
-        for (k, v) in from.images.lock().unwrap().iter() {
-            to.images.lock().unwrap().insert(*k, v.clone());
-        }
-    }
-    let st =
-        scene.plugin.action(kOfxActionCreateInstance, second.handle(), std::ptr::null(), std::ptr::null());
-    assert_eq!(st, kOfxStatOK);
-    second.set_param("preAligned", Value::Int(1));
-    second.set_param("skinAmount", Value::Double(0.8));
+    let second = scene.another_instance();
     let instances = [&scene.inst, &second];
 
     // Reference: one thread, the whole frame.
     let full = GRID;
     assert_eq!(scene.render(1001.0, full), kOfxStatOK);
-    let reference: Vec<Vec<f32>> = (full.y1..full.y2)
-        .flat_map(|y| (full.x1..full.x2).map(move |x| (x, y)))
-        .map(|(x, y)| scene.output.get(x, y))
-        .collect();
+    let reference = pixels_in(&scene.output, full);
 
     // Eight threads on one instance at once (they share its cache: one of them stages
     // the frame, the others wait and reuse it) and two on a second instance, each into
@@ -581,44 +593,104 @@ fn concurrent_renders_match_single_threaded() {
             let inst = which(t);
             s.spawn(move || {
                 for _ in 0..3 {
-                    let args = PropSet::new();
-                    args.set(kOfxPropTime, vec![Value::Double(2000.0 + t as f64)]);
-                    args.set(
-                        kOfxImageEffectPropRenderWindow,
-                        vec![
-                            Value::Int(full.x1),
-                            Value::Int(full.y1),
-                            Value::Int(full.x2),
-                            Value::Int(full.y2),
-                        ],
-                    );
-                    args.set(kOfxImageEffectPropRenderScale, vec![Value::Double(1.0), Value::Double(1.0)]);
-                    let st =
-                        plugin.action(kOfxImageEffectActionRender, inst.handle(), &*args, std::ptr::null());
-                    assert_eq!(st, kOfxStatOK);
+                    assert_eq!(render_instance(plugin, inst, 2000.0 + t as f64, full), kOfxStatOK);
                 }
             });
         }
     });
     for (t, buf) in outputs.iter().enumerate() {
-        let got: Vec<Vec<f32>> = (full.y1..full.y2)
-            .flat_map(|y| (full.x1..full.x2).map(move |x| (x, y)))
-            .map(|(x, y)| buf.get(x, y))
-            .collect();
-        assert!(got == reference, "thread {t} differs from the single-threaded render");
+        assert!(pixels_in(buf, full) == reference, "thread {t} differs from the single-threaded render");
     }
     assert_eq!(scene.live_images(), 0);
-    assert_eq!(
-        second
-            .clip_names()
-            .iter()
-            .map(|n| second.clip(n).unwrap().live.load(Ordering::SeqCst))
-            .sum::<isize>(),
-        0
-    );
-    let st =
-        scene.plugin.action(kOfxActionDestroyInstance, second.handle(), std::ptr::null(), std::ptr::null());
-    assert_eq!(st, kOfxStatOK);
+    scene.destroy_instance(second);
+    scene.destroy();
+}
+
+/// Frames of the load test: `$COSMETIC_LOAD_FRAMES`, default 50 (issue 7 "Load").
+fn load_frames() -> usize {
+    std::env::var("COSMETIC_LOAD_FRAMES").ok().and_then(|v| v.trim().parse().ok()).unwrap_or(50)
+}
+
+/// Load (issue 7): 8 instances × 8 threads × 50 frames of the scene through the
+/// loaded binary. Every frame has its own Source (the scene's, brightened per frame),
+/// so every instance stages every frame, its eight threads sharing that staging; each
+/// thread renders every frame into its own output buffer (the time says which thread
+/// and frame) and checks it against the single-threaded render of that frame. At the
+/// end every fetched image is released and every instance destroyed, so under
+/// `valgrind --leak-check=full` whatever is still allocated is a leak. Heavy, and
+/// meant for valgrind (fuzz/README.md "Load"): ignored; `COSMETIC_LOAD_FRAMES=10`
+/// gives the short run whose leak totals the 50-frame run's are compared with.
+#[test]
+#[ignore = "load test, run under valgrind: see fuzz/README.md"]
+fn load_8_instances_8_threads_50_frames() {
+    const INSTANCES: usize = 8;
+    const THREADS: usize = 8;
+    let frames = load_frames();
+    let time = |frame: usize, thread: usize| 10_000.0 + (frame * THREADS + thread) as f64;
+    let scene = Scene::new();
+    let sources: Vec<Arc<Buffer>> = (0..frames)
+        .map(|f| {
+            let gain = 1.0 + 0.01 * f as f32;
+            let src = Buffer::new(GRID, 4, 3, false, 0.0);
+            for y in GRID.y1..GRID.y2 {
+                for x in GRID.x1..GRID.x2 {
+                    let (c, a) = source_pixel(x, y);
+                    src.set(x, y, &[c[0] * gain * a, c[1] * gain * a, c[2] * gain * a, a]);
+                }
+            }
+            src
+        })
+        .collect();
+    // Reference of every frame: the scene's own instance, one thread.
+    let reference: Vec<Vec<Vec<f32>>> = sources
+        .iter()
+        .enumerate()
+        .map(|(f, src)| {
+            let t = 1.0 + f as f64;
+            scene.inst.clip("Source").unwrap().set_image(Some(t), ClipImage::float(src.clone(), true));
+            assert_eq!(scene.render(t, GRID), kOfxStatOK, "{:?}", scene.persistent_message());
+            pixels_in(&scene.output, GRID)
+        })
+        .collect();
+    let instances: Vec<Box<EffectObj>> = (0..INSTANCES).map(|_| scene.another_instance()).collect();
+    let outputs: Vec<Vec<Arc<Buffer>>> = instances
+        .iter()
+        .map(|inst| {
+            (0..THREADS)
+                .map(|t| {
+                    let out = Buffer::new(GRID, 4, 2, true, SENTINEL);
+                    for (f, src) in sources.iter().enumerate() {
+                        inst.clip("Source")
+                            .unwrap()
+                            .set_image(Some(time(f, t)), ClipImage::float(src.clone(), true));
+                        inst.clip("Output")
+                            .unwrap()
+                            .set_image(Some(time(f, t)), ClipImage::float(out.clone(), true));
+                    }
+                    out
+                })
+                .collect()
+        })
+        .collect();
+    let plugin = &scene.plugin;
+    std::thread::scope(|s| {
+        for (inst, outs) in instances.iter().zip(&outputs) {
+            for (t, out) in outs.iter().enumerate() {
+                let reference = &reference;
+                s.spawn(move || {
+                    for (f, want) in reference.iter().enumerate() {
+                        assert_eq!(render_instance(plugin, inst, time(f, t), GRID), kOfxStatOK);
+                        assert!(pixels_in(out, GRID) == *want, "thread {t}, frame {f} differs");
+                    }
+                });
+            }
+        }
+    });
+    eprintln!("rendered {INSTANCES} instances x {THREADS} threads x {frames} frames");
+    for inst in instances {
+        scene.destroy_instance(inst);
+    }
+    assert_eq!(scene.live_images(), 0);
     scene.destroy();
 }
 
@@ -774,14 +846,8 @@ fn landmark_driven_transfer_through_the_host() {
         [w[0], w[1], w[2], 1.0]
     });
     assert!(changed > 100, "the make-up changed the face ({changed} pixels)");
-    assert_eq!(
-        inst.clip_names().iter().map(|n| inst.clip(n).unwrap().live.load(Ordering::SeqCst)).sum::<isize>(),
-        0
-    );
-    assert_eq!(
-        plugin.action(kOfxActionDestroyInstance, inst.handle(), std::ptr::null(), std::ptr::null()),
-        kOfxStatOK
-    );
+    assert_eq!(inst.live_images(), 0);
+    plugin.destroy(&inst);
 }
 
 /// 2×2 box downsampling (odd last rows/columns dropped): the image a host hands over
@@ -877,10 +943,7 @@ fn render_scale_maps_landmarks_into_the_scaled_grid() {
         let w = want.get((x - bx) as usize, (top - 1 - y) as usize);
         [w[0], w[1], w[2], 1.0]
     });
-    assert_eq!(
-        plugin.action(kOfxActionDestroyInstance, inst.handle(), std::ptr::null(), std::ptr::null()),
-        kOfxStatOK
-    );
+    plugin.destroy(&inst);
 }
 
 #[test]
@@ -911,10 +974,7 @@ fn filter_context_asks_for_a_style_file_and_unknown_contexts_are_refused() {
     );
     let msg = messages_for(inst.handle()).into_iter().rev().find(|m| m.persistent).map(|m| m.text).unwrap();
     assert!(msg.contains("Style File"), "{msg}");
-    assert_eq!(
-        plugin.action(kOfxActionDestroyInstance, inst.handle(), std::ptr::null(), std::ptr::null()),
-        kOfxStatOK
-    );
+    plugin.destroy(&inst);
 
     let other = EffectObj::new();
     let args = PropSet::new();

@@ -166,6 +166,12 @@ impl Plugin {
         desc
     }
 
+    /// The destroy-instance action on `inst`, which must succeed.
+    pub fn destroy(&self, inst: &EffectObj) {
+        let st = self.action(kOfxActionDestroyInstance, inst.handle(), std::ptr::null(), std::ptr::null());
+        assert_eq!(st, kOfxStatOK, "destroy instance");
+    }
+
     pub fn unload(mut self) {
         assert_eq!(
             self.action(kOfxActionUnload, std::ptr::null(), std::ptr::null(), std::ptr::null()),
@@ -730,6 +736,10 @@ impl EffectObj {
     }
     pub fn clip_names(&self) -> Vec<String> {
         self.clips.lock().unwrap().iter().map(|c| c.name.clone()).collect()
+    }
+    /// Images fetched from the clips and not released yet.
+    pub fn live_images(&self) -> isize {
+        self.clips.lock().unwrap().iter().map(|c| c.live.load(Ordering::SeqCst)).sum()
     }
     pub fn param(&self, n: &str) -> Option<&ParamObj> {
         // Safety: params are boxed and never removed while the effect lives.

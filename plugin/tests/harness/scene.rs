@@ -120,19 +120,7 @@ impl FaceScene {
     }
 
     pub fn destroy(self) {
-        let st = self.plugin.action(
-            kOfxActionDestroyInstance,
-            self.inst.handle(),
-            std::ptr::null(),
-            std::ptr::null(),
-        );
-        assert_eq!(st, kOfxStatOK);
-        let live: isize = self
-            .inst
-            .clip_names()
-            .iter()
-            .map(|n| self.inst.clip(n).unwrap().live.load(Ordering::SeqCst))
-            .sum();
-        assert_eq!(live, 0, "every fetched image released");
+        self.plugin.destroy(&self.inst);
+        assert_eq!(self.inst.live_images(), 0, "every fetched image released");
     }
 }
