@@ -25,8 +25,9 @@ fn every_regression_file_gives_ok_or_a_typed_error() {
             let data = std::fs::read(&file).unwrap();
             let outcome = std::panic::catch_unwind(|| run(&data));
             match outcome {
-                Ok(Ok(())) => {}
+                Ok(Ok(())) => eprintln!("{}: ok", file.display()),
                 Ok(Err(e)) => {
+                    eprintln!("{}: {e}", file.display());
                     // A typed error that says which input it is about (the fuzz names).
                     let m = e.to_string();
                     assert!(!m.trim().is_empty(), "{}: empty message", file.display());
