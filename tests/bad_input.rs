@@ -425,44 +425,27 @@ fn bad_flag(flag: &str, value: &str, needle: &str) {
     refused(&s, &run, 2, &[needle], &[]);
 }
 
-#[test]
-fn parameter_amount_above_one() {
-    bad_flag("--amount", "1.5", "amount");
+/// One test per row: `name: flag value => what the message must say`.
+macro_rules! bad_flag_rows {
+    ($($name:ident: $flag:literal $value:literal => $needle:literal;)*) => {
+        $(
+            #[test]
+            fn $name() {
+                bad_flag($flag, $value, $needle);
+            }
+        )*
+    };
 }
 
-#[test]
-fn parameter_region_amount_negative() {
-    bad_flag("--lips-amount", "-0.1", "lips amount");
-}
-
-#[test]
-fn parameter_cover_out_of_range() {
-    bad_flag("--cover", "2", "cover");
-}
-
-#[test]
-fn parameter_texture_negative() {
-    bad_flag("--texture", "-1", "texture");
-}
-
-#[test]
-fn parameter_nan() {
-    bad_flag("--texture", "nan", "not a finite number");
-}
-
-#[test]
-fn parameter_infinite() {
-    bad_flag("--eyes-amount", "inf", "not a finite number");
-}
-
-#[test]
-fn parameter_texture_scale_zero() {
-    bad_flag("--texture-scale", "0", "texture scale");
-}
-
-#[test]
-fn parameter_gauss_seidel_without_iterations() {
-    bad_flag("--solver", "gauss-seidel", "--iterations");
+bad_flag_rows! {
+    parameter_amount_above_one: "--amount" "1.5" => "amount";
+    parameter_region_amount_negative: "--lips-amount" "-0.1" => "lips amount";
+    parameter_cover_out_of_range: "--cover" "2" => "cover";
+    parameter_texture_negative: "--texture" "-1" => "texture";
+    parameter_nan: "--texture" "nan" => "not a finite number";
+    parameter_infinite: "--eyes-amount" "inf" => "not a finite number";
+    parameter_texture_scale_zero: "--texture-scale" "0" => "texture scale";
+    parameter_gauss_seidel_without_iterations: "--solver" "gauss-seidel" => "--iterations";
 }
 
 #[test]

@@ -8,6 +8,7 @@
 mod common;
 
 use common::cli::{cosmetic, Scratch};
+use common::file_names;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -63,19 +64,10 @@ fn spawn(args: &[String]) -> Child {
         .expect("start cosmetic")
 }
 
-fn names(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
-
 /// Waits until `dir` holds at least `n` visible (non-dot) files.
 fn wait_for_outputs(dir: &Path, n: usize, child: &mut Child) {
     let start = Instant::now();
-    while names(dir).iter().filter(|f| !f.starts_with('.')).count() < n {
+    while file_names(dir).iter().filter(|f| !f.starts_with('.')).count() < n {
         assert!(child.try_wait().unwrap().is_none(), "the batch ended before it was interrupted");
         assert!(start.elapsed() < Duration::from_secs(300), "no output after 300 s");
         std::thread::sleep(Duration::from_millis(20));
@@ -95,7 +87,7 @@ fn reference(s: &Scratch, style: &str, frames: &str) -> PathBuf {
 /// Every visible file of `out` is complete: byte-identical to the reference frame.
 fn assert_complete(out: &Path, reference: &Path) -> usize {
     let mut n = 0;
-    for f in names(out).iter().filter(|f| !f.starts_with('.')) {
+    for f in file_names(out).iter().filter(|f| !f.starts_with('.')) {
         let (a, b) = (std::fs::read(out.join(f)).unwrap(), std::fs::read(reference.join(f)).unwrap());
         assert!(a == b, "{f} differs from the uninterrupted run (partial or wrong)");
         n += 1;
@@ -130,7 +122,7 @@ fn a_batch_killed_mid_frame_resumes_with_skip_existing() {
     );
     // All frames, each exactly the uninterrupted run's, and no temporary file left.
     assert_eq!(assert_complete(&s.path("out"), &reference), 8);
-    assert_eq!(names(&s.path("out")), names(&reference));
+    assert_eq!(file_names(&s.path("out")), file_names(&reference));
 }
 
 #[test]
@@ -152,7 +144,11 @@ fn sigint_stops_a_batch_cleanly_and_says_what_finished() {
     assert!(finished < 12, "the batch was not stopped: {stderr}");
     assert!(stderr.contains(&format!("interrupted: {finished} of 12 frames finished")), "{stderr}");
     // In-flight frames were finished or abandoned atomically: no temporary file.
-    assert!(names(&s.path("out")).iter().all(|f| !f.starts_with('.')), "{:?}", names(&s.path("out")));
+    assert!(
+        file_names(&s.path("out")).iter().all(|f| !f.starts_with('.')),
+        "{:?}",
+        file_names(&s.path("out"))
+    );
 }
 
 /// Needs root (mount). Run: `cargo test --test faults -- --ignored disk_full`.
@@ -177,7 +173,7 @@ fn disk_full_mid_write_leaves_nothing() {
     let run = s.transfer(&[("-o", out.to_str().unwrap())], &["--compression", "none"]);
     assert_eq!(run.code, 3, "{}", run.stderr);
     assert!(run.stderr.contains("out.exr") && run.stderr.contains("No space left"), "{}", run.stderr);
-    assert_eq!(names(&mnt), Vec::<String>::new(), "partial or temporary file left on the full disk");
+    assert_eq!(file_names(&mnt), Vec::<String>::new(), "partial or temporary file left on the full disk");
     // A batch onto the full disk: every frame fails, nothing is left, the exit is ≠ 0.
     let (shot_dir, style) = shot(2);
     let o = format!("{}/b.####.exr", mnt.display());
@@ -198,5 +194,5 @@ fn disk_full_mid_write_leaves_nothing() {
     ]);
     assert_ne!(run.code, 0, "{}", run.stderr);
     assert!(run.stderr.contains("No space left"), "{}", run.stderr);
-    assert_eq!(names(&mnt), Vec::<String>::new(), "partial or temporary file left on the full disk");
+    assert_eq!(file_names(&mnt), Vec::<String>::new(), "partial or temporary file left on the full disk");
 }

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{cosmetic, data, Run};
+use common::{cosmetic, data, file_names, Run};
 use cosmetic::io::{read_image, write_image, ReadOptions, WriteOptions};
 use cosmetic::style::{ExtractOptions, Style};
 use cosmetic::synth::Look;
@@ -30,15 +30,6 @@ fn sheet_cli(folder: &Path, b: &Path, bpts: &Path, out: &Path) -> Run {
         "-o",
         out.to_str().unwrap(),
     ])
-}
-
-fn names(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 /// B (the Collins face as EXR + landmarks) and a folder of three styles, one with a
@@ -76,7 +67,7 @@ fn a_sheet_of_a_folder_has_a_grid_an_index_and_full_size_images() {
     assert_eq!(r.code, 0, "{}", r.stderr);
     // Styles in name order after B; nothing else left in the folder (no staging files).
     assert_eq!(
-        names(&out),
+        file_names(&out),
         [
             "index.html",
             "sheet.00-original.png",
@@ -120,7 +111,7 @@ fn a_bad_style_folder_writes_nothing() {
     let r = run(&styles);
     assert_eq!(r.code, 4, "{}", r.stderr);
     assert!(r.stderr.contains("broken.style.exr"), "{}", r.stderr);
-    assert!(names(&out).is_empty(), "{:?}", names(&out));
+    assert!(file_names(&out).is_empty(), "{:?}", file_names(&out));
     // The sheet may not overwrite an input.
     std::fs::remove_file(styles.join("broken.style.exr")).unwrap();
     let r = sheet_cli(&styles, &b, &bpts, &dir.path().join("b.exr"));

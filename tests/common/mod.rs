@@ -86,3 +86,13 @@ pub fn write_exr_with_format(path: &Path, format: Option<&str>, resolution: Opti
     let layer = Layer::new((4, 4), attrs, Encoding::UNCOMPRESSED, channels);
     exr::prelude::Image::from_layer(layer).write().to_file(path).unwrap();
 }
+
+/// The names of the entries of `dir`, sorted.
+pub fn file_names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
