@@ -163,12 +163,12 @@ impl<T: Real> RowDct<T> {
         data.par_chunks_mut(2 * n).for_each(|pair| {
             let mut z = vec![Complex::new(T::zero(), T::zero()); n];
             let mut scratch = vec![Complex::new(T::zero(), T::zero()); scratch_len];
-            let zeros = vec![T::zero(); n];
             let (a, b) = pair.split_at_mut(n);
+            // An odd last row is paired with zeros (a zero row has a zero spectrum).
             let mut spare = vec![T::zero(); n];
             let b: &mut [T] = if b.is_empty() { &mut spare } else { b };
             if inverse {
-                self.unspectra(a, if b.is_empty() { &zeros } else { b }, &mut z);
+                self.unspectra(a, b, &mut z);
                 self.inverse.process_with_scratch(&mut z, &mut scratch);
                 self.unpack(&z, scale, |m, va, vb| {
                     a[m] = va;
