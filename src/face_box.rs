@@ -59,10 +59,10 @@ impl FaceBox {
     }
 
     /// `plate` with the box's pixels replaced by `part`'s RGB (alpha, attributes and
-    /// windows are the plate's).
-    pub fn paste(&self, plate: &Image, part: &Image) -> Image {
-        let mut out = plate.clone();
-        let w = plate.width();
+    /// windows are the plate's), in the plate's own buffer.
+    pub fn paste(&self, plate: Image, part: &Image) -> Image {
+        let mut out = plate;
+        let w = out.width();
         for y in 0..self.height {
             let row = (self.y0 + y) * w + self.x0;
             out.pixels_mut()[row..row + self.width]
@@ -106,7 +106,7 @@ mod tests {
             part.landmarks.points()[30] + Vec2::new(b.x0 as f32, b.y0 as f32),
             f.landmarks.points()[30]
         );
-        assert_eq!(b.paste(&f.image, &part.image), f.image);
+        assert_eq!(b.paste(f.image.clone(), &part.image), f.image);
         // A face filling the frame: the box is the whole image.
         let big = face(300, 300, 290.0, Vec2::new(5.0, 5.0));
         assert!(FaceBox::around(&big, &p).unwrap().is_whole((300, 300)));

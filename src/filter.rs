@@ -240,6 +240,60 @@ pub fn gaussian_plane(p: &Plane, sigma: f32) -> Plane {
     Plane::from_vec(w, h, out).expect("size preserved")
 }
 
+/// How far (pixels) [`gaussian_plane`]'s filter reaches on each side, over all passes.
+fn gaussian_reach(sigma: f32) -> usize {
+    if sigma > EXACT_SIGMA_MAX {
+        box_radii_for_gaussian(sigma).iter().sum()
+    } else {
+        gaussian_kernel(sigma).len() / 2
+    }
+}
+
+/// [`gaussian_plane`] of a plane that is zero but for a small part (a region mask to
+/// feather): the blur is computed on the non-zero pixels' bounding box grown by twice
+/// the filter's reach, and is zero elsewhere. The same values as the whole-plane blur:
+/// a window that meets the smaller box's edge holds only zeros, and beyond the reach of
+/// the non-zero pixels the blur is zero (but for f64 running-sum residues below 1e-30).
+pub fn gaussian_plane_of_support(p: &Plane, sigma: f32) -> Plane {
+    let (w, h) = (p.width(), p.height());
+    if w == 0 || h == 0 || !sigma.is_finite() || sigma <= 0.0 {
+        return p.clone();
+    }
+    // Per row, the first and last non-zero column.
+    let rows: Vec<Option<(usize, usize)>> = p
+        .data()
+        .par_chunks(w)
+        .map(|row| Some((row.iter().position(|v| *v != 0.0)?, row.iter().rposition(|v| *v != 0.0)?)))
+        .collect();
+    let Some(y_first) = rows.iter().position(Option::is_some) else {
+        return Plane::zeros(w, h);
+    };
+    let y_last = rows.iter().rposition(Option::is_some).expect("a first row has a last");
+    let (x_first, x_last) =
+        rows.iter().flatten().fold((usize::MAX, 0), |(lo, hi), &(a, b)| (lo.min(a), hi.max(b)));
+    let m = 2 * gaussian_reach(sigma) + 1;
+    let (x0, y0) = (x_first.saturating_sub(m), y_first.saturating_sub(m));
+    let (x1, y1) = ((x_last + m).min(w - 1), (y_last + m).min(h - 1));
+    let (bw, bh) = (x1 + 1 - x0, y1 + 1 - y0);
+    if bw * bh * 4 > w * h * 3 {
+        return gaussian_plane(p, sigma);
+    }
+    let part = Plane::from_vec(
+        bw,
+        bh,
+        (0..bh).flat_map(|y| &p.data()[(y0 + y) * w + x0..][..bw]).copied().collect(),
+    )
+    .expect("size");
+    let blurred = gaussian_plane(&part, sigma);
+    let mut out = Plane::zeros(w, h);
+    out.data_mut()[y0 * w..(y1 + 1) * w].par_chunks_mut(w).zip(blurred.data().par_chunks(bw)).for_each(
+        |(o, b)| {
+            o[x0..=x1].copy_from_slice(b);
+        },
+    );
+    out
+}
+
 /// Gaussian blur of every channel of an image (alpha and metadata kept).
 pub fn gaussian_image(img: &Image, sigma: f32) -> Image {
     let mut out = img.clone();
@@ -513,6 +567,36 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn support_blur_equals_the_whole_plane_blur() {
+        let (w, h) = (300, 220);
+        // Small blobs in the middle, at a corner, at an edge; σ in both regimes.
+        let blobs: [&[(usize, usize, usize, usize)]; 4] =
+            [&[(140, 100, 9, 7)], &[(0, 0, 12, 5)], &[(290, 60, 10, 40), (20, 200, 3, 20)], &[]];
+        for blob in blobs {
+            let mut p = Plane::zeros(w, h);
+            for &(x0, y0, bw, bh) in blob {
+                for y in y0..y0 + bh {
+                    for x in x0..x0 + bw {
+                        p.data_mut()[y * w + x] = 0.25 + ((x * 7 + y * 3) % 11) as f32 / 11.0;
+                    }
+                }
+            }
+            for sigma in [0.8f32, 2.5, 3.5, 7.0, 19.0] {
+                let (got, want) = (gaussian_plane_of_support(&p, sigma), gaussian_plane(&p, sigma));
+                let worst =
+                    got.data().iter().zip(want.data()).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+                assert!(worst <= 1e-7, "blobs {blob:?} σ {sigma}: max |Δ| {worst}");
+                if blob.is_empty() {
+                    assert!(got.data().iter().all(|v| *v == 0.0));
+                }
+            }
+        }
+        // A plane that is non-zero nearly everywhere takes the whole-plane path.
+        let dense = Plane::filled(40, 30, 1.0);
+        assert_eq!(gaussian_plane_of_support(&dense, 4.0).data(), gaussian_plane(&dense, 4.0).data());
     }
 
     #[test]

@@ -38,6 +38,7 @@ pub mod skin;
 pub mod specular;
 pub mod style;
 pub mod synth;
+pub mod timings;
 pub mod transfer;
 pub mod warp;
 

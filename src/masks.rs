@@ -4,21 +4,26 @@
 //! proportional to the inter-ocular distance so that region-wise parameters blend
 //! without seams at any resolution.
 
-use crate::filter::gaussian_plane as gaussian;
+use crate::filter::gaussian_plane_of_support as gaussian;
 use crate::image::Plane;
 use crate::landmarks::groups;
-use crate::mesh::{outline_indices, point_in_polygon};
+use crate::mesh::outline_indices;
+#[cfg(test)]
+use crate::mesh::point_in_polygon;
 
 /// Whether `p` lies on the polygon's boundary (on an edge or a vertex).
+#[cfg(test)]
 fn on_boundary(p: Vec2, poly: &[Vec2]) -> bool {
     let n = poly.len();
-    (0..n).any(|i| {
-        let (a, b) = (poly[i], poly[(i + 1) % n]);
-        let (ab, ap) = (b - a, p - a);
-        let cross = ab.perp_dot(ap);
-        let t = ap.dot(ab);
-        cross.abs() <= 1e-4 * ab.length().max(1e-6) && t >= -1e-6 && t <= ab.length_squared() + 1e-6
-    })
+    (0..n).any(|i| on_segment(p, poly[i], poly[(i + 1) % n]))
+}
+
+/// Whether `p` lies on the segment `ab` (within 1e-4 of it).
+fn on_segment(p: Vec2, a: Vec2, b: Vec2) -> bool {
+    let (ab, ap) = (b - a, p - a);
+    let cross = ab.perp_dot(ap);
+    let t = ap.dot(ab);
+    cross.abs() <= 1e-4 * ab.length().max(1e-6) && t >= -1e-6 && t <= ab.length_squared() + 1e-6
 }
 use glam::Vec2;
 use rayon::prelude::*;
@@ -72,16 +77,68 @@ pub fn fill_polygon(width: usize, height: usize, poly: &[Vec2]) -> Plane {
     let y0 = lo.y.ceil().max(0.0) as usize;
     let y1 = (hi.y.floor() as i64).min(height as i64 - 1);
     if x1 >= x0 as i64 && y1 >= y0 as i64 {
+        let x1 = x1 as usize;
         data.par_chunks_mut(width).enumerate().skip(y0).take(y1 as usize + 1 - y0).for_each(|(y, row)| {
-            for (x, v) in row.iter_mut().enumerate().skip(x0).take(x1 as usize + 1 - x0) {
-                let p = Vec2::new(x as f32, y as f32);
-                if point_in_polygon(p, poly) || on_boundary(p, poly) {
-                    *v = 1.0;
-                }
-            }
+            fill_row(&mut row[x0..=x1], x0, y as f32, poly);
         });
     }
     Plane::from_vec(width, height, data).expect("size")
+}
+
+/// One row of [`fill_polygon`], `row[i]` being pixel `x0 + i` of row `y`: the same answer
+/// as testing every pixel with [`point_in_polygon`] and [`on_boundary`], at the cost of
+/// the edges. The even-odd test's crossing abscissae do not depend on the pixel's x, so
+/// they are computed once (same expression, same rounding) and the pixels between odd
+/// and even crossings are filled; boundary pixels are those within a pixel of where an
+/// edge passes the row (every pixel of a near-horizontal edge's span), tested exactly.
+fn fill_row(row: &mut [f32], x0: usize, y: f32, poly: &[Vec2]) {
+    let n = poly.len();
+    let mut crossings: Vec<f32> = Vec::with_capacity(n);
+    let mut j = n - 1;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[j]);
+        // As in `point_in_polygon`: the edge (a, b) crosses the ray when p.x < this.
+        if (a.y > y) != (b.y > y) {
+            crossings.push((b.x - a.x) * (y - a.y) / (b.y - a.y) + a.x);
+        }
+        j = i;
+    }
+    crossings.sort_by(f32::total_cmp);
+    // p.x < c for an odd number of crossings c ⇔ inside: between crossings 2k and
+    // 2k + 1 counted from the right, i.e. x in [c_{m-2k-2}, c_{m-2k-1}) from the left.
+    let m = crossings.len();
+    for (i, v) in row.iter_mut().enumerate() {
+        let x = (x0 + i) as f32;
+        let right = m - crossings.partition_point(|c| *c <= x);
+        if right % 2 == 1 {
+            *v = 1.0;
+        }
+    }
+    let x_last = (x0 + row.len() - 1) as f32;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        if y < a.y.min(b.y) - 1.0 || y > a.y.max(b.y) + 1.0 {
+            continue;
+        }
+        // Pixels within 1e-4 of the segment lie within 1e-4·|ab|/|dy| of where its line
+        // meets the row; a near-horizontal edge: its whole span.
+        let (lo, hi) = if (b.y - a.y).abs() > 1e-3 {
+            let xl = a.x + (b.x - a.x) * (y - a.y) / (b.y - a.y);
+            let r = 1e-4 * (b - a).length() / (b.y - a.y).abs() + 1.0;
+            (xl - r, xl + r)
+        } else {
+            (a.x.min(b.x) - 1.0, a.x.max(b.x) + 1.0)
+        };
+        let (lo, hi) = (lo.max(x0 as f32).ceil(), hi.min(x_last).floor());
+        let mut x = lo;
+        while x <= hi {
+            let p = Vec2::new(x, y);
+            if on_segment(p, a, b) {
+                row[x as usize - x0] = 1.0;
+            }
+            x += 1.0;
+        }
+    }
 }
 
 fn pick(points: &[Vec2], idx: impl IntoIterator<Item = usize>) -> Vec<Vec2> {
@@ -114,7 +171,8 @@ fn brow_band(p: &[Vec2], brow: std::ops::Range<usize>, up: Vec2, t: f32) -> Vec<
 pub fn region_masks(points: &[Vec2], coverage: &Plane, iod: f32) -> RegionMasks {
     let (w, h) = (coverage.width(), coverage.height());
     let up = (points[27] - points[8]).normalize_or_zero();
-    let fill = |poly: &[Vec2]| fill_polygon(w, h, poly);
+    let fill = |poly: &[Vec2]| crate::timings::stage("polygon fill", || fill_polygon(w, h, poly));
+    let gaussian = |p: &Plane, sigma: f32| crate::timings::stage("feather", || gaussian(p, sigma));
     let feather = FEATHER_IOD * iod;
 
     let outline = pick(points, outline_indices());
@@ -186,5 +244,47 @@ impl RegionMasks {
         }
         let (w, h) = (self.face.width(), self.face.height());
         [ws, we, wl].map(|d| Plane::from_vec(w, h, d).expect("size"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Every pixel tested against the polygon: what [`fill_polygon`] must equal.
+    fn brute_force(width: usize, height: usize, poly: &[Vec2]) -> Vec<f32> {
+        (0..width * height)
+            .map(|i| {
+                let p = Vec2::new((i % width) as f32, (i / width) as f32);
+                (point_in_polygon(p, poly) || on_boundary(p, poly)) as u8 as f32
+            })
+            .collect()
+    }
+
+    proptest! {
+        // Vertices on a quarter-pixel grid put edges and vertices through pixel centres
+        // and make horizontal and vertical edges, where the boundary rule decides;
+        // polygons may self-intersect (even-odd) and reach outside the image.
+        #[test]
+        fn scanline_fill_equals_the_per_pixel_test(
+            pts in proptest::collection::vec((-12i32..140, -12i32..100), 3..24),
+            quarter in any::<bool>(),
+        ) {
+            let s = if quarter { 0.25 } else { 1.0 };
+            let poly: Vec<Vec2> = pts.iter().map(|&(x, y)| Vec2::new(x as f32 * s, y as f32 * s)).collect();
+            let (w, h) = if quarter { (31, 23) } else { (120, 90) };
+            let fast = fill_polygon(w, h, &poly);
+            prop_assert_eq!(fast.data(), &brute_force(w, h, &poly)[..]);
+        }
+
+        #[test]
+        fn scanline_fill_equals_the_per_pixel_test_off_grid(
+            pts in proptest::collection::vec((-10.0f32..110.0, -10.0f32..80.0), 3..40),
+        ) {
+            let poly: Vec<Vec2> = pts.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
+            let fast = fill_polygon(100, 70, &poly);
+            prop_assert_eq!(fast.data(), &brute_force(100, 70, &poly)[..]);
+        }
     }
 }

@@ -8,7 +8,7 @@
 //! 6. back to B's colour space; every pixel where γ = 0 (outside the mesh, eyeballs,
 //!    the mouth's inside, or everywhere when all amounts are 0) is B's original value.
 
-use crate::colour::{converted, ColourSpace};
+use crate::colour::{converted, in_space, into_space, ColourSpace};
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
 use crate::landmarks::Landmarks;
@@ -18,8 +18,11 @@ use crate::mesh::FaceMesh;
 use crate::poisson::{solve_screened_rgb, SolveMemo, Solver};
 use crate::prepare::{finish_target, prepare_pair, prepare_target, PrepParams, Prepared, Trimaps};
 use crate::specular::membrane_fill;
+use crate::timings;
 use crate::transfer::{apply, cosmetic_map, illumination_ratio, Fields, MapParams, RegionParams};
 use crate::warp::{Interpolation, Warp};
+use rayon::prelude::*;
+use std::borrow::Cow;
 use std::path::Path;
 
 /// An image with the landmarks of the face in it.
@@ -239,25 +242,32 @@ impl<'a> TargetFrame<'a> {
     /// [`TargetFrame::new`] with a user trimap for B's brows and lashes.
     pub fn with_trimap(target: &'a Face, params: &Params, trimap: Option<&Plane>) -> Result<TargetFrame<'a>> {
         params.validate()?;
-        check_pixels(&target.image, B_NAME)?;
-        check_size(&target.image, B_NAME, &Limits::default())?;
-        let b = converted(&target.image, params.working_space);
+        timings::stage("B: checks", || {
+            check_pixels(&target.image, B_NAME)?;
+            check_size(&target.image, B_NAME, &Limits::default())
+        })?;
+        let b = in_space(&target.image, params.working_space);
         let (w, h) = b.dimensions();
         let mesh = FaceMesh::new(&target.landmarks, Path::new("target landmarks (B)"))?;
-        // Coverage depends on the target mesh only (DESIGN.md "Warp").
-        let coverage = Warp::new(&mesh.points, &mesh.points, w, h).coverage();
         let iod = target.landmarks.iod();
-        let masks = region_masks(&mesh.points, &coverage, iod);
-        let prepared = prepare_target(&b, &target.landmarks, &params.prep, trimap, Some(masks.clone()))?;
+        let masks = timings::stage("B: region masks", || {
+            // Coverage depends on the target mesh only (DESIGN.md "Warp").
+            let coverage = Warp::new(&mesh.points, &mesh.points, w, h).coverage();
+            region_masks(&mesh.points, &coverage, iod)
+        });
+        let prepared = timings::stage("B: pre-processing", || {
+            prepare_target(&b, &target.landmarks, &params.prep, trimap, Some(masks.clone()))
+        })?;
         let b = prepared.image.clone();
         Ok(TargetFrame { original: &target.image, b, mesh, masks, iod, prepared })
     }
 
-    /// Amount, cover, appearance correction and output from one example (mixed or not).
-    pub fn finish(&self, example: &Example, params: &Params) -> Result<Detailed> {
+    /// Amount, cover, appearance correction and output from one example (mixed or not),
+    /// whose images move into the [`Detailed`] result.
+    pub fn finish(&self, example: Example, params: &Params) -> Result<Detailed> {
         finish_with(
             &self.b,
-            example,
+            Cow::Owned(example),
             self.masks.clone(),
             self.original,
             self.iod,
@@ -287,24 +297,26 @@ impl Example {
     pub fn with_holes(mut self, holes: Option<Plane>) -> Example {
         if let Some(h) = &holes {
             if h.data().iter().any(|v| *v > 0.01) {
-                self.map = membrane_fill(&self.map, h);
+                self.map = timings::stage("map fill in A's holes", || membrane_fill(&self.map, h));
             }
         }
         self.specular_holes = holes;
         self
     }
 
-    /// C and S from warped A, A* (working space, B's frame).
-    pub fn in_target(frame: &TargetFrame, a_w: &Image, as_w: &Image, params: &Params) -> Example {
+    /// C and S from warped A, A* (working space, B's frame), which the example keeps.
+    pub fn in_target(frame: &TargetFrame, a_w: Image, as_w: Image, params: &Params) -> Example {
         let face = &frame.masks.face;
-        let map = cosmetic_map(a_w, as_w, face, &params.map);
-        let illumination = illumination_ratio(&frame.b, a_w, face, params.illumination_sigma * frame.iod);
+        let map = timings::stage("cosmetic map", || cosmetic_map(&a_w, &as_w, face, &params.map));
+        let illumination = timings::stage("illumination ratio", || {
+            illumination_ratio(&frame.b, &a_w, face, params.illumination_sigma * frame.iod)
+        });
         Example {
             map,
             after: as_w.clone(),
             illumination,
-            before_warped: a_w.clone(),
-            after_warped: as_w.clone(),
+            before_warped: a_w,
+            after_warped: as_w,
             specular_holes: None,
         }
     }
@@ -432,20 +444,25 @@ impl Staged {
         check_pixels(&before.image, A_NAME)?;
         check_pixels(&after.image, ASTAR_NAME)?;
         let ws = params.working_space;
-        let a = converted(&before.image, ws);
-        let a_star = converted(&after.image, ws);
+        let a = in_space(&before.image, ws);
+        let a_star = in_space(&after.image, ws);
         let mesh_a = FaceMesh::new(&before.landmarks, Path::new("before landmarks (A)"))?;
         let mesh_as = FaceMesh::new(&after.landmarks, Path::new("after landmarks (A*)"))?;
-        let pair = prepare_pair(&a, &before.landmarks, &a_star, &after.landmarks, &params.prep, trimaps)?;
+        let pair = timings::stage("A, A*: pre-processing", || {
+            prepare_pair(&a, &before.landmarks, &a_star, &after.landmarks, &params.prep, trimaps)
+        })?;
         let target_frame = TargetFrame::with_trimap(target, params, trimaps.target.as_ref())?;
         let (w, h) = target_frame.b.dimensions();
-        let warp_a = Warp::new(&target_frame.mesh.points, &mesh_a.points, w, h);
-        let warp_as = Warp::new(&target_frame.mesh.points, &mesh_as.points, w, h);
-        let a_w = warp_a.apply(&pair.before.image, params.interpolation);
-        let as_w = warp_as.apply(&pair.after.image, params.interpolation);
+        let (warp_a, warp_as, a_w, as_w) = timings::stage("warp A, A*", || {
+            let warp_a = Warp::new(&target_frame.mesh.points, &mesh_a.points, w, h);
+            let warp_as = Warp::new(&target_frame.mesh.points, &mesh_as.points, w, h);
+            let a_w = warp_a.apply(&pair.before.image, params.interpolation);
+            let as_w = warp_as.apply(&pair.after.image, params.interpolation);
+            (warp_a, warp_as, a_w, as_w)
+        });
         // A's and A*'s highlights and A's features in B's frame: the map is filled there.
         let holes = pair.holes(&warp_a, &warp_as);
-        let example = Example::in_target(&target_frame, &a_w, &as_w, params).with_holes(holes);
+        let example = Example::in_target(&target_frame, a_w, as_w, params).with_holes(holes);
         let mut staged = Staged::from_frame(target_frame, example, params);
         staged.gain = pair.gain;
         staged.notes = pair.before.notes.iter().chain(&pair.after.notes).cloned().collect();
@@ -534,9 +551,9 @@ impl Staged {
         let (w, h) = frame.b.dimensions();
         let warp = Warp::new(&frame.mesh.points, &style.points, w, h);
         let ws = params.working_space;
-        let a_w = warp.apply(&converted(&style.before, ws), params.interpolation);
-        let as_w = warp.apply(&converted(&style.after, ws), params.interpolation);
-        let example = Example::in_target(&frame, &a_w, &as_w, params);
+        let a_w = warp.apply(&in_space(&style.before, ws), params.interpolation);
+        let as_w = warp.apply(&in_space(&style.after, ws), params.interpolation);
+        let example = Example::in_target(&frame, a_w, as_w, params);
         Ok(Staged::from_frame(frame, example, params))
     }
 
@@ -592,7 +609,7 @@ impl Staged {
         self.check(params)?;
         let mut d = finish_with(
             &self.b,
-            &self.example,
+            Cow::Borrowed(&self.example),
             self.masks.clone(),
             &self.original,
             self.iod,
@@ -647,25 +664,32 @@ impl Staged {
     }
 }
 
-/// The downstream steps shared by every entry point, with the intermediate images.
+/// The downstream steps shared by every entry point, with the intermediate images (an
+/// owned example's move into the result, a borrowed one's are copied).
 fn finish_with(
     b: &Image,
-    example: &Example,
+    example: Cow<'_, Example>,
     masks: RegionMasks,
     original: &Image,
     iod: f32,
     params: &Params,
     prepared: Option<&Prepared>,
 ) -> Result<Detailed> {
-    let (image, amount) = finish_image(b, example, &masks.weights(), original, iod, params, prepared, None)?;
+    let (image, amount) = finish_image(b, &example, &masks.weights(), original, iod, params, prepared, None)?;
+    let (map, before_warped, after_warped, specular_examples) = match example {
+        Cow::Owned(e) => (e.map, e.before_warped, e.after_warped, e.specular_holes),
+        Cow::Borrowed(e) => {
+            (e.map.clone(), e.before_warped.clone(), e.after_warped.clone(), e.specular_holes.clone())
+        }
+    };
     Ok(Detailed {
         image,
-        map: example.map.clone(),
+        map,
         masks,
-        before_warped: example.before_warped.clone(),
-        after_warped: example.after_warped.clone(),
+        before_warped,
+        after_warped,
         amount,
-        specular_examples: example.specular_holes.clone(),
+        specular_examples,
         specular_target: prepared.and_then(|p| p.specular.as_ref().map(|s| s.mask.clone())),
         hair_alpha: prepared.and_then(|p| p.hair.as_ref().map(|m| m.alpha.clone())),
         melanin: prepared.and_then(|p| p.features.as_ref().map(|f| f.melanin.clone())),
@@ -690,45 +714,64 @@ fn finish_image(
     memo: Option<&SolveMemo>,
 ) -> Result<(Image, Plane)> {
     let (w, h) = b.dimensions();
-    let fields = Fields::blend(weights, &params.regions());
-    let t = apply(b, &example.map, &example.after, &example.illumination, &fields);
-    let unknown =
-        Plane::from_vec(w, h, fields.amount.data().iter().map(|g| (*g > 0.0) as u8 as f32).collect())
-            .expect("size");
-    let any = unknown.data().iter().any(|v| *v > 0.0);
+    let fields = timings::stage("region fields", || Fields::blend(weights, &params.regions()));
+    let any = fields.amount.data().iter().any(|g| *g > 0.0);
     // With β = 1 wherever there is make-up, g = b*₁ and the solve would return b*₁.
     let texture_swap =
         fields.texture.data().iter().zip(fields.amount.data()).any(|(b, g)| *g > 0.0 && *b != 1.0);
-    let mut result = match params.appearance {
-        _ if !any => t.colour.clone(),
-        Appearance::Screened { .. } if !texture_swap => t.colour.clone(),
-        Appearance::Off => t.colour.clone(),
-        Appearance::Screened { scale, solver } => {
-            let lambda = 1.0 / (scale * iod).powi(2);
-            match memo {
-                Some(m) => m.solve(&t.colour, &t.texture, &unknown, lambda, solver)?.0,
-                None => solve_rgb(&t.colour, &t.texture, &unknown, lambda, solver)?,
-            }
+    let solve = any
+        && match params.appearance {
+            Appearance::Off => false,
+            Appearance::Screened { .. } => texture_swap,
+            Appearance::PaperGaussSeidel { .. } => true,
+        };
+    let t = timings::stage("amount and cover (Eq. 1, 3)", || {
+        apply(b, &example.map, &example.after, &example.illumination, &fields, solve)
+    });
+    let mut result = match (t.texture, params.appearance) {
+        (Some(texture), Appearance::Screened { scale, solver }) => {
+            timings::stage("appearance solve (Eq. 2)", || {
+                let lambda = 1.0 / (scale * iod).powi(2);
+                let unknown = unknowns(&fields.amount, w, h);
+                match memo {
+                    Some(m) => m.solve(&t.colour, &texture, &unknown, lambda, solver).map(|(x, _)| x),
+                    None => solve_rgb(&t.colour, &texture, &unknown, lambda, solver),
+                }
+            })?
         }
-        Appearance::PaperGaussSeidel { iterations } => {
-            solve_rgb(&t.colour, &t.texture, &unknown, 0.0, Solver::GaussSeidel { iterations })?
+        (Some(texture), Appearance::PaperGaussSeidel { iterations }) => {
+            timings::stage("appearance solve (Gauss-Seidel)", || {
+                let unknown = unknowns(&fields.amount, w, h);
+                solve_rgb(&t.colour, &texture, &unknown, 0.0, Solver::GaussSeidel { iterations })
+            })?
         }
+        _ => t.colour,
     };
     result.space = b.space;
     if let Some(p) = prepared {
-        result = finish_target(&result, p, &params.prep);
+        result =
+            timings::stage("B's features, highlights, hair back", || finish_target(result, p, &params.prep));
     }
-    let mut out = converted(&result, original.space);
+    let mut out = timings::stage("to B's space", || into_space(result, original.space));
     // Every pixel without make-up is B's own value, bit for bit.
-    for (i, px) in out.pixels_mut().iter_mut().enumerate() {
-        if fields.amount.data()[i] <= 0.0 {
-            *px = original.pixels()[i];
-        }
-    }
+    out.pixels_mut()
+        .par_iter_mut()
+        .zip(fields.amount.data().par_iter())
+        .zip(original.pixels().par_iter())
+        .for_each(|((px, g), o)| {
+            if *g <= 0.0 {
+                *px = *o;
+            }
+        });
     out.set_alpha(original.alpha().map(|a| a.to_vec()))?;
     out.attributes = original.attributes.clone();
     out.windows = original.windows;
     Ok((out, fields.amount))
+}
+
+/// The appearance correction's unknowns: every pixel with make-up (γ > 0).
+fn unknowns(amount: &Plane, w: usize, h: usize) -> Plane {
+    Plane::from_vec(w, h, amount.data().par_iter().map(|g| (*g > 0.0) as u8 as f32).collect()).expect("size")
 }
 
 /// Solves the three channels of the appearance correction (in parallel, over one

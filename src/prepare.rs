@@ -21,6 +21,7 @@ use crate::mesh::FaceMesh;
 use crate::skin::{apply_features, remove_features, skin_components, SkinComponents};
 use crate::specular::{specular_mask, SpecularSplit};
 use crate::warp::Warp;
+use std::borrow::Cow;
 use std::path::Path;
 
 /// Feature low-pass σ in inter-ocular distances (measured in `skin.rs`: removes moles
@@ -240,11 +241,12 @@ pub fn prepare_with_masks(
         Some(m) => m,
         None => masks_of(img, lm, label)?,
     };
+    // Each stage makes a new image; until one does, `img` is read in place.
     let (mut image, hair) = if params.hair {
         let (i, m) = dehair(img, lm, &masks, trimap, label)?;
-        (i, Some(m))
+        (Cow::Owned(i), Some(m))
     } else {
-        (img.clone(), None)
+        (Cow::Borrowed(img), None)
     };
     // Highlights on skin and lids; lips keep their gloss as part of the look.
     let specular = params.specular.map(|s| {
@@ -254,19 +256,21 @@ pub fn prepare_with_masks(
             masks.face.data().iter().zip(masks.lips.data()).map(|(f, l)| f * (1.0 - l)).collect(),
         )
         .expect("size");
-        specular_mask(&image, &region, s)
+        crate::timings::stage("specular split", || specular_mask(&image, &region, s))
     });
     if let Some(sp) = &specular {
-        image = sp.diffuse.clone();
+        image = Cow::Owned(sp.diffuse.clone());
     }
     let mut notes = Vec::new();
     let features = if analyse {
         // A skin patch too small or too saturated for ICA is not fatal: the stage is
         // skipped for this face and a note says so (issue 3, "Bad input").
-        match skin_components_in_box(&image, &masks.skin, FEATURE_SCALE_IOD * lm.iod()) {
+        match crate::timings::stage("skin features (ICA)", || {
+            skin_components_in_box(&image, &masks.skin, FEATURE_SCALE_IOD * lm.iod())
+        }) {
             Ok(comps) => {
                 if mode == Features::Remove {
-                    image = remove_features(&image, &comps, 1.0);
+                    image = Cow::Owned(remove_features(&image, &comps, 1.0));
                 }
                 Some(comps)
             }
@@ -288,7 +292,15 @@ pub fn prepare_with_masks(
         (Some(c), Features::Locate) => Some(feature_holes_in_box(c, FEATURE_HOLE_IOD * lm.iod())),
         _ => None,
     };
-    Ok(Prepared { image, masks: Some(masks), hair, specular, features, feature_holes, notes })
+    Ok(Prepared {
+        image: image.into_owned(),
+        masks: Some(masks),
+        hair,
+        specular,
+        features,
+        feature_holes,
+        notes,
+    })
 }
 
 /// Bounding box `(x0, y0, w, h)` of `mask ≠ 0`, grown by `margin` and clipped.
@@ -536,10 +548,10 @@ pub fn prepare_target(
 
 /// Puts B's own features (with `keep_features`), highlights and hair back onto the
 /// transferred image (paper §3.4: `α F + (1 − α) b*`).
-pub fn finish_target(result: &Image, target: &Prepared, params: &PrepParams) -> Image {
+pub fn finish_target(result: Image, target: &Prepared, params: &PrepParams) -> Image {
     let mut out = match &target.features {
-        Some(c) => apply_features(result, c, params.keep_features),
-        None => result.clone(),
+        Some(c) => apply_features(&result, c, params.keep_features),
+        None => result,
     };
     if let Some(sp) = &target.specular {
         for (p, s) in out.pixels_mut().iter_mut().zip(sp.specular.pixels()) {

@@ -166,31 +166,29 @@ pub fn specular_split(img: &Image, region: &Plane, opts: &SpecularOptions) -> Sp
     let mut mask = Plane::zeros(w, h);
     let mut specular = Image::new(w, h, img.space);
     let mut diffuse = img.clone();
-    // Per pixel (in parallel): the mask value and the specular layer.
-    let per_pixel: Vec<(f32, [f32; 3])> = region_w
-        .par_iter()
-        .zip(img.pixels().par_iter())
-        .zip(local.pixels().par_iter())
-        .map(|((&r, &i), &d)| {
+    // Per pixel (in parallel): the mask value, the specular layer and the diffuse rest.
+    mask.data_mut()
+        .par_iter_mut()
+        .zip(specular.pixels_mut().par_iter_mut())
+        .zip(diffuse.pixels_mut().par_iter_mut())
+        .zip(region_w.par_iter().zip(local.pixels().par_iter()))
+        .for_each(|(((m_out, sp_out), d_out), (&r, &d))| {
             if r <= 0.0 || sens == 0.0 {
-                return (0.0, [0.0; 3]);
+                return;
             }
+            let i = *d_out;
             let (s, q, rho) = neutral_excess(i, d, n);
             let m = r * smoothstep(q_low, q_high, q) * smoothstep(r_low, r_high, rho);
+            if m <= 0.0 {
+                return;
+            }
             // Specular layer = mask · s · n (illuminant-coloured).
-            (m, [m * s * n[0], m * s * n[1], m * s * n[2]])
-        })
-        .collect();
-    for (idx, (m, sp)) in per_pixel.into_iter().enumerate() {
-        if m <= 0.0 {
-            continue;
-        }
-        let i = img.pixels()[idx];
-        mask.data_mut()[idx] = m;
-        specular.pixels_mut()[idx] = sp;
-        // Diffuse = I − specular.
-        diffuse.pixels_mut()[idx] = [i[0] - sp[0], i[1] - sp[1], i[2] - sp[2]];
-    }
+            let sp = [m * s * n[0], m * s * n[1], m * s * n[2]];
+            *m_out = m;
+            *sp_out = sp;
+            // Diffuse = I − specular.
+            *d_out = [i[0] - sp[0], i[1] - sp[1], i[2] - sp[2]];
+        });
     SpecularSplit { mask, diffuse, specular, local_diffuse: local }
 }
 

@@ -35,11 +35,13 @@ use crate::limits::Limits;
 use crate::masks::{region_masks, Region, RegionMasks};
 use crate::mesh::{canonical_extended, FaceMesh, N_EXTENDED};
 use crate::pipeline::{check_pixels, Detailed, Example, Face, Params, TargetFrame};
+use crate::timings;
 use crate::transfer::{cosmetic_map, MapParams};
 use crate::warp::{Interpolation, Warp};
 use exr::meta::attribute::{AttributeValue, Text};
 use exr::prelude::{self as x, ReadChannels, ReadLayers, WritableImage};
 use glam::Vec2;
+use std::borrow::Cow;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
@@ -217,12 +219,13 @@ impl Style {
         apply_mixed(&RegionStyles::single(self), target, params)
     }
 
-    /// A and A* in `space` (styles are stored in their extraction working space).
-    fn examples_in(&self, space: ColourSpace) -> (Image, Image) {
+    /// A and A* in `space` (styles are stored in their extraction working space),
+    /// borrowed when they are there already.
+    fn examples_in(&self, space: ColourSpace) -> (Cow<'_, Image>, Cow<'_, Image>) {
         if space == self.working_space {
-            (self.before.clone(), self.after.clone())
+            (Cow::Borrowed(&self.before), Cow::Borrowed(&self.after))
         } else {
-            (converted(&self.before, space), converted(&self.after, space))
+            (Cow::Owned(converted(&self.before, space)), Cow::Owned(converted(&self.after, space)))
         }
     }
 
@@ -302,8 +305,10 @@ impl Style {
 
     /// [`Style::read`] held to `limits` (the CLI's `--max-pixels`, `--max-memory`).
     pub fn read_limited(path: &Path, limits: &Limits) -> Result<Style> {
-        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        Style::read_from(std::io::BufReader::new(file), path, limits)
+        crate::timings::stage("read style", || {
+            let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+            Style::read_from(std::io::BufReader::new(file), path, limits)
+        })
     }
 
     /// [`Style::read`] from any seekable byte source (the fuzz target feeds bytes);
@@ -510,15 +515,16 @@ pub fn apply_mixed(styles: &RegionStyles, target: &Face, params: &Params) -> Res
 /// [`apply_mixed`] on the face's box of the plate ([`FaceBox`]: the extended mesh plus
 /// the filters' reach), pasted back into the plate: the same B* (to rounding, near the
 /// box's border) at the cost of the box, not of the plate. `style apply` and `batch`
-/// use it; a face filling the frame is exactly [`apply_mixed`].
-pub fn apply_mixed_boxed(styles: &RegionStyles, target: &Face, params: &Params) -> Result<Image> {
-    let face_box = FaceBox::around(target, params)?;
+/// use it; a face filling the frame is exactly [`apply_mixed`]. The plate is taken by
+/// value: B* is pasted into its buffer.
+pub fn apply_mixed_boxed(styles: &RegionStyles, target: Face, params: &Params) -> Result<Image> {
+    let face_box = FaceBox::around(&target, params)?;
     if face_box.is_whole(target.image.dimensions()) {
-        return Ok(apply_mixed(styles, target, params)?.image);
+        return Ok(apply_mixed(styles, &target, params)?.image);
     }
-    let part = face_box.crop(target)?;
+    let part = timings::stage("face box: crop", || face_box.crop(&target))?;
     let out = apply_mixed(styles, &part, params)?.image;
-    Ok(face_box.paste(&target.image, &out))
+    Ok(timings::stage("face box: paste", || face_box.paste(target.image, &out)))
 }
 
 /// [`apply_mixed`] on a target already prepared by [`TargetFrame::new`] with the same
@@ -539,15 +545,16 @@ pub fn apply_mixed_in(frame: &TargetFrame, styles: &RegionStyles, params: &Param
         .iter()
         .map(|(style, _)| {
             // DESIGN.md "Warp": canonical → B over the same triangulation.
-            let warp = Warp::new(&frame.mesh.points, &style.points, w, h);
-            let (a, a_star) = style.examples_in(params.working_space);
-            let a_w = warp.apply(&a, params.interpolation);
-            let as_w = warp.apply(&a_star, params.interpolation);
-            Example::in_target(frame, &a_w, &as_w, params)
+            let (a_w, as_w) = timings::stage("warp style A, A*", || {
+                let warp = Warp::new(&frame.mesh.points, &style.points, w, h);
+                let (a, a_star) = style.examples_in(params.working_space);
+                (warp.apply(&a, params.interpolation), warp.apply(&a_star, params.interpolation))
+            });
+            Example::in_target(frame, a_w, as_w, params)
         })
         .collect();
     if examples.len() == 1 {
-        return frame.finish(&examples[0], params);
+        return frame.finish(examples.into_iter().next().expect("one example"), params);
     }
     let weights = frame.masks.weights();
     let per_style: Vec<Plane> = distinct
@@ -564,7 +571,7 @@ pub fn apply_mixed_in(frame: &TargetFrame, styles: &RegionStyles, params: &Param
         .collect();
     let pairs: Vec<(&Example, &Plane)> = examples.iter().zip(&per_style).collect();
     let mixed = Example::blend(&pairs);
-    frame.finish(&mixed, params)
+    frame.finish(mixed, params)
 }
 
 #[cfg(test)]

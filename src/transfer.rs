@@ -155,8 +155,9 @@ impl Fields {
 pub struct Transferred {
     /// b*₁: Eq. 1 with the corrected Eq. 3 folded in.
     pub colour: Image,
-    /// g: the image whose Laplacian the appearance correction matches (Eq. 2).
-    pub texture: Image,
+    /// g: the image whose Laplacian the appearance correction matches (Eq. 2); made
+    /// only when asked for (a solve needs it).
+    pub texture: Option<Image>,
 }
 
 /// Applies amount, cover and forms the texture target, per pixel:
@@ -164,27 +165,51 @@ pub struct Transferred {
 /// γ = 1) and `g = b*₁ + γ (1 − β)(a*·S − b)` (Eq. 2, see DESIGN departures in the
 /// README: the texture of B is traded for A*'s by (1 − β) on top of the transferred
 /// colour, so β = 1 is exactly Eq. 1 and the make-up's own edges survive; a*·S so that g
-/// scales with B's exposure; γ = 0 leaves B's texture).
-pub fn apply(b: &Image, c: &Image, a_star: &Image, s: &Plane, fields: &Fields) -> Transferred {
+/// scales with B's exposure; γ = 0 leaves B's texture). g is made when `with_texture`.
+pub fn apply(
+    b: &Image,
+    c: &Image,
+    a_star: &Image,
+    s: &Plane,
+    fields: &Fields,
+    with_texture: bool,
+) -> Transferred {
+    // b*₁ and g at pixel i, or None where γ = 0 (B's own value stays).
+    let pixel = |i: usize| -> Option<([f32; 3], [f32; 3])> {
+        let gamma = fields.amount.data()[i];
+        if gamma <= 0.0 {
+            return None;
+        }
+        let zeta = fields.cover.data()[i];
+        let swap = gamma * (1.0 - fields.texture.data()[i]);
+        let (bp, cp, ap, sp) = (b.pixels()[i], c.pixels()[i], a_star.pixels()[i], s.data()[i]);
+        let (mut out, mut tex) = ([0.0f32; 3], [0.0f32; 3]);
+        for k in 0..3 {
+            let paint = ap[k] * sp;
+            // Paper Eq. 1 (ζ = 0) and DESIGN.md corrected Eq. 3 (γ = 1).
+            out[k] = bp[k] + gamma * ((1.0 - zeta) * bp[k] * (cp[k] - 1.0) + zeta * (paint - bp[k]));
+            // Paper Eq. 2 target Δ(β b + (1 − β) a*), taken relative to b*₁.
+            tex[k] = out[k] + swap * (paint - bp[k]);
+        }
+        Some((out, tex))
+    };
     let mut colour = b.clone();
-    let mut texture = b.clone();
-    colour.pixels_mut().par_iter_mut().zip(texture.pixels_mut().par_iter_mut()).enumerate().for_each(
-        |(i, (out, tex))| {
-            let gamma = fields.amount.data()[i];
-            if gamma <= 0.0 {
-                return;
+    let mut texture = with_texture.then(|| b.clone());
+    match texture.as_mut() {
+        Some(texture) => {
+            colour.pixels_mut().par_iter_mut().zip(texture.pixels_mut().par_iter_mut()).enumerate().for_each(
+                |(i, (out, tex))| {
+                    if let Some((o, t)) = pixel(i) {
+                        (*out, *tex) = (o, t);
+                    }
+                },
+            )
+        }
+        None => colour.pixels_mut().par_iter_mut().enumerate().for_each(|(i, out)| {
+            if let Some((o, _)) = pixel(i) {
+                *out = o;
             }
-            let zeta = fields.cover.data()[i];
-            let swap = gamma * (1.0 - fields.texture.data()[i]);
-            let (bp, cp, ap, sp) = (b.pixels()[i], c.pixels()[i], a_star.pixels()[i], s.data()[i]);
-            for k in 0..3 {
-                let paint = ap[k] * sp;
-                // Paper Eq. 1 (ζ = 0) and DESIGN.md corrected Eq. 3 (γ = 1).
-                out[k] = bp[k] + gamma * ((1.0 - zeta) * bp[k] * (cp[k] - 1.0) + zeta * (paint - bp[k]));
-                // Paper Eq. 2 target Δ(β b + (1 − β) a*), taken relative to b*₁.
-                tex[k] = out[k] + swap * (paint - bp[k]);
-            }
-        },
-    );
+        }),
+    }
     Transferred { colour, texture }
 }

@@ -239,7 +239,7 @@ fn the_face_box_gives_the_whole_frame_result() {
     let face_box = cosmetic::face_box::FaceBox::around(&b, &p).unwrap();
     assert!(face_box.width * face_box.height < w * h * 3 / 4, "{face_box:?}");
     let whole = style.apply(&b, &p).unwrap().image;
-    let boxed = cosmetic::style::apply_mixed_boxed(&RegionStyles::single(&style), &b, &p).unwrap();
+    let boxed = cosmetic::style::apply_mixed_boxed(&RegionStyles::single(&style), b.clone(), &p).unwrap();
     let de = face_mean(&boxed, &whole, &b);
     eprintln!("face box {face_box:?}: mean ΔE00 over the face against the whole frame {de:.5}");
     assert!(de < 0.02, "{de}");

@@ -311,7 +311,7 @@ fn process(
     FaceMesh::new(&lb, &lm_path)?;
     let face = Face { image: b, landmarks: lb };
     let image: Image = match source {
-        Source::Styles(r) => apply_mixed_boxed(&r.region_styles(), &face, params)?,
+        Source::Styles(r) => apply_mixed_boxed(&r.region_styles(), face, params)?,
         Source::Pair(p) => pipeline::transfer(&p.before, &p.after, &face, params)?,
     };
     // A writer killed mid-write (a farm task cancelled or preempted) left its temporary

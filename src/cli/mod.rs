@@ -19,6 +19,10 @@ use std::ffi::OsString;
 #[derive(Parser, Debug)]
 #[command(name = "cosmetic", version, about, long_about = None)]
 pub struct Cli {
+    /// Print where the time went (wall time per stage: read, masks, pre-processing,
+    /// warp, map, solve, write) to standard error at the end.
+    #[arg(long, global = true)]
+    pub timings: bool,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -56,6 +60,8 @@ where
             return code;
         }
     };
+    crate::timings::enable(cli.timings);
+    let start = std::time::Instant::now();
     let result = match cli.command {
         Command::Transfer(a) => transfer::run(&a),
         Command::Compare(a) => compare::run(&a),
@@ -63,6 +69,9 @@ where
         Command::Batch(a) => batch::run(&a),
         Command::Sheet(a) => sheet::run(&a),
     };
+    if cli.timings {
+        eprint!("{}", crate::timings::report(&crate::timings::take(), start.elapsed()));
+    }
     match result {
         Ok(()) => 0,
         Err(e) => {

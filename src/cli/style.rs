@@ -282,7 +282,7 @@ fn apply(args: &ApplyArgs) -> Result<()> {
     let image = if resolved.params.is_identity() {
         b
     } else {
-        apply_mixed_boxed(&resolved.region_styles(), &Face { image: b, landmarks: lb }, &resolved.params)?
+        apply_mixed_boxed(&resolved.region_styles(), Face { image: b, landmarks: lb }, &resolved.params)?
     };
     let mut prov = provenance(&resolved.params, &[("target", &args.target)]);
     prov.extend(resolved.provenance());

@@ -277,6 +277,10 @@ impl IoArgs {
     }
 
     pub fn read(&self, path: &Path, what: &str) -> Result<Image> {
+        crate::timings::stage("read image", || self.read_untimed(path, what))
+    }
+
+    fn read_untimed(&self, path: &Path, what: &str) -> Result<Image> {
         check_exists(path, what)?;
         #[cfg(feature = "ocio")]
         let config = self.colour_config()?;
@@ -351,6 +355,16 @@ impl IoArgs {
         inputs: &[&Path],
         provenance: Vec<(String, AttrValue)>,
     ) -> Result<()> {
+        crate::timings::stage("write image", || self.write_untimed(path, image, inputs, provenance))
+    }
+
+    fn write_untimed(
+        &self,
+        path: &Path,
+        image: &Image,
+        inputs: &[&Path],
+        provenance: Vec<(String, AttrValue)>,
+    ) -> Result<()> {
         io::check_not_input(path, inputs)?;
         let format = Format::from_path(path)?;
         let options = WriteOptions {
@@ -385,7 +399,8 @@ impl IoArgs {
                 _ => ColourSpace::Srgb,
             },
         };
-        let out = crate::colour::converted(image, space);
+        // Already in the output space (the usual linear EXR): written as it is, no copy.
+        let out = crate::colour::in_space(image, space);
         io::write_image(path, &out, &options)
     }
 }

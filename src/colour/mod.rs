@@ -12,6 +12,8 @@ mod matrices;
 #[cfg(feature = "ocio")]
 pub mod ocio;
 
+use std::borrow::Cow;
+
 use crate::error::{Error, Result};
 use crate::image::Image;
 use glam::{DMat3, DVec3};
@@ -230,4 +232,20 @@ pub fn converted(image: &Image, to: ColourSpace) -> Image {
     let mut out = image.clone();
     convert(&mut out, to);
     out
+}
+
+/// `image` in `to`: borrowed when it is there already (no copy of a plate-sized buffer),
+/// a converted copy otherwise.
+pub fn in_space(image: &Image, to: ColourSpace) -> Cow<'_, Image> {
+    if image.space == to {
+        Cow::Borrowed(image)
+    } else {
+        Cow::Owned(converted(image, to))
+    }
+}
+
+/// `image` converted to `to` in place (its buffer reused).
+pub fn into_space(mut image: Image, to: ColourSpace) -> Image {
+    convert(&mut image, to);
+    image
 }
