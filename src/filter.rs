@@ -365,16 +365,17 @@ pub fn masked_percentile_image(img: &Image, weight: &Plane, radius: usize, q: f3
     let (gw, gh) = (w.div_ceil(t) + 1, h.div_ceil(t) + 1);
     // Only pixels with weight > 0.5 count: scan just their bounding box (same result,
     // much less work when the weighted region is a face in a larger frame).
+    let rows: Vec<Option<(usize, usize)>> = weight
+        .data()
+        .par_chunks(w.max(1))
+        .map(|row| Some((row.iter().position(|v| *v > 0.5)?, row.iter().rposition(|v| *v > 0.5)? + 1)))
+        .collect();
     let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (w, 0, h, 0);
-    for y in 0..h {
-        for x in 0..w {
-            if weight.get(x, y) > 0.5 {
-                x_lo = x_lo.min(x);
-                x_hi = x_hi.max(x + 1);
-                y_lo = y_lo.min(y);
-                y_hi = y_hi.max(y + 1);
-            }
-        }
+    for (y, &(a, b)) in rows.iter().enumerate().filter_map(|(y, r)| r.as_ref().map(|r| (y, r))) {
+        x_lo = x_lo.min(a);
+        x_hi = x_hi.max(b);
+        y_lo = y_lo.min(y);
+        y_hi = y_hi.max(y + 1);
     }
     let mut grid: Vec<Option<[f32; 3]>> = (0..gh)
         .into_par_iter()

@@ -15,7 +15,7 @@ use crate::landmarks::Landmarks;
 use crate::limits::Limits;
 use crate::masks::{region_masks, RegionMasks};
 use crate::mesh::FaceMesh;
-use crate::poisson::{solve_screened_rgb, SolveMemo, Solver};
+use crate::poisson::{solve_correction, solve_screened_rgb, Route, SolveMemo, Solver};
 use crate::prepare::{finish_target, prepare_pair, prepare_target, PrepParams, Prepared, Trimaps};
 use crate::specular::membrane_fill;
 use crate::timings;
@@ -24,6 +24,7 @@ use crate::warp::{Interpolation, Warp};
 use rayon::prelude::*;
 use std::borrow::Cow;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// An image with the landmarks of the face in it.
 #[derive(Clone, Debug)]
@@ -587,6 +588,49 @@ impl Staged {
         self.memo = Some(std::sync::Arc::new(SolveMemo::default()));
     }
 
+    /// Solves ahead, into the memo of [`Staged::remember_solves`], the direction of each
+    /// region's texture slider at `params`' amount and cover. Eq. 2's target is linear in
+    /// each region's (1 − β) ([`apply`]), so a later [`Staged::finish`] that moves one
+    /// region's β away from these `params` reuses that region's direction instead of
+    /// solving ([`SolveMemo`]; issue 6: the first step of a texture drag). For
+    /// interactive hosts, in the background after a render. Regions without make-up are
+    /// skipped; `cancel` is read between regions. Returns how many directions it solved
+    /// (0 without a memo, or with another appearance mode than the screened solve).
+    pub fn learn_texture_directions(&self, params: &Params, cancel: &AtomicBool) -> Result<usize> {
+        self.check(params)?;
+        let (Some(memo), Appearance::Screened { scale, solver }) = (self.memo.as_deref(), params.appearance)
+        else {
+            return Ok(0);
+        };
+        let lambda = 1.0 / (scale * self.iod).powi(2);
+        let (w, h) = self.b.dimensions();
+        let mut solved = 0;
+        for r in 0..3 {
+            if cancel.load(Ordering::Relaxed) {
+                break;
+            }
+            // Region r's slider at β = 0, the others at 1: g − b*₁ is r's direction.
+            let mut q = params.clone();
+            let mut regions = [&mut q.skin, &mut q.eyes, &mut q.lips];
+            if regions[r].amount <= 0.0 {
+                continue;
+            }
+            for (k, region) in regions.iter_mut().enumerate() {
+                region.texture = if k == r { 0.0 } else { 1.0 };
+            }
+            let fields = Fields::blend(&self.weights, &q.regions());
+            let e = &self.example;
+            let t = apply(&self.b, &e.map, &e.after, &e.illumination, &fields, true);
+            let g = t.texture.as_ref().expect("asked for");
+            if memo.learn(&t.colour, g, &unknowns(&fields.amount, w, h), lambda, solver)?
+                == Route::NewDirection
+            {
+                solved += 1;
+            }
+        }
+        Ok(solved)
+    }
+
     /// B* for `params` (Eq. 1, corrected Eq. 3, Eq. 2 and B's features, highlights and
     /// hair put back). Fails when `params` needs a different staging ([`Staged::accepts`]).
     pub fn finish(&self, params: &Params) -> Result<Image> {
@@ -735,7 +779,7 @@ fn finish_image(
                 let unknown = unknowns(&fields.amount, w, h);
                 match memo {
                     Some(m) => m.solve(&t.colour, &texture, &unknown, lambda, solver).map(|(x, _)| x),
-                    None => solve_rgb(&t.colour, &texture, &unknown, lambda, solver),
+                    None => solve_correction(&t.colour, &texture, &unknown, lambda, solver),
                 }
             })?
         }
@@ -774,9 +818,9 @@ fn unknowns(amount: &Plane, w: usize, h: usize) -> Plane {
     Plane::from_vec(w, h, amount.data().par_iter().map(|g| (*g > 0.0) as u8 as f32).collect()).expect("size")
 }
 
-/// Solves the three channels of the appearance correction (in parallel, over one
-/// shared solver set-up: multigrid hierarchy or DCT plan). Gauss–Seidel starts from
-/// the Eq. 1 image (`colour`, the default start), as in the paper.
+/// Solves the three channels of the paper's Gauss–Seidel mode in parallel, from the
+/// Eq. 1 image (`colour`, the default start), as in the paper (the screened solves go
+/// through [`solve_correction`]).
 fn solve_rgb(colour: &Image, texture: &Image, unknown: &Plane, lambda: f32, solver: Solver) -> Result<Image> {
     solve_screened_rgb(colour, texture, unknown, lambda, solver, None).map(|(x, _)| x)
 }

@@ -3,7 +3,7 @@
 //! and the texture target g of the appearance correction (Eq. 2).
 
 use crate::error::{Error, Result};
-use crate::filter::masked_gaussian_plane;
+use crate::filter::gaussian_plane;
 use crate::image::{Image, Plane};
 use rayon::prelude::*;
 
@@ -110,13 +110,29 @@ pub fn cosmetic_map(a: &Image, a_star: &Image, face: &Plane, params: &MapParams)
 /// The scalar illumination ratio S = low-pass lum(b) / low-pass lum(a) over the face
 /// (DESIGN.md "Cover"): lights A*'s paint as B is lit; exposure invariant.
 pub fn illumination_ratio(b: &Image, a: &Image, face: &Plane, sigma: f32) -> Plane {
-    let (lb, _) = masked_gaussian_plane(&b.luminance(), face, sigma);
-    let (la, _) = masked_gaussian_plane(&a.luminance(), face, sigma);
-    let data = lb
+    // Two normalised blurs over one weight (Knutsson & Westin 1993, as
+    // `masked_gaussian_plane`): blur(w·lum)/blur(w), blur(w) made once.
+    let weighted = |img: &Image| {
+        let lum = img.luminance();
+        let data = lum.data().par_iter().zip(face.data().par_iter()).map(|(l, w)| l * w).collect();
+        gaussian_plane(&Plane::from_vec(img.width(), img.height(), data).expect("size"), sigma)
+    };
+    let ((nb, na), den) =
+        rayon::join(|| rayon::join(|| weighted(b), || weighted(a)), || gaussian_plane(face, sigma));
+    let low = |n: f32, d: f32| if d > 1e-6 { n / d } else { 0.0 };
+    let data = nb
         .data()
-        .iter()
-        .zip(la.data())
-        .map(|(x, y)| if *y > 0.0 && *x > 0.0 { x / y } else { 1.0 })
+        .par_iter()
+        .zip(na.data().par_iter())
+        .zip(den.data().par_iter())
+        .map(|((nb, na), d)| {
+            let (x, y) = (low(*nb, *d), low(*na, *d));
+            if y > 0.0 && x > 0.0 {
+                x / y
+            } else {
+                1.0
+            }
+        })
         .collect();
     Plane::from_vec(b.width(), b.height(), data).expect("size")
 }
@@ -136,16 +152,18 @@ impl Fields {
         let (w, h) = (weights[0].width(), weights[0].height());
         let n = w * h;
         let (mut g, mut t, mut c) = (vec![0.0; n], vec![1.0; n], vec![0.0; n]);
-        for i in 0..n {
-            let ws = [weights[0].data()[i], weights[1].data()[i], weights[2].data()[i]];
-            let sum: f32 = ws.iter().sum();
-            if sum <= 0.0 {
-                continue;
-            }
-            g[i] = (0..3).map(|r| ws[r] * params[r].amount).sum::<f32>();
-            t[i] = (0..3).map(|r| ws[r] * params[r].texture).sum::<f32>() / sum;
-            c[i] = (0..3).map(|r| ws[r] * params[r].cover).sum::<f32>() / sum;
-        }
+        g.par_iter_mut().zip(t.par_iter_mut()).zip(c.par_iter_mut()).enumerate().for_each(
+            |(i, ((g, t), c))| {
+                let ws = [weights[0].data()[i], weights[1].data()[i], weights[2].data()[i]];
+                let sum: f32 = ws.iter().sum();
+                if sum <= 0.0 {
+                    return;
+                }
+                *g = (0..3).map(|r| ws[r] * params[r].amount).sum::<f32>();
+                *t = (0..3).map(|r| ws[r] * params[r].texture).sum::<f32>() / sum;
+                *c = (0..3).map(|r| ws[r] * params[r].cover).sum::<f32>() / sum;
+            },
+        );
         let p = |d| Plane::from_vec(w, h, d).expect("size");
         Fields { amount: p(g), texture: p(t), cover: p(c) }
     }

@@ -2,6 +2,7 @@
 //! wrappers of [`crate::host`]; the only host-pointer work here is storing the
 //! instance's `Box` in `kOfxPropInstanceData`.
 
+use crate::background::Background;
 use crate::cache::{Digest, Key, StageCache, StyleCache, StyleId};
 use crate::ffi::*;
 use crate::host::{Clip, Effect, Failure, HostImage, HostResult, Param, Props};
@@ -157,6 +158,10 @@ pub struct Instance {
     params: Vec<Param>,
     pub cache: StageCache,
     styles: StyleCache,
+    /// Texture directions solved ahead of a drag ([`crate::background`]); only for
+    /// instances the host created (not the stand-in of [`with_instance`]).
+    pub background: Background,
+    learn_in_background: bool,
 }
 
 // Safety: besides the caches (which are `Sync` themselves) `Instance` holds only host
@@ -183,6 +188,8 @@ impl Instance {
             params,
             cache: StageCache::default(),
             styles: StyleCache::default(),
+            background: Background::default(),
+            learn_in_background: false,
         })
     }
 
@@ -199,7 +206,8 @@ impl Instance {
 }
 
 pub fn create_instance(effect: Effect) -> ActionResult {
-    let inst = Box::new(Instance::new(effect)?);
+    let mut inst = Box::new(Instance::new(effect)?);
+    inst.learn_in_background = true;
     let raw = Box::into_raw(inst);
     if let Err(e) = effect.props().and_then(|p| p.set_pointer(kOfxPropInstanceData, 0, raw as *mut c_void)) {
         // Safety: `raw` came from `Box::into_raw` just above and was not stored.
@@ -374,6 +382,10 @@ pub fn render(effect: Effect, inst: &Instance, in_args: Option<Props>) -> Action
         return Err(aborted());
     }
     let result = staged.finish(&params).map_err(|e| Failure::user(format!("frame {frame}: {e}")))?;
+    if inst.learn_in_background {
+        // The texture sliders' solves at these amounts, ahead of a drag (background).
+        inst.background.learn_texture_directions(staged.clone(), params.clone());
+    }
     if result.dimensions() != pixels::rect_size(grid) {
         return Err(Failure::user("internal error: the transfer returned an image of the wrong size"));
     }

@@ -22,6 +22,7 @@
 #[cfg(panic = "abort")]
 compile_error!("cosmetic-ofx must be built with panic = \"unwind\" (see STYLE.md, plugin entry points)");
 
+pub mod background;
 pub mod cache;
 pub mod effect;
 pub mod ffi;

@@ -172,8 +172,14 @@ fn report_1080p_render_against_the_cli_and_slider_rerenders() {
         scene.inst.set_param("lipsCover", Value::Double(cover));
         scene.render_ok();
     });
-    // A texture drag: the first step solves (a new base), the second solves the drag's
-    // direction, later steps reuse it by linearity (`cosmetic::poisson::SolveMemo`).
+    // A texture drag. After each render the plugin solves, in the background at low
+    // priority, each region's texture direction at the current amounts
+    // (`plugin/src/background.rs`); a user moving from the cover slider to the texture
+    // slider takes a moment, modelled by a 3 s pause, after which the first step is a
+    // reuse by linearity (`cosmetic::poisson::SolveMemo`). Without the pause (or when the
+    // job has not finished) the first step solves the drag's direction itself.
+    let pause: u64 = std::env::var("COSMETIC_SPEED_PAUSE_S").ok().and_then(|v| v.parse().ok()).unwrap_or(3);
+    std::thread::sleep(std::time::Duration::from_secs(pause));
     let mut texture = 1.0;
     let mut texture_step = || {
         texture -= 0.1;
@@ -183,6 +189,15 @@ fn report_1080p_render_against_the_cli_and_slider_rerenders() {
     let texture_first = best(1, &mut texture_step);
     let texture_second = best(1, &mut texture_step);
     let texture_rerender = best(3, &mut texture_step);
+    // Then the lips' slider, after the same pause: its direction, learnt at these
+    // amounts, combines with the skin's (both regions' β now differ from 1).
+    std::thread::sleep(std::time::Duration::from_secs(pause));
+    let mut lips = 1.0;
+    let lips_first = best(1, || {
+        lips -= 0.1;
+        scene.inst.set_param("lipsTexture", Value::Double(lips));
+        scene.render_ok();
+    });
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     eprintln!("1920×1080 Source, 1024² Before/After (wall: best of 2–3 runs; CPU: mean, all threads):");
     show("cosmetic transfer (CLI in-process, EXR read+write)", cli);
@@ -198,9 +213,10 @@ fn report_1080p_render_against_the_cli_and_slider_rerenders() {
     show("Staged::finish alone (core part of a re-render)", finish_only);
     show("re-render after a skinAmount change (cached)", amount_rerender);
     show("re-render after a lipsCover change (cached)", cover_rerender);
-    show("re-render, first skinTexture step (cached staging, full Poisson solve)", texture_first);
-    show("re-render, second skinTexture step (one solve of the drag direction)", texture_second);
+    show("re-render, first skinTexture step (after a pause: learnt in the background)", texture_first);
+    show("re-render, second skinTexture step (by linearity, no solve)", texture_second);
     show("re-render, further skinTexture steps (by linearity, no solve)", texture_rerender);
+    show("re-render, first lipsTexture step (after a pause: learnt in the background)", lips_first);
     eprintln!("  staged transfer held in the cache: {:.0} MB", staged_bytes as f64 / (1 << 20) as f64);
     eprintln!("  plugin vs CLI max abs: {d:.2e}");
     eprintln!("load average after: {}", load.trim());

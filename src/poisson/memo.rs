@@ -9,14 +9,21 @@
 //! direction, so after one solve of that direction every further position costs a
 //! multiply-add per pixel instead of a solve.
 //!
-//! [`SolveMemo`] keeps the first full solve (`b`, `g₀`, `x₀`) and the last direction
-//! solved (`Δg₁`, `d₁ = S(0, Δg₁)`). For a new `g` with the same `b`, mask, λ and solver:
-//! `Δg = g − g₀`; zero gives `x₀`; a multiple `k` of `Δg₁` (to 1e-6 of `‖g‖`) gives
-//! `x₀ + k d₁`; anything else solves `S(0, Δg)` once and keeps it as the direction.
-//! Combinations never chain (always from `x₀`), so errors do not accumulate; each term
-//! is solved to the solver's tolerance, so the answer differs from a fresh solve by
-//! about that tolerance (tested), not bit for bit. Other `b`, mask, λ or solver: a
-//! full solve, which becomes the new base.
+//! The base needs no solve: `S(b, b) = b` exactly (x = b zeroes both terms), so every
+//! solve is of a correction, `S(b, g) = b + S(0, g − b)` ([`solve_correction`], which the
+//! pipeline uses with or without a memo). `S(0, ·)` depends only on the mask, λ and the
+//! solver, so [`SolveMemo`] keeps, for one such problem, the directions solved
+//! (`Δg₁ = g₁ − b₁`, `d₁ = S(0, Δg₁)`), up to [`MAX_DIRECTIONS`], newest first. For a new
+//! `(b, g)` on the same problem: `Δg = g − b`; zero gives `b`; a multiple `k` of a kept
+//! `Δg₁` (to 1e-6 of `‖g‖`) gives `b + k d₁`; anything else solves `S(0, Δg)` once and
+//! keeps it, giving exactly what [`solve_correction`] gives. `b` (the Eq. 1 image) may
+//! differ between calls: a cover (ζ) change moves `b` but not `Δg = γ(1 − β)(a*·S − B)`,
+//! so it keeps the texture directions. [`SolveMemo::learn`] solves a direction ahead of
+//! need (one per region's texture slider, in the background after an interactive
+//! host's render, so that the first step of a drag is already a multiply-add).
+//! Combinations never chain (always from `b`), so errors do not accumulate; a reused
+//! direction differs from a fresh solve by the solver's tolerance relative to the
+//! correction (tested), not bit for bit. Another mask, λ or solver: an empty memo.
 
 use super::{solve_screened_rgb, Solver};
 use crate::error::Result;
@@ -29,6 +36,9 @@ use std::sync::Mutex;
 /// rounding noise of ~1e-7 `‖g‖`, which can be 1e-5 of a small `‖Δg‖`; a remainder
 /// below 1e-6 `‖g‖` changes `x` by about the solver's own tolerance.
 const PARALLEL: f64 = 1e-6;
+
+/// Directions kept: one per region's texture slider and the last other one.
+pub const MAX_DIRECTIONS: usize = 4;
 
 /// The memo of one staged transfer's appearance solves (module docs).
 #[derive(Default)]
@@ -44,22 +54,80 @@ impl std::fmt::Debug for SolveMemo {
 }
 
 struct State {
-    b: Image,
     mask: Plane,
     lambda: f32,
     solver: Solver,
-    g0: Image,
-    x0: Image,
-    /// (Δg₁, S(0, Δg₁)).
-    direction: Option<(Image, Image)>,
+    /// (Δg₁ = g₁ − b, S(0, Δg₁)), oldest first.
+    directions: Vec<(Image, Image)>,
+}
+
+impl State {
+    /// `b + Σ kᵢ dᵢ` when `g − b = Σ kᵢ Δgᵢ` (to 1e-6 of `‖g‖`): one kept direction,
+    /// newest first, when one suffices (a drag of one slider; exactly `b + d₁` for the
+    /// very `Δg₁`), else the least-squares combination of all kept directions (sliders
+    /// of several regions moved).
+    fn reuse(&self, b: &Image, g: &Image) -> Option<Image> {
+        for (dg1, d1) in self.directions.iter().rev() {
+            let (uv, vv, uu, gg) = dots(g, b, Some(dg1));
+            if vv <= 0.0 {
+                continue;
+            }
+            let k = uv / vv;
+            // ‖Δg − k Δg₁‖² = ‖Δg‖² − k ⟨Δg, Δg₁⟩ at the least-squares k.
+            let off = (uu - k * uv).max(0.0);
+            if off <= PARALLEL * PARALLEL * gg {
+                return Some(combine(b, k, d1));
+            }
+        }
+        if self.directions.len() < 2 {
+            return None;
+        }
+        let dgs: Vec<&Image> = self.directions.iter().map(|(dg, _)| dg).collect();
+        let (gram, v, uu, gg) = normal_equations(g, b, &dgs);
+        let k = solve_small(gram, v.clone())?;
+        // ‖Δg − Σ kᵢ Δgᵢ‖² = ‖Δg‖² − kᵀv at the least-squares k.
+        let off = (uu - k.iter().zip(&v).map(|(a, b)| a * b).sum::<f64>()).max(0.0);
+        if off > PARALLEL * PARALLEL * gg {
+            return None;
+        }
+        let mut x = b.clone();
+        x.pixels_mut().par_iter_mut().enumerate().for_each(|(i, o)| {
+            for c in 0..3 {
+                let sum: f64 =
+                    k.iter().zip(&self.directions).map(|(ki, (_, d))| ki * f64::from(d.pixels()[i][c])).sum();
+                o[c] = (f64::from(o[c]) + sum) as f32;
+            }
+        });
+        Some(x)
+    }
+
+    /// Keeps `(Δg, d)` as the newest direction.
+    fn keep(&mut self, dg: Image, d: Image) {
+        if self.directions.len() == MAX_DIRECTIONS {
+            self.directions.remove(0);
+        }
+        self.directions.push((dg, d));
+    }
+}
+
+/// `(Δg, S(0, Δg))` for `Δg = g − b`: as [`solve_correction`], step for step, so a first
+/// drag equals a fresh render.
+fn solve_direction(
+    b: &Image,
+    g: &Image,
+    mask: &Plane,
+    lambda: f32,
+    solver: Solver,
+) -> Result<(Image, Image)> {
+    let dg = difference(g, b);
+    let (d, _) = solve_screened_rgb(&zeros_like(b), &dg, mask, lambda, solver, None)?;
+    Ok((dg, d))
 }
 
 /// Where a solve came from (for tests and diagnostics).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Route {
-    /// A full solve (a new base).
-    Full,
-    /// The base itself (g unchanged).
+    /// `g = b`: the answer is `b`, no solve.
     Base,
     /// Base plus a multiple of the stored direction: no solve.
     Reused,
@@ -76,6 +144,107 @@ fn difference(a: &Image, b: &Image) -> Image {
         }
     });
     out
+}
+
+/// `S(b, g)` on `mask` solved for the correction: `b + S(0, g − b)` (module docs). The
+/// same minimiser as [`solve_screened_rgb`]`(b, g, …)`, the problem being linear with
+/// `b`'s own values as Dirichlet data; but the solver's relative tolerance now bounds the
+/// error against the correction's size, not the image's (the appearance correction moves
+/// B by a few per cent), and a [`SolveMemo`] reproduces it bit for bit.
+pub fn solve_correction(b: &Image, g: &Image, mask: &Plane, lambda: f32, solver: Solver) -> Result<Image> {
+    let (d, _) = solve_screened_rgb(&zeros_like(b), &difference(g, b), mask, lambda, solver, None)?;
+    Ok(combine(b, 1.0, &d))
+}
+
+fn zeros_like(b: &Image) -> Image {
+    Image::from_fn(b.width(), b.height(), b.space, |_, _| [0.0; 3])
+}
+
+/// With `u = g − b` (not formed): the Gram matrix `⟨Δgᵢ, Δgⱼ⟩`, `⟨u, Δgᵢ⟩`, `⟨u, u⟩`
+/// and `⟨g, g⟩` over all channels, f64, in one parallel pass.
+fn normal_equations(g: &Image, b: &Image, dgs: &[&Image]) -> (Vec<Vec<f64>>, Vec<f64>, f64, f64) {
+    let n = dgs.len();
+    let zero = || (vec![vec![0.0; n]; n], vec![0.0; n], 0.0, 0.0);
+    let (mut gram, v, uu, gg) = (0..g.len())
+        .into_par_iter()
+        .fold(zero, |mut acc, i| {
+            let (gp, bp) = (g.pixels()[i], b.pixels()[i]);
+            for c in 0..3 {
+                let u = f64::from(gp[c] - bp[c]);
+                acc.2 += u * u;
+                acc.3 += f64::from(gp[c]) * f64::from(gp[c]);
+                for r in 0..n {
+                    let dr = f64::from(dgs[r].pixels()[i][c]);
+                    acc.1[r] += u * dr;
+                    for q in 0..=r {
+                        acc.0[r][q] += dr * f64::from(dgs[q].pixels()[i][c]);
+                    }
+                }
+            }
+            acc
+        })
+        .reduce(zero, |mut a, b| {
+            for r in 0..n {
+                a.1[r] += b.1[r];
+                for q in 0..n {
+                    a.0[r][q] += b.0[r][q];
+                }
+            }
+            (a.0, a.1, a.2 + b.2, a.3 + b.3)
+        });
+    // The upper triangle from the lower one.
+    for r in 0..n {
+        for q in 0..r {
+            gram[q][r] = gram[r][q];
+        }
+    }
+    (gram, v, uu, gg)
+}
+
+/// Least-squares coefficients from the normal equations `a k = v` (`a` a Gram matrix),
+/// by a Cholesky factorisation that takes the directions newest first and skips one
+/// that is (to 1e-8 of its own norm²) in the span of those taken: a direction kept from
+/// an earlier amount is nearly parallel to today's, and would make `a` singular.
+/// Skipped directions get k = 0. None when nothing is left to solve with.
+fn solve_small(a: Vec<Vec<f64>>, v: Vec<f64>) -> Option<Vec<f64>> {
+    let n = v.len();
+    let mut taken: Vec<usize> = Vec::new();
+    // Rows of L (lower triangular) for the taken directions, in their order.
+    let mut l: Vec<Vec<f64>> = Vec::new();
+    for j in (0..n).rev() {
+        // l_jp = (a_j,taken[p] − Σ_q<p l_jq l_pq) / l_pp
+        let mut lj: Vec<f64> = Vec::with_capacity(taken.len());
+        for (p, &tp) in taken.iter().enumerate() {
+            let s: f64 = (0..p).map(|q| lj[q] * l[p][q]).sum();
+            lj.push((a[j][tp] - s) / l[p][p]);
+        }
+        let d = a[j][j] - lj.iter().map(|x| x * x).sum::<f64>();
+        if d > 1e-8 * a[j][j] && d > 0.0 {
+            lj.push(d.sqrt());
+            l.push(lj);
+            taken.push(j);
+        }
+    }
+    if taken.is_empty() {
+        return None;
+    }
+    // L y = v_taken, then Lᵀ z = y.
+    let m = taken.len();
+    let mut y = vec![0.0; m];
+    for p in 0..m {
+        let s: f64 = (0..p).map(|q| l[p][q] * y[q]).sum();
+        y[p] = (v[taken[p]] - s) / l[p][p];
+    }
+    let mut z = vec![0.0; m];
+    for p in (0..m).rev() {
+        let s: f64 = (p + 1..m).map(|q| l[q][p] * z[q]).sum();
+        z[p] = (y[p] - s) / l[p][p];
+    }
+    let mut k = vec![0.0; n];
+    for (p, &j) in taken.iter().enumerate() {
+        k[j] = z[p];
+    }
+    k.iter().all(|x| x.is_finite()).then_some(k)
 }
 
 /// `base + k·d` per pixel (RGB), in f64 before the final rounding.
@@ -116,8 +285,8 @@ fn dots(g: &Image, g0: &Image, v: Option<&Image>) -> (f64, f64, f64, f64) {
 }
 
 impl SolveMemo {
-    /// `S(b, g)` on `mask` (as [`solve_screened_rgb`] with no start image), reusing the
-    /// memo where linearity allows (module docs).
+    /// `S(b, g)` on `mask` (as [`solve_correction`]), reusing the memo where linearity
+    /// allows (module docs).
     pub fn solve(
         &self,
         b: &Image,
@@ -127,53 +296,69 @@ impl SolveMemo {
         solver: Solver,
     ) -> Result<(Image, Route)> {
         let mut state = self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let s = Self::problem(&mut state, mask, lambda, solver);
+        if g.pixels().par_iter().zip(b.pixels().par_iter()).all(|(p, q)| p == q) {
+            return Ok((b.clone(), Route::Base));
+        }
+        if let Some(x) = s.reuse(b, g) {
+            return Ok((x, Route::Reused));
+        }
+        let (dg, d) = solve_direction(b, g, mask, lambda, solver)?;
+        let x = combine(b, 1.0, &d);
+        s.keep(dg, d);
+        Ok((x, Route::NewDirection))
+    }
+
+    /// Makes sure `S(b, g)` will be a reuse: solves its direction now unless it is kept
+    /// already (what [`SolveMemo::solve`] would do, without forming the answer).
+    /// The solve runs without the memo's lock (renders meanwhile solve for themselves
+    /// rather than wait for a background solve).
+    pub fn learn(&self, b: &Image, g: &Image, mask: &Plane, lambda: f32, solver: Solver) -> Result<Route> {
+        let covered = |state: &mut Option<State>| {
+            let s = Self::problem(state, mask, lambda, solver);
+            if g.pixels().par_iter().zip(b.pixels().par_iter()).all(|(p, q)| p == q) {
+                Some(Route::Base)
+            } else {
+                s.reuse(b, g).map(|_| Route::Reused)
+            }
+        };
+        if let Some(route) = covered(&mut self.lock()) {
+            return Ok(route);
+        }
+        let (dg, d) = solve_direction(b, g, mask, lambda, solver)?;
+        let mut state = self.lock();
+        // A render may have solved the same direction meanwhile.
+        if let Some(route) = covered(&mut state) {
+            return Ok(route);
+        }
+        Self::problem(&mut state, mask, lambda, solver).keep(dg, d);
+        Ok(Route::NewDirection)
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Option<State>> {
+        self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// The state of the problem `(mask, λ, solver)`: a new, empty one when they differ.
+    fn problem<'s>(state: &'s mut Option<State>, mask: &Plane, lambda: f32, solver: Solver) -> &'s mut State {
         let same = state.as_ref().is_some_and(|s| {
             s.lambda == lambda
                 && s.solver == solver
                 && (s.mask.width(), s.mask.height()) == (mask.width(), mask.height())
                 && s.mask.data().par_iter().zip(mask.data().par_iter()).all(|(p, q)| p == q)
-                && s.b.pixels().len() == b.pixels().len()
-                && s.b.pixels().par_iter().zip(b.pixels().par_iter()).all(|(p, q)| p == q)
         });
-        let Some(s) = state.as_mut().filter(|_| same) else {
-            let (x, _) = solve_screened_rgb(b, g, mask, lambda, solver, None)?;
-            *state = Some(State {
-                b: b.clone(),
-                mask: mask.clone(),
-                lambda,
-                solver,
-                g0: g.clone(),
-                x0: x.clone(),
-                direction: None,
-            });
-            return Ok((x, Route::Full));
-        };
-        let (uv, vv, uu, gg) = dots(g, &s.g0, s.direction.as_ref().map(|(dg1, _)| dg1));
-        if uu == 0.0 {
-            return Ok((s.x0.clone(), Route::Base));
+        if !same {
+            *state = Some(State { mask: mask.clone(), lambda, solver, directions: Vec::new() });
         }
-        if let (Some((_, d1)), true) = (&s.direction, vv > 0.0) {
-            let k = uv / vv;
-            // ‖Δg − k Δg₁‖² = ‖Δg‖² − k ⟨Δg, Δg₁⟩ at the least-squares k.
-            let off = (uu - k * uv).max(0.0);
-            if off <= PARALLEL * PARALLEL * gg {
-                return Ok((combine(&s.x0, k, d1), Route::Reused));
-            }
-        }
-        let dg = difference(g, &s.g0);
-        let zero = Image::from_fn(b.width(), b.height(), b.space, |_, _| [0.0; 3]);
-        let (d, _) = solve_screened_rgb(&zero, &dg, mask, lambda, solver, None)?;
-        let x = combine(&s.x0, 1.0, &d);
-        s.direction = Some((dg, d));
-        Ok((x, Route::NewDirection))
+        state.as_mut().expect("set above")
     }
 
     /// About how many bytes the memo holds.
     pub fn approx_bytes(&self) -> usize {
         let state = self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         state.as_ref().map_or(0, |s| {
-            let img = s.b.len() * std::mem::size_of::<[f32; 3]>();
-            img * (3 + 2 * usize::from(s.direction.is_some())) + s.mask.data().len() * 4
+            let img = s.mask.data().len() * std::mem::size_of::<[f32; 3]>();
+            img * 2 * s.directions.len() + s.mask.data().len() * 4
         })
     }
 }
@@ -234,6 +419,13 @@ mod tests {
             let (x, route) = memo.solve(&b, &g, &mask, 0.05, solver).unwrap();
             let (fresh, _) = solve_screened_rgb(&b, &g, &mask, 0.05, solver, None).unwrap();
             assert!(max_rel(&x, &fresh) < 2e-5, "β {beta}: {}", max_rel(&x, &fresh));
+            // The first solve of a direction is the pipeline's own answer, bit for bit.
+            let correction = solve_correction(&b, &g, &mask, 0.05, solver).unwrap();
+            if route == Route::NewDirection {
+                assert_eq!(x, correction, "β {beta}");
+            } else {
+                assert!(max_rel(&x, &correction) < 1e-5, "β {beta}: {}", max_rel(&x, &correction));
+            }
             // Outside the mask the answer is b, bit for bit, on every route.
             for (i, m) in mask.data().iter().enumerate() {
                 if *m <= 0.5 {
@@ -243,7 +435,83 @@ mod tests {
             routes.push(route);
         }
         use Route::*;
-        assert_eq!(routes, [Full, NewDirection, Reused, Reused, Reused, Reused, Reused]);
+        assert_eq!(routes, [Base, NewDirection, Reused, Reused, Reused, Reused, Reused]);
+    }
+
+    #[test]
+    fn learned_directions_make_each_region_drag_a_reuse() {
+        let b = field(0.4);
+        // Three "regions" pulling towards different examples; one learned direction each.
+        let examples = [field(1.9), field(2.7), field(-0.8)];
+        let mask = disk();
+        let solver = Solver::Multigrid { tolerance: 1e-6, max_cycles: 50 };
+        let memo = SolveMemo::default();
+        for a in &examples {
+            assert_eq!(
+                memo.learn(&b, &texture(&b, a, 0.0), &mask, 0.05, solver).unwrap(),
+                Route::NewDirection
+            );
+        }
+        // Learning one again, or the base, solves nothing.
+        assert_eq!(
+            memo.learn(&b, &texture(&b, &examples[0], 0.5), &mask, 0.05, solver).unwrap(),
+            Route::Reused
+        );
+        assert_eq!(memo.learn(&b, &b, &mask, 0.05, solver).unwrap(), Route::Base);
+        for (i, a) in examples.iter().enumerate() {
+            for beta in [0.9f32, 0.35] {
+                let g = texture(&b, a, beta);
+                let (x, route) = memo.solve(&b, &g, &mask, 0.05, solver).unwrap();
+                assert_eq!(route, Route::Reused, "region {i} β {beta}");
+                let fresh = solve_correction(&b, &g, &mask, 0.05, solver).unwrap();
+                assert!(max_rel(&x, &fresh) < 1e-5, "region {i} β {beta}: {}", max_rel(&x, &fresh));
+            }
+        }
+        // Two regions' sliders moved at once: the combination of their directions.
+        let both =
+            combine(&texture(&b, &examples[0], 0.7), 1.0, &difference(&texture(&b, &examples[2], 0.4), &b));
+        let (x, route) = memo.solve(&b, &both, &mask, 0.05, solver).unwrap();
+        assert_eq!(route, Route::Reused);
+        let fresh = solve_correction(&b, &both, &mask, 0.05, solver).unwrap();
+        assert!(max_rel(&x, &fresh) < 1e-5, "{}", max_rel(&x, &fresh));
+        // With a nearly parallel direction kept (a region's direction at an earlier
+        // amount), combinations still resolve.
+        let near = Image::from_fn(b.width(), b.height(), b.space, |x, y| {
+            let (p, q) = (b.pixels()[y * b.width() + x], examples[1].pixels()[y * b.width() + x]);
+            let k = if x < 3 { 0.9 } else { 1.0 };
+            [0, 1, 2].map(|c| p[c] + k * (q[c] - p[c]))
+        });
+        assert_eq!(memo.learn(&b, &near, &mask, 0.05, solver).unwrap(), Route::NewDirection);
+        let mixed =
+            combine(&texture(&b, &examples[1], 0.8), 1.0, &difference(&texture(&b, &examples[2], 0.4), &b));
+        let (x, route) = memo.solve(&b, &mixed, &mask, 0.05, solver).unwrap();
+        assert_eq!(route, Route::Reused);
+        let fresh = solve_correction(&b, &mixed, &mask, 0.05, solver).unwrap();
+        assert!(max_rel(&x, &fresh) < 1e-5, "{}", max_rel(&x, &fresh));
+        // A fifth direction evicts the oldest (MAX_DIRECTIONS = 4 kept).
+        let others = [field(5.0), field(6.5)];
+        for a in &others {
+            assert_eq!(
+                memo.solve(&b, &texture(&b, a, 0.0), &mask, 0.05, solver).unwrap().1,
+                Route::NewDirection
+            );
+        }
+        assert_eq!(
+            memo.solve(&b, &texture(&b, &examples[0], 0.5), &mask, 0.05, solver).unwrap().1,
+            Route::NewDirection
+        );
+        assert_eq!(
+            memo.solve(&b, &texture(&b, &others[1], 0.5), &mask, 0.05, solver).unwrap().1,
+            Route::Reused
+        );
+        // Another Eq. 1 image with the same texture change (a cover change): a reuse.
+        let b2 = field(0.9);
+        let dg = difference(&texture(&b, &others[1], 0.5), &b);
+        let g2 = combine(&b2, 1.0, &dg);
+        let (x, route) = memo.solve(&b2, &g2, &mask, 0.05, solver).unwrap();
+        assert_eq!(route, Route::Reused);
+        let fresh = solve_correction(&b2, &g2, &mask, 0.05, solver).unwrap();
+        assert!(max_rel(&x, &fresh) < 1e-5, "{}", max_rel(&x, &fresh));
     }
 
     #[test]
@@ -253,14 +521,15 @@ mod tests {
         let solver = Solver::Multigrid { tolerance: 1e-6, max_cycles: 50 };
         let memo = SolveMemo::default();
         let g = texture(&b, &a, 0.5);
-        assert_eq!(memo.solve(&b, &g, &mask, 0.05, solver).unwrap().1, Route::Full);
-        assert_eq!(memo.solve(&b, &g, &mask, 0.05, solver).unwrap().1, Route::Base);
-        assert_eq!(memo.solve(&b, &g, &mask, 0.1, solver).unwrap().1, Route::Full);
+        assert_eq!(memo.solve(&b, &g, &mask, 0.05, solver).unwrap().1, Route::NewDirection);
+        assert_eq!(memo.solve(&b, &g, &mask, 0.05, solver).unwrap().1, Route::Reused);
+        assert_eq!(memo.solve(&b, &b, &mask, 0.05, solver).unwrap().1, Route::Base);
+        assert_eq!(memo.solve(&b, &g, &mask, 0.1, solver).unwrap().1, Route::NewDirection);
         let b2 = field(0.5);
-        assert_eq!(memo.solve(&b2, &g, &mask, 0.1, solver).unwrap().1, Route::Full);
+        assert_eq!(memo.solve(&b2, &g, &mask, 0.1, solver).unwrap().1, Route::NewDirection);
         let mut m2 = mask.clone();
         m2.data_mut()[0] = 1.0;
-        assert_eq!(memo.solve(&b2, &g, &m2, 0.1, solver).unwrap().1, Route::Full);
+        assert_eq!(memo.solve(&b2, &g, &m2, 0.1, solver).unwrap().1, Route::NewDirection);
         // A change that is not along the stored direction: one more solve, then reuse.
         let g2 = texture(&b2, &a, 0.2);
         assert_eq!(memo.solve(&b2, &g2, &m2, 0.1, solver).unwrap().1, Route::NewDirection);

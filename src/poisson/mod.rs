@@ -131,7 +131,7 @@ type DctReal = f64;
 
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
-pub use memo::{Route, SolveMemo};
+pub use memo::{solve_correction, Route, SolveMemo};
 use multigrid::{Hierarchy, Level};
 use rayon::prelude::*;
 

@@ -1,0 +1,190 @@
+//! An instance's background work: after a render that staged a transfer, the texture
+//! direction of each region is solved ahead of need
+//! ([`cosmetic::pipeline::Staged::learn_texture_directions`]), so the first step of a
+//! texture slider drag re-renders by linearity instead of waiting for a Poisson solve.
+//!
+//! Started after every render that is not an identity, one job at a time per instance
+//! (a render while a job runs starts none); a job whose directions are known already
+//! costs the per-pixel set-up of three regions and no solve. It runs on its own thread
+//! and its parallel work on a pool of low-priority threads (nice 19 on Linux), so the
+//! host's renders keep the CPU: a slider drag is not slowed by solving ahead for the
+//! next one. It shares the staged transfer (`Arc`) with renders and solves outside
+//! the memo's lock, so a render never waits for it. The job is cancelled (between
+//! regions) and joined when the instance is destroyed, so no thread of ours runs
+//! after DestroyInstance returns and the host may unload the binary. A panic in the
+//! job ends the job only; nothing reaches the host.
+
+use cosmetic::pipeline::{Params, Staged};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
+use std::thread::JoinHandle;
+
+/// The low-priority pool of every instance's background solves (None: it could not
+/// be made, the jobs then run on rayon's global pool).
+fn pool() -> Option<&'static rayon::ThreadPool> {
+    static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .thread_name(|i| format!("cosmetic-ofx learn {i}"))
+            .start_handler(|_| lower_priority())
+            .build()
+            .ok()
+    })
+    .as_ref()
+}
+
+/// Lowers the calling thread's scheduling priority to nice 19.
+#[cfg(target_os = "linux")]
+fn lower_priority() {
+    // Safety: setpriority takes no pointers; on Linux, PRIO_PROCESS with who = 0 sets the
+    // calling thread's nice value only (threads are tasks). A failure leaves it as it is.
+    unsafe {
+        libc::setpriority(libc::PRIO_PROCESS, 0, 19);
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn lower_priority() {}
+
+/// The background job of one instance: the newest request and the thread serving it.
+#[derive(Default)]
+pub struct Background {
+    shared: Arc<Shared>,
+    thread: Mutex<Option<JoinHandle<()>>>,
+}
+
+#[derive(Default)]
+struct Shared {
+    inner: Mutex<Inner>,
+    /// Set by a newer request (and at teardown): the running job stops between regions.
+    superseded: AtomicBool,
+    /// Set at teardown: the thread takes no further request.
+    closing: AtomicBool,
+}
+
+#[derive(Default)]
+struct Inner {
+    /// The newest request not yet taken by the thread.
+    pending: Option<(Arc<Staged>, Params)>,
+    /// Whether the thread is alive (it clears this, under the lock, as it leaves).
+    running: bool,
+}
+
+impl Background {
+    /// Asks for `staged`'s texture directions at `params`. A job in progress for older
+    /// parameters stops at its next region and the thread takes this request; the
+    /// thread is started when none is alive. Returns whether a thread was started.
+    pub fn learn_texture_directions(&self, staged: Arc<Staged>, params: Params) -> bool {
+        let mut inner = self.shared.inner.lock().unwrap_or_else(PoisonError::into_inner);
+        inner.pending = Some((staged, params));
+        self.shared.superseded.store(true, Ordering::Relaxed);
+        if inner.running {
+            return false;
+        }
+        let mut thread = self.thread.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(done) = thread.take() {
+            // Not running: it has left its loop, so this join returns at once.
+            let _ = done.join();
+        }
+        let shared = self.shared.clone();
+        let spawned =
+            std::thread::Builder::new().name("cosmetic-ofx learn".into()).spawn(move || serve(&shared));
+        match spawned {
+            Ok(handle) => {
+                inner.running = true;
+                *thread = Some(handle);
+                true
+            }
+            // No thread to be had: renders still work, without the head start.
+            Err(_) => false,
+        }
+    }
+
+    /// Waits until every request so far has been served (tests and benchmarks).
+    pub fn wait(&self) {
+        if let Some(handle) = self.thread.lock().unwrap_or_else(PoisonError::into_inner).take() {
+            let _ = handle.join();
+        }
+    }
+}
+
+/// The thread: serves the newest request until there is none.
+fn serve(shared: &Shared) {
+    lower_priority();
+    loop {
+        let (staged, params) = {
+            let mut inner = shared.inner.lock().unwrap_or_else(PoisonError::into_inner);
+            match inner.pending.take() {
+                Some(request) if !shared.closing.load(Ordering::Relaxed) => {
+                    shared.superseded.store(false, Ordering::Relaxed);
+                    request
+                }
+                _ => {
+                    inner.running = false;
+                    return;
+                }
+            }
+        };
+        // A failure here costs only the head start: the render solves as before.
+        let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let learn = || staged.learn_texture_directions(&params, &shared.superseded);
+            match pool() {
+                Some(p) => p.install(learn),
+                None => learn(),
+            }
+        }));
+    }
+}
+
+impl Drop for Background {
+    fn drop(&mut self) {
+        self.shared.closing.store(true, Ordering::Relaxed);
+        self.shared.superseded.store(true, Ordering::Relaxed);
+        if let Some(handle) = self.thread.get_mut().unwrap_or_else(PoisonError::into_inner).take() {
+            let _ = handle.join();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cosmetic::colour::ColourSpace;
+    use cosmetic::Image;
+
+    #[test]
+    fn a_job_runs_once_at_a_time_and_teardown_joins_it() {
+        let img = Image::from_fn(64, 48, ColourSpace::LinRec709, |x, y| {
+            [0.2 + x as f32 * 0.003, 0.3, 0.25 + y as f32 * 0.002]
+        });
+        let after = Image::from_fn(64, 48, ColourSpace::LinRec709, |x, _| [0.3, 0.2 + x as f32 * 0.002, 0.2]);
+        let mut staged = Staged::aligned(&img, &after, &img, None, &Params::default()).unwrap();
+        staged.remember_solves();
+        let staged = Arc::new(staged);
+        let bg = Background::default();
+        assert!(bg.learn_texture_directions(staged.clone(), Params::default()));
+        bg.wait();
+        // After the job, a skin texture step is a reuse: same pixels as a fresh solve.
+        let mut p = Params::default();
+        p.skin.texture = 0.6;
+        let reused = staged.finish(&p).unwrap();
+        let mut fresh = Staged::aligned(&img, &after, &img, None, &Params::default()).unwrap();
+        fresh.remember_solves();
+        let solved = fresh.finish(&p).unwrap();
+        let worst = reused
+            .pixels()
+            .iter()
+            .zip(solved.pixels())
+            .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
+            .fold(0.0f32, f32::max);
+        assert!(worst < 1e-5, "{worst}");
+        // The job learned the skin direction (eyes and lips have no make-up here).
+        let none = AtomicBool::new(false);
+        assert_eq!(staged.learn_texture_directions(&Params::default(), &none).unwrap(), 0);
+        let mut untouched = Staged::aligned(&img, &after, &img, None, &Params::default()).unwrap();
+        untouched.remember_solves();
+        assert_eq!(untouched.learn_texture_directions(&Params::default(), &none).unwrap(), 1);
+        assert!(bg.learn_texture_directions(staged.clone(), Params::default()));
+        drop(bg);
+    }
+}
