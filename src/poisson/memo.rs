@@ -101,8 +101,15 @@ impl State {
         Some(x)
     }
 
-    /// Keeps `(Δg, d)` as the newest direction.
+    /// Keeps `(Δg, d)` as the newest direction. Kept directions within about 8° of it
+    /// (cos² > 0.98: the same region's direction at an earlier amount) are dropped, so
+    /// the memo holds today's directions rather than near copies, whose Gram matrix
+    /// would be near singular; then the oldest goes beyond [`MAX_DIRECTIONS`].
     fn keep(&mut self, dg: Image, d: Image) {
+        self.directions.retain(|(old, _)| {
+            let (ab, aa, bb) = inner(&dg, old);
+            ab * ab <= 0.98 * aa * bb
+        });
         if self.directions.len() == MAX_DIRECTIONS {
             self.directions.remove(0);
         }
@@ -203,8 +210,8 @@ fn normal_equations(g: &Image, b: &Image, dgs: &[&Image]) -> (Vec<Vec<f64>>, Vec
 
 /// Least-squares coefficients from the normal equations `a k = v` (`a` a Gram matrix),
 /// by a Cholesky factorisation that takes the directions newest first and skips one
-/// that is (to 1e-8 of its own norm²) in the span of those taken: a direction kept from
-/// an earlier amount is nearly parallel to today's, and would make `a` singular.
+/// that is (to 1e-4 of its own norm²) in the span of those taken, which would make the
+/// system near singular and the residual `‖Δg‖² − kᵀv` lost to cancellation.
 /// Skipped directions get k = 0. None when nothing is left to solve with.
 fn solve_small(a: Vec<Vec<f64>>, v: Vec<f64>) -> Option<Vec<f64>> {
     let n = v.len();
@@ -219,7 +226,7 @@ fn solve_small(a: Vec<Vec<f64>>, v: Vec<f64>) -> Option<Vec<f64>> {
             lj.push((a[j][tp] - s) / l[p][p]);
         }
         let d = a[j][j] - lj.iter().map(|x| x * x).sum::<f64>();
-        if d > 1e-8 * a[j][j] && d > 0.0 {
+        if d > 1e-4 * a[j][j] && d > 0.0 {
             lj.push(d.sqrt());
             l.push(lj);
             taken.push(j);
@@ -256,6 +263,20 @@ fn combine(base: &Image, k: f64, d: &Image) -> Image {
         }
     });
     out
+}
+
+/// `(⟨a, b⟩, ⟨a, a⟩, ⟨b, b⟩)` over all channels, f64.
+fn inner(a: &Image, b: &Image) -> (f64, f64, f64) {
+    a.pixels()
+        .par_iter()
+        .zip(b.pixels().par_iter())
+        .map(|(p, q)| {
+            (0..3).fold((0.0, 0.0, 0.0), |s, c| {
+                let (x, y) = (f64::from(p[c]), f64::from(q[c]));
+                (s.0 + x * y, s.1 + x * x, s.2 + y * y)
+            })
+        })
+        .reduce(|| (0.0, 0.0, 0.0), |s, t| (s.0 + t.0, s.1 + t.1, s.2 + t.2))
 }
 
 /// With `u = g − g₀` (not formed): `(⟨u, v⟩, ⟨v, v⟩, ⟨u, u⟩, ⟨g, g⟩)` over all
@@ -474,16 +495,16 @@ mod tests {
         assert_eq!(route, Route::Reused);
         let fresh = solve_correction(&b, &both, &mask, 0.05, solver).unwrap();
         assert!(max_rel(&x, &fresh) < 1e-5, "{}", max_rel(&x, &fresh));
-        // With a nearly parallel direction kept (a region's direction at an earlier
-        // amount), combinations still resolve.
+        // A nearly parallel direction (region 1's at another amount) replaces the old
+        // one; combinations with it resolve.
         let near = Image::from_fn(b.width(), b.height(), b.space, |x, y| {
             let (p, q) = (b.pixels()[y * b.width() + x], examples[1].pixels()[y * b.width() + x]);
             let k = if x < 3 { 0.9 } else { 1.0 };
             [0, 1, 2].map(|c| p[c] + k * (q[c] - p[c]))
         });
         assert_eq!(memo.learn(&b, &near, &mask, 0.05, solver).unwrap(), Route::NewDirection);
-        let mixed =
-            combine(&texture(&b, &examples[1], 0.8), 1.0, &difference(&texture(&b, &examples[2], 0.4), &b));
+        let near_step = combine(&b, 0.2, &difference(&near, &b));
+        let mixed = combine(&near_step, 1.0, &difference(&texture(&b, &examples[2], 0.4), &b));
         let (x, route) = memo.solve(&b, &mixed, &mask, 0.05, solver).unwrap();
         assert_eq!(route, Route::Reused);
         let fresh = solve_correction(&b, &mixed, &mask, 0.05, solver).unwrap();
