@@ -3,9 +3,10 @@
 //! ([`cosmetic::pipeline::Staged::learn_texture_directions`]), so the first step of a
 //! texture slider drag re-renders by linearity instead of waiting for a Poisson solve.
 //!
-//! Started after every render that is not an identity, one job at a time per instance
-//! (a render while a job runs starts none); a job whose directions are known already
-//! costs the per-pixel set-up of three regions and no solve. It runs on its own thread
+//! Asked for after every render that is not an identity, one job at a time per instance
+//! (a render while a job runs leaves the newest request for it). The directions depend
+//! on the staged inputs and the amounts only, so a request for what was last learnt (a
+//! texture or cover drag) is dropped at once. It runs on its own thread
 //! and its parallel work on a pool of low-priority threads (nice 19 on Linux), so the
 //! host's renders keep the CPU: a slider drag is not slowed by solving ahead for the
 //! next one. It shares the staged transfer (`Arc`) with renders and solves outside
@@ -16,7 +17,7 @@
 
 use cosmetic::pipeline::{Params, Staged};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, OnceLock, PoisonError};
+use std::sync::{Arc, Mutex, OnceLock, PoisonError, Weak};
 use std::thread::JoinHandle;
 
 /// The low-priority pool of every instance's background solves (None: it could not
@@ -68,6 +69,19 @@ struct Inner {
     pending: Option<(Arc<Staged>, Params)>,
     /// Whether the thread is alive (it clears this, under the lock, as it leaves).
     running: bool,
+    /// What the last finished job learnt: its staging and its [`directions_key`].
+    learnt: Option<(Weak<Staged>, Params)>,
+}
+
+/// The part of the parameters the texture directions depend on: all but the per-region
+/// texture (β) and cover (ζ) (`Staged::learn_texture_directions`).
+fn directions_key(params: &Params) -> Params {
+    let mut q = params.clone();
+    for r in [&mut q.skin, &mut q.eyes, &mut q.lips] {
+        r.texture = 1.0;
+        r.cover = 0.0;
+    }
+    q
 }
 
 impl Background {
@@ -76,6 +90,12 @@ impl Background {
     /// thread is started when none is alive. Returns whether a thread was started.
     pub fn learn_texture_directions(&self, staged: Arc<Staged>, params: Params) -> bool {
         let mut inner = self.shared.inner.lock().unwrap_or_else(PoisonError::into_inner);
+        let known = inner.learnt.as_ref().is_some_and(|(s, key)| {
+            s.upgrade().is_some_and(|s| Arc::ptr_eq(&s, &staged)) && *key == directions_key(&params)
+        });
+        if known && inner.pending.is_none() {
+            return false;
+        }
         inner.pending = Some((staged, params));
         self.shared.superseded.store(true, Ordering::Relaxed);
         if inner.running {
@@ -126,13 +146,17 @@ fn serve(shared: &Shared) {
             }
         };
         // A failure here costs only the head start: the render solves as before.
-        let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let learnt = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             let learn = || staged.learn_texture_directions(&params, &shared.superseded);
             match pool() {
                 Some(p) => p.install(learn),
                 None => learn(),
             }
         }));
+        if matches!(learnt, Ok(Ok(_))) && !shared.superseded.load(Ordering::Relaxed) {
+            let mut inner = shared.inner.lock().unwrap_or_else(PoisonError::into_inner);
+            inner.learnt = Some((Arc::downgrade(&staged), directions_key(&params)));
+        }
     }
 }
 
@@ -184,7 +208,15 @@ mod tests {
         let mut untouched = Staged::aligned(&img, &after, &img, None, &Params::default()).unwrap();
         untouched.remember_solves();
         assert_eq!(untouched.learn_texture_directions(&Params::default(), &none).unwrap(), 1);
-        assert!(bg.learn_texture_directions(staged.clone(), Params::default()));
+        // The same staging and amounts again (a texture step): nothing to learn, no job.
+        let mut texture_step = Params::default();
+        texture_step.lips.texture = 0.5;
+        texture_step.eyes.cover = 0.3;
+        assert!(!bg.learn_texture_directions(staged.clone(), texture_step));
+        // Another amount: a job.
+        let mut amount_step = Params::default();
+        amount_step.skin.amount = 0.7;
+        assert!(bg.learn_texture_directions(staged.clone(), amount_step));
         drop(bg);
     }
 }
