@@ -67,27 +67,31 @@ impl State {
     /// very `Δg₁`), else the least-squares combination of all kept directions (sliders
     /// of several regions moved).
     fn reuse(&self, b: &Image, g: &Image) -> Option<Image> {
-        for (dg1, d1) in self.directions.iter().rev() {
-            let (uv, vv, uu, gg) = dots(g, b, Some(dg1));
+        if self.directions.is_empty() {
+            return None;
+        }
+        // Every inner product in one pass over the images.
+        let dgs: Vec<&Image> = self.directions.iter().map(|(dg, _)| dg).collect();
+        let (gram, v, uu, gg) = normal_equations(g, b, &dgs);
+        let tolerance = PARALLEL * PARALLEL * gg;
+        for (i, (_, d1)) in self.directions.iter().enumerate().rev() {
+            let vv = gram[i][i];
             if vv <= 0.0 {
                 continue;
             }
-            let k = uv / vv;
+            let k = v[i] / vv;
             // ‖Δg − k Δg₁‖² = ‖Δg‖² − k ⟨Δg, Δg₁⟩ at the least-squares k.
-            let off = (uu - k * uv).max(0.0);
-            if off <= PARALLEL * PARALLEL * gg {
+            if (uu - k * v[i]).max(0.0) <= tolerance {
                 return Some(combine(b, k, d1));
             }
         }
         if self.directions.len() < 2 {
             return None;
         }
-        let dgs: Vec<&Image> = self.directions.iter().map(|(dg, _)| dg).collect();
-        let (gram, v, uu, gg) = normal_equations(g, b, &dgs);
         let k = solve_small(gram, v.clone())?;
         // ‖Δg − Σ kᵢ Δgᵢ‖² = ‖Δg‖² − kᵀv at the least-squares k.
         let off = (uu - k.iter().zip(&v).map(|(a, b)| a * b).sum::<f64>()).max(0.0);
-        if off > PARALLEL * PARALLEL * gg {
+        if off > tolerance {
             return None;
         }
         let mut x = b.clone();
@@ -170,42 +174,50 @@ fn zeros_like(b: &Image) -> Image {
 /// With `u = g − b` (not formed): the Gram matrix `⟨Δgᵢ, Δgⱼ⟩`, `⟨u, Δgᵢ⟩`, `⟨u, u⟩`
 /// and `⟨g, g⟩` over all channels, f64, in one parallel pass.
 fn normal_equations(g: &Image, b: &Image, dgs: &[&Image]) -> (Vec<Vec<f64>>, Vec<f64>, f64, f64) {
+    const M: usize = MAX_DIRECTIONS;
     let n = dgs.len();
-    let zero = || (vec![vec![0.0; n]; n], vec![0.0; n], 0.0, 0.0);
-    let (mut gram, v, uu, gg) = (0..g.len())
-        .into_par_iter()
-        .fold(zero, |mut acc, i| {
-            let (gp, bp) = (g.pixels()[i], b.pixels()[i]);
-            for c in 0..3 {
-                let u = f64::from(gp[c] - bp[c]);
-                acc.2 += u * u;
-                acc.3 += f64::from(gp[c]) * f64::from(gp[c]);
-                for r in 0..n {
-                    let dr = f64::from(dgs[r].pixels()[i][c]);
-                    acc.1[r] += u * dr;
-                    for q in 0..=r {
-                        acc.0[r][q] += dr * f64::from(dgs[q].pixels()[i][c]);
+    assert!(n <= M, "at most {M} directions");
+    type Sums = ([[f64; M]; M], [f64; M], f64, f64);
+    let zero = || -> Sums { ([[0.0; M]; M], [0.0; M], 0.0, 0.0) };
+    const CHUNK: usize = 4096;
+    let (lower, v, uu, gg) = g
+        .pixels()
+        .par_chunks(CHUNK)
+        .enumerate()
+        .fold(zero, |mut acc, (chunk, gs)| {
+            let base = chunk * CHUNK;
+            for (j, gp) in gs.iter().enumerate() {
+                let i = base + j;
+                let bp = b.pixels()[i];
+                for c in 0..3 {
+                    let u = f64::from(gp[c] - bp[c]);
+                    acc.2 += u * u;
+                    acc.3 += f64::from(gp[c]) * f64::from(gp[c]);
+                    let mut d = [0.0f64; M];
+                    for r in 0..n {
+                        d[r] = f64::from(dgs[r].pixels()[i][c]);
+                        acc.1[r] += u * d[r];
+                        for q in 0..=r {
+                            acc.0[r][q] += d[r] * d[q];
+                        }
                     }
                 }
             }
             acc
         })
         .reduce(zero, |mut a, b| {
-            for r in 0..n {
+            for r in 0..M {
                 a.1[r] += b.1[r];
-                for q in 0..n {
+                for q in 0..M {
                     a.0[r][q] += b.0[r][q];
                 }
             }
             (a.0, a.1, a.2 + b.2, a.3 + b.3)
         });
     // The upper triangle from the lower one.
-    for r in 0..n {
-        for q in 0..r {
-            gram[q][r] = gram[r][q];
-        }
-    }
-    (gram, v, uu, gg)
+    let gram =
+        (0..n).map(|r| (0..n).map(|q| if q <= r { lower[r][q] } else { lower[q][r] }).collect()).collect();
+    (gram, v[..n].to_vec(), uu, gg)
 }
 
 /// Least-squares coefficients from the normal equations `a k = v` (`a` a Gram matrix),
@@ -277,32 +289,6 @@ fn inner(a: &Image, b: &Image) -> (f64, f64, f64) {
             })
         })
         .reduce(|| (0.0, 0.0, 0.0), |s, t| (s.0 + t.0, s.1 + t.1, s.2 + t.2))
-}
-
-/// With `u = g − g₀` (not formed): `(⟨u, v⟩, ⟨v, v⟩, ⟨u, u⟩, ⟨g, g⟩)` over all
-/// channels, f64, in one parallel pass (`v` absent: zeros).
-fn dots(g: &Image, g0: &Image, v: Option<&Image>) -> (f64, f64, f64, f64) {
-    let term = |a: &[f32; 3], b: &[f32; 3], q: Option<&[f32; 3]>| {
-        let mut s = (0.0, 0.0, 0.0, 0.0);
-        for c in 0..3 {
-            let x = f64::from(a[c] - b[c]);
-            let y = q.map_or(0.0, |q| f64::from(q[c]));
-            s.0 += x * y;
-            s.1 += y * y;
-            s.2 += x * x;
-            s.3 += f64::from(a[c]) * f64::from(a[c]);
-        }
-        s
-    };
-    let add = |p: (f64, f64, f64, f64), q: (f64, f64, f64, f64)| (p.0 + q.0, p.1 + q.1, p.2 + q.2, p.3 + q.3);
-    let pairs = g.pixels().par_iter().zip(g0.pixels().par_iter());
-    match v {
-        Some(v) => pairs
-            .zip(v.pixels().par_iter())
-            .map(|((a, b), q)| term(a, b, Some(q)))
-            .reduce(|| (0.0, 0.0, 0.0, 0.0), add),
-        None => pairs.map(|(a, b)| term(a, b, None)).reduce(|| (0.0, 0.0, 0.0, 0.0), add),
-    }
 }
 
 impl SolveMemo {
