@@ -18,9 +18,14 @@ fn on_boundary(p: Vec2, poly: &[Vec2]) -> bool {
     (0..n).any(|i| on_segment(p, poly[i], poly[(i + 1) % n]))
 }
 
-/// Whether `p` lies on the segment `ab` (within 1e-4 of it).
+/// Whether `p` lies on the segment `ab` (within 1e-4 of it). A zero-length edge (a
+/// repeated vertex) is its point: the cross and dot products of the general test are
+/// then 0 for every `p`, which filled the polygon's whole bounding box.
 fn on_segment(p: Vec2, a: Vec2, b: Vec2) -> bool {
     let (ab, ap) = (b - a, p - a);
+    if ab.length_squared() <= 1e-12 {
+        return ap.length() <= 1e-4;
+    }
     let cross = ab.perp_dot(ap);
     let t = ap.dot(ab);
     cross.abs() <= 1e-4 * ab.length().max(1e-6) && t >= -1e-6 && t <= ab.length_squared() + 1e-6
@@ -260,6 +265,15 @@ mod tests {
                 (point_in_polygon(p, poly) || on_boundary(p, poly)) as u8 as f32
             })
             .collect()
+    }
+
+    #[test]
+    fn a_repeated_vertex_is_one_point_not_the_whole_box() {
+        let tri = [Vec2::new(10.0, 10.0), Vec2::new(30.0, 12.0), Vec2::new(20.0, 30.0)];
+        let repeated = [tri[0], tri[0], tri[1], tri[2]];
+        assert_eq!(fill_polygon(40, 40, &repeated).data(), fill_polygon(40, 40, &tri).data());
+        let filled: f32 = fill_polygon(40, 40, &tri).data().iter().sum();
+        assert!(filled > 150.0 && filled < 250.0, "{filled}");
     }
 
     proptest! {
