@@ -47,7 +47,9 @@ pub struct PrepParams {
     /// A's inherent skin features kept out of the cosmetic map (located in A, the map
     /// filled over them, so they never transfer).
     pub remove_features: bool,
-    /// Strength with which B's own features are re-applied (1 keeps all of B's).
+    /// Strength with which B's own features (its moles, freckles, blemishes: located
+    /// like A's, [`feature_holes`]) are re-applied (1 keeps all of B's); the rest of B's
+    /// skin texture is always B's.
     pub keep_features: f32,
     /// A* brought to A's exposure and white balance before mapping.
     pub match_exposure: bool,
@@ -198,7 +200,8 @@ pub enum Features {
     /// Analysed and located, the image left as it is (A: its features become holes
     /// of the cosmetic map, [`PreparedPair::holes`]).
     Locate,
-    /// Analysed and taken out of the image (B, to be re-applied with a strength).
+    /// Analysed, located and the located features taken out of the image (B, to be
+    /// re-applied with a strength); the rest of its pigment texture stays.
     Remove,
 }
 
@@ -266,9 +269,16 @@ pub fn prepare_with_masks(
         match skin_components_in_box(&image, &masks.skin, FEATURE_SCALE_IOD * lm.iod()) {
             Ok(comps) => {
                 if mode == Features::Remove {
+                    // Only the located features (moles, freckles: the spots found as in
+                    // A, paper §3.1) are taken out and re-applied with `keep_features`;
+                    // the rest of B's pigment texture stays in B untouched.
+                    let spots = feature_holes_in_box(&comps, FEATURE_HOLE_IOD * lm.iod());
+                    let comps = comps.features_within(&spots);
                     image = remove_features(&image, &comps, 1.0);
+                    Some(comps)
+                } else {
+                    Some(comps)
                 }
-                Some(comps)
             }
             Err(e) => {
                 notes.push(format!("{label}: skin features not analysed ({e}); feature stage skipped"));
@@ -522,7 +532,9 @@ pub fn prepare_pair(
 
 /// Pre-processes B: hair and highlights are taken out to be put back. B's features
 /// stay in place at `keep_features` = 1 (keeping all of B's is then exact, also under
-/// cover); otherwise they are taken out and re-applied with that strength.
+/// cover); otherwise its located features (moles, freckles: [`feature_holes`], as for
+/// A) are taken out and re-applied with that strength, and the rest of its skin
+/// texture is left as it is.
 pub fn prepare_target(
     b: &Image,
     lb: &Landmarks,
@@ -689,6 +701,54 @@ mod tests {
             let d = holes(k).data().iter().zip(base.data()).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
             assert!(d < 1e-4, "k = {k}: max |Δ| {d}");
         }
+    }
+
+    #[test]
+    fn keep_features_takes_out_the_targets_mole_and_leaves_its_texture() {
+        // B with pigment texture and a mole: at keep_features < 1 the mole is taken out
+        // (to be re-applied with that strength), the texture away from it is untouched.
+        // Pigment texture: ripples of melanin and hemoglobin (±3 % density, inside the
+        // feature high-pass, but no compact spot), and a mole of radius 3 px at (36, 67).
+        let n = 128;
+        let lm = template_landmarks(n as f32);
+        let img = Image::from_fn(n, n, ColourSpace::LinRec709, |x, y| {
+            let (u, v) = (x as f32 / n as f32, y as f32 / n as f32);
+            let shade = 0.7 + 0.3 * (2.0 * u).sin() * (1.5 * v).cos();
+            let ripple = (x as f32 * std::f32::consts::TAU / 12.0).sin()
+                * (y as f32 * std::f32::consts::TAU / 12.0).sin();
+            let d2 = (x as f32 - 36.0).powi(2) + (y as f32 - 67.0).powi(2);
+            let m = 0.03 * ripple + if d2 <= 9.0 { 0.6 } else { 0.0 };
+            // Hemoglobin ripple of period 10 px along the diagonal (±3 %): ICA needs two
+            // chromatic directions.
+            let hb = 0.03 * ((x + y) as f32 * std::f32::consts::TAU / 10.0).sin();
+            let od = [0.32 * m + 0.20 * hb, 0.49 * m + 0.78 * hb, 0.81 * m + 0.59 * hb];
+            let base = [0.55, 0.36, 0.27];
+            std::array::from_fn(|c| base[c] * shade * (-od[c]).exp())
+        });
+        let p = PrepParams { specular: None, ..params(0.4) };
+        let pr = prepare(&img, &lm, &p, None, Features::Remove, "target image (B)").unwrap();
+        assert!(pr.notes.iter().all(|n| !n.contains("feature")), "{:?}", pr.notes);
+        let green = |im: &Image, x: usize, y: usize| im.get(x, y)[1];
+        // The mole's centre is lifted most of the way to its surroundings (density 0.6·0.49).
+        let (before, after, around) = (green(&img, 36, 67), green(&pr.image, 36, 67), green(&img, 42, 67));
+        assert!(after > before + 0.5 * (around - before), "mole {before} -> {after} (skin {around})");
+        // Skin texture far from the mole keeps its bits (all but the locator's few false
+        // positives, e.g. at the skin border; the whole-texture removal this replaced
+        // changed every skin pixel with texture).
+        let skin = &pr.masks.as_ref().expect("masks").skin;
+        let (mut far, mut kept) = (0usize, 0usize);
+        for y in 0..n {
+            for x in 0..n {
+                if skin.get(x, y) > 0.5 && (x as f32 - 36.0).powi(2) + (y as f32 - 67.0).powi(2) > 400.0 {
+                    far += 1;
+                    kept += (pr.image.get(x, y) == img.get(x, y)) as usize;
+                }
+            }
+        }
+        assert!(far > 500 && kept as f32 >= 0.9 * far as f32, "{kept} of {far} far skin pixels kept");
+        // Re-applied at strength 1 the mole comes back.
+        let back = finish_target(&pr.image, &pr, &PrepParams { keep_features: 1.0, ..p });
+        assert!((green(&back, 36, 67) - before).abs() < 1e-3 * before.max(1e-3) + 1e-4);
     }
 
     #[test]

@@ -136,6 +136,31 @@ pub struct SkinComponents {
     pub directions: SkinDirections,
 }
 
+impl SkinComponents {
+    /// These components with their features weighted per pixel by `weight` (in [0, 1]):
+    /// the melanin and hemoglobin details and the shading attribution are scaled, the
+    /// densities and directions kept. With the located spots of
+    /// [`crate::prepare::feature_holes`] as weight, removing or re-applying features acts
+    /// on moles, freckles and blemishes only (paper §3.1, "inherent skin features"), not
+    /// on the skin's whole pigment texture.
+    ///
+    /// # Panics
+    /// When `weight` has another size than the components.
+    pub fn features_within(&self, weight: &Plane) -> SkinComponents {
+        let scaled = |p: &Plane| {
+            assert_eq!((p.width(), p.height()), (weight.width(), weight.height()), "weight size");
+            let data = p.data().iter().zip(weight.data()).map(|(v, w)| v * w.clamp(0.0, 1.0)).collect();
+            Plane::from_vec(p.width(), p.height(), data).expect("size")
+        };
+        SkinComponents {
+            melanin_detail: scaled(&self.melanin_detail),
+            hemoglobin_detail: scaled(&self.hemoglobin_detail),
+            feature_gate: scaled(&self.feature_gate),
+            ..self.clone()
+        }
+    }
+}
+
 /// Options of [`skin_components_with`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct SkinOptions {

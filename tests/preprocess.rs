@@ -109,10 +109,13 @@ fn moles_and_highlights_with_each_cases_parameters() {
     let bounds = [
         ("c01-natural-clean", 0.45, n, n, n, n),
         ("c02-evening-specular", 1.6, n, n, 0.8, 0.95),
-        ("c03-foundation-moles", 1.65, 1.45, 1.85, n, n),
+        // c03/c06 (keep_features 0.4): only B's located spots are taken out and re-applied
+        // at 0.4 (face 1.578 -> 1.375 and 1.694 -> 1.429; B's moles that the locator
+        // covers only partly keep more contrast: bmole 1.754 -> 1.850, 1.614 -> 1.796).
+        ("c03-foundation-moles", 1.45, 1.2, 1.95, n, n),
         ("c04-evening-spec-moles", 1.05, 1.0, 1.0, 0.95, 0.7),
         ("c05-natural-specular", 1.1, n, n, 2.9, 1.7),
-        ("c06-foundation-all", 1.78, 2.15, 1.75, 4.8, 3.45),
+        ("c06-foundation-all", 1.5, 2.15, 1.9, 3.2, 2.4),
         ("c07-natural-exposure", 1.0, n, n, 1.15, 0.8),
     ];
     for (name, face, leak, bmole, aspec, bspec) in bounds {

@@ -98,7 +98,8 @@ pub struct LookArgs {
     /// §3.1): located in A and the map filled over them, so they never reach B.
     #[arg(long, value_enum, default_value = "auto")]
     pub features: Switch,
-    /// Strength of B's own features in B* (1 keeps all of B's, 0 removes them).
+    /// Strength of B's own features (moles, freckles, located as A's) in B* (1 keeps all
+    /// of B's, 0 removes them); the rest of B's skin texture is always kept.
     #[arg(long, value_parser = parse_finite, default_value_t = 1.0)]
     pub keep_features: f32,
     /// A* brought to A's exposure and white balance before mapping.
