@@ -16,6 +16,16 @@
 //! job ends the job only; nothing reaches the host.
 
 use cosmetic::pipeline::{Params, Staged};
+
+/// Whether instances learn texture directions in the background: opt-in with
+/// `COSMETIC_OFX_LEARN_TEXTURE=1`. A reused direction differs from a fresh solve by up
+/// to the solver's tolerance against the correction (measured up to 1.1e-5 max abs on
+/// the synthetic cases), while a render that solves equals `cosmetic transfer` to
+/// ~4e-9; so by default every texture change solves, and the opt-in trades that
+/// agreement for a first texture step without a solve.
+pub fn enabled() -> bool {
+    std::env::var("COSMETIC_OFX_LEARN_TEXTURE").is_ok_and(|v| v.trim() == "1")
+}
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, OnceLock, PoisonError, Weak};
 use std::thread::JoinHandle;

@@ -207,7 +207,7 @@ impl Instance {
 
 pub fn create_instance(effect: Effect) -> ActionResult {
     let mut inst = Box::new(Instance::new(effect)?);
-    inst.learn_in_background = true;
+    inst.learn_in_background = crate::background::enabled();
     let raw = Box::into_raw(inst);
     if let Err(e) = effect.props().and_then(|p| p.set_pointer(kOfxPropInstanceData, 0, raw as *mut c_void)) {
         // Safety: `raw` came from `Box::into_raw` just above and was not stored.
