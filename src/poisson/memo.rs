@@ -163,7 +163,7 @@ fn difference(a: &Image, b: &Image) -> Image {
 /// error against the correction's size, not the image's (the appearance correction moves
 /// B by a few per cent), and a [`SolveMemo`] reproduces it bit for bit.
 pub fn solve_correction(b: &Image, g: &Image, mask: &Plane, lambda: f32, solver: Solver) -> Result<Image> {
-    let (d, _) = solve_screened_rgb(&zeros_like(b), &difference(g, b), mask, lambda, solver, None)?;
+    let (_, d) = solve_direction(b, g, mask, lambda, solver)?;
     Ok(combine(b, 1.0, &d))
 }
 
@@ -302,7 +302,7 @@ impl SolveMemo {
         lambda: f32,
         solver: Solver,
     ) -> Result<(Image, Route)> {
-        let mut state = self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let mut state = self.lock();
         let s = Self::problem(&mut state, mask, lambda, solver);
         if g.pixels().par_iter().zip(b.pixels().par_iter()).all(|(p, q)| p == q) {
             return Ok((b.clone(), Route::Base));
@@ -362,7 +362,7 @@ impl SolveMemo {
 
     /// About how many bytes the memo holds.
     pub fn approx_bytes(&self) -> usize {
-        let state = self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let state = self.lock();
         state.as_ref().map_or(0, |s| {
             let img = s.mask.data().len() * std::mem::size_of::<[f32; 3]>();
             img * 2 * s.directions.len() + s.mask.data().len() * 4
