@@ -10,23 +10,43 @@
 //! and its parallel work on a pool of low-priority threads (nice 19 on Linux), so the
 //! host's renders keep the CPU: a slider drag is not slowed by solving ahead for the
 //! next one. It shares the staged transfer (`Arc`) with renders and solves outside
-//! the memo's lock, so a render never waits for it. The job is cancelled (between
-//! regions) and joined when the instance is destroyed, so no thread of ours runs
-//! after DestroyInstance returns and the host may unload the binary. A panic in the
+//! the memo's lock, so a render never waits for it. When the instance is destroyed the
+//! job is cancelled (it stops after the region it is solving) and its thread retired:
+//! DestroyInstance returns at once (a host deleting a node does not wait for a solve),
+//! and the Unload action joins every retired thread ([`join_retired`]), so no job of
+//! ours runs after Unload returns and the host may unload the binary. A panic in the
 //! job ends the job only; nothing reaches the host.
 
 use cosmetic::pipeline::{Params, Staged};
 
-/// Whether instances learn texture directions in the background: opt-in with
-/// `COSMETIC_OFX_LEARN_TEXTURE=1`. A reused direction differs from a fresh solve by up
-/// to the solver's tolerance against the correction (measured up to 1.1e-5 max abs on
-/// the synthetic cases), while a render that solves equals `cosmetic transfer` to
-/// ~4e-9; so by default every texture change solves, and the opt-in trades that
-/// agreement for a first texture step without a solve.
-pub fn enabled() -> bool {
-    std::env::var("COSMETIC_OFX_LEARN_TEXTURE").is_ok_and(|v| v.trim() == "1")
+/// When an instance learns its texture directions (`COSMETIC_OFX_LEARN_TEXTURE`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Learn {
+    /// `0`: never (a host that must not run threads of its plugins); the first step of a
+    /// drag solves its direction, later steps reuse it.
+    Off,
+    /// The default: on this module's thread after an interactive render. Not when the
+    /// host is a background (batch) renderer or renders a sequence: the next frame
+    /// re-stages, so the work would be thrown away.
+    Background,
+    /// `sync`: inside the render, before it returns (deterministic: tests, and scripted
+    /// hosts that render a frame and then change its sliders).
+    Inline,
 }
-use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The learning mode from the environment (default [`Learn::Background`]).
+/// A reused direction differs from a fresh solve by about the solver's tolerance
+/// against the correction: at the product's [`cosmetic::poisson::DEFAULT_TOLERANCE`]
+/// (1e-6) a few 1e-6 max abs (tests/cli_agreement.rs holds it to 1e-5), where a
+/// render that solves equals `cosmetic transfer` to ~1e-8.
+pub fn mode() -> Learn {
+    match std::env::var("COSMETIC_OFX_LEARN_TEXTURE").as_deref().map(str::trim) {
+        Ok("0") => Learn::Off,
+        Ok("sync") => Learn::Inline,
+        _ => Learn::Background,
+    }
+}
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock, PoisonError, Weak};
 use std::thread::JoinHandle;
 
@@ -140,6 +160,14 @@ impl Background {
 
 /// The thread: serves the newest request until there is none.
 fn serve(shared: &Shared) {
+    LIVE.fetch_add(1, Ordering::SeqCst);
+    struct Leaving;
+    impl Drop for Leaving {
+        fn drop(&mut self) {
+            LIVE.fetch_sub(1, Ordering::SeqCst);
+        }
+    }
+    let _leaving = Leaving;
     lower_priority();
     loop {
         let (staged, params) = {
@@ -170,12 +198,36 @@ fn serve(shared: &Shared) {
     }
 }
 
+/// Job threads of destroyed instances that had not finished (joined at Unload).
+static RETIRED: Mutex<Vec<JoinHandle<()>>> = Mutex::new(Vec::new());
+
+/// Job threads alive now (every instance; tests).
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+
+/// Waits for the job threads of destroyed instances: the Unload action calls it, so
+/// none runs once the host may unload the binary. Each stops after the region it was
+/// solving when its instance went.
+pub fn join_retired() {
+    let retired = std::mem::take(&mut *RETIRED.lock().unwrap_or_else(PoisonError::into_inner));
+    for handle in retired {
+        let _ = handle.join();
+    }
+}
+
 impl Drop for Background {
     fn drop(&mut self) {
         self.shared.closing.store(true, Ordering::Relaxed);
         self.shared.superseded.store(true, Ordering::Relaxed);
         if let Some(handle) = self.thread.get_mut().unwrap_or_else(PoisonError::into_inner).take() {
-            let _ = handle.join();
+            let mut retired = RETIRED.lock().unwrap_or_else(PoisonError::into_inner);
+            // Finished ones (this one, or earlier instances') are joined now.
+            retired.push(handle);
+            let (done, running): (Vec<_>, Vec<_>) = retired.drain(..).partition(|h| h.is_finished());
+            *retired = running;
+            drop(retired);
+            for h in done {
+                let _ = h.join();
+            }
         }
     }
 }
@@ -227,6 +279,10 @@ mod tests {
         let mut amount_step = Params::default();
         amount_step.skin.amount = 0.7;
         assert!(bg.learn_texture_directions(staged.clone(), amount_step));
+        // Destroying the instance retires its running job; Unload joins it.
         drop(bg);
+        join_retired();
+        assert_eq!(LIVE.load(Ordering::SeqCst), 0);
+        assert!(RETIRED.lock().unwrap().is_empty());
     }
 }

@@ -2,7 +2,7 @@
 //! wrappers of [`crate::host`]; the only host-pointer work here is storing the
 //! instance's `Box` in `kOfxPropInstanceData`.
 
-use crate::background::Background;
+use crate::background::{Background, Learn};
 use crate::cache::{Digest, Key, StageCache, StyleCache, StyleId};
 use crate::ffi::*;
 use crate::host::{Clip, Effect, Failure, HostImage, HostResult, Param, Props};
@@ -161,7 +161,7 @@ pub struct Instance {
     /// Texture directions solved ahead of a drag ([`crate::background`]); only for
     /// instances the host created (not the stand-in of [`with_instance`]).
     pub background: Background,
-    learn_in_background: bool,
+    learn: Learn,
 }
 
 // Safety: besides the caches (which are `Sync` themselves) `Instance` holds only host
@@ -189,7 +189,7 @@ impl Instance {
             cache: StageCache::default(),
             styles: StyleCache::default(),
             background: Background::default(),
-            learn_in_background: false,
+            learn: Learn::Off,
         })
     }
 
@@ -207,7 +207,7 @@ impl Instance {
 
 pub fn create_instance(effect: Effect) -> ActionResult {
     let mut inst = Box::new(Instance::new(effect)?);
-    inst.learn_in_background = crate::background::enabled();
+    inst.learn = crate::background::mode();
     let raw = Box::into_raw(inst);
     if let Err(e) = effect.props().and_then(|p| p.set_pointer(kOfxPropInstanceData, 0, raw as *mut c_void)) {
         // Safety: `raw` came from `Box::into_raw` just above and was not stored.
@@ -348,16 +348,17 @@ pub fn render(effect: Effect, inst: &Instance, in_args: Option<Props>) -> Action
     // image, and a connected Mask without an image is "black and transparent" (spec).
     let masked = inst.mask.as_ref().is_some_and(|m| m.connected());
     let mask = if masked { inst.mask.as_ref().map(|m| m.image(time)).transpose()?.flatten() } else { None };
-    let mask_at = |x: i32, y: i32| -> f32 {
+    // The Mask clip's alpha along a row, into `m` (one value per pixel from `x0`).
+    let mask_row = |y: i32, x0: i32, m: &mut Vec<[f32; 4]>, len: usize| {
+        m.resize(len, [0.0; 4]);
         match &mask {
-            Some(m) => m.rgba(x, y)[3].clamp(0.0, 1.0),
-            None if masked => 0.0,
-            None => 1.0,
+            Some(img) => img.rgba_row(y, x0, m),
+            None => m.fill([if masked { 0.0 } else { 1.0 }; 4]),
         }
     };
 
     if values.is_identity() {
-        let ok = pixels::write_window(&mut output, window, &abort, |x, y| source.rgba(x, y));
+        let ok = pixels::write_window(&mut output, window, &abort, |y, x0, px| source.rgba_row(y, x0, px));
         return if ok { Ok(kOfxStatOK) } else { Err(aborted()) };
     }
 
@@ -382,24 +383,52 @@ pub fn render(effect: Effect, inst: &Instance, in_args: Option<Props>) -> Action
         return Err(aborted());
     }
     let result = staged.finish(&params).map_err(|e| Failure::user(format!("frame {frame}: {e}")))?;
-    if inst.learn_in_background {
-        // The texture sliders' solves at these amounts, ahead of a drag (background).
-        inst.background.learn_texture_directions(staged.clone(), params.clone());
+    // The texture sliders' solves at these amounts, ahead of a drag.
+    match inst.learn {
+        Learn::Off => {}
+        Learn::Background => {
+            let flag = |p: Option<Props>, name: &CStr| p.and_then(|p| p.get_int(name, 0).ok()) == Some(1);
+            let host = crate::host::suites().ok().and_then(|s| Props::new(s.host_props, s));
+            let batch = flag(host, kOfxImageEffectHostPropIsBackground)
+                || flag(Some(args), kOfxImageEffectPropSequentialRenderStatus);
+            if !batch {
+                inst.background.learn_texture_directions(staged.clone(), params.clone());
+            }
+        }
+        Learn::Inline => {
+            // A failure costs only the head start, as in the background.
+            let _ = staged.learn_texture_directions(&params, &std::sync::atomic::AtomicBool::new(false));
+        }
     }
     if result.dimensions() != pixels::rect_size(grid) {
         return Err(Failure::user("internal error: the transfer returned an image of the wrong size"));
     }
     let (w, h) = result.dimensions();
     let premult = source.premultiplied && source.components == crate::host::Components::Rgba;
-    let ok = pixels::write_window(&mut output, window, &abort, |x, y| {
-        let inside = x >= grid.x1 && x < grid.x2 && y >= grid.y1 && y < grid.y2;
-        if !inside {
-            return [0.0; 4];
+    let ok = pixels::write_window(&mut output, window, &abort, |y, x0, px| {
+        if y < grid.y1 || y >= grid.y2 {
+            px.fill([0.0; 4]);
+            return;
         }
-        let col = (x - grid.x1) as usize;
         let row = (grid.y2 - 1 - y) as usize;
-        debug_assert!(col < w && row < h);
-        pixels::premult_mask_mix(source.rgba(x, y), premult, result.get(col, row), mask_at(x, y))
+        debug_assert!(row < h);
+        let result_row = &result.pixels()[row * w..(row + 1) * w];
+        source.rgba_row(y, x0, px);
+        let mut m = Vec::new();
+        mask_row(y, x0, &mut m, px.len());
+        for (i, (p, m)) in px.iter_mut().zip(&m).enumerate() {
+            let x = x0 + i as i32;
+            *p = if x >= grid.x1 && x < grid.x2 {
+                pixels::premult_mask_mix(
+                    *p,
+                    premult,
+                    result_row[(x - grid.x1) as usize],
+                    m[3].clamp(0.0, 1.0),
+                )
+            } else {
+                [0.0; 4]
+            };
+        }
     });
     if ok {
         Ok(kOfxStatOK)

@@ -506,6 +506,10 @@ pub struct HostImage {
 // render owns its fetched images, and the plugin never hands an image to two threads
 // for writing (outputs are only written through `&mut self`).
 unsafe impl Send for HostImage {}
+// Safety: `&HostImage` only reads the pixels (`row`, `rgba`), which the host does not
+// change while the render that fetched them runs; writing needs `&mut` (`row_mut`,
+// `rows_mut`), so shared references on several threads never race.
+unsafe impl Sync for HostImage {}
 
 impl HostImage {
     fn from_guard(guard: ImageGuard, s: &'static Suites) -> HostResult<Self> {
@@ -600,5 +604,17 @@ impl HostImage {
         let p = self.row_ptr(y)?;
         // Safety: as `row`; `&mut self` makes this the only live view of the image.
         Some(unsafe { std::slice::from_raw_parts_mut(p, self.width() * self.components.count()) })
+    }
+
+    /// Rows `ys` (clipped to the image) for writing at once, e.g. by several threads.
+    pub fn rows_mut(&mut self, ys: std::ops::Range<i32>) -> Vec<(i32, &mut [f32])> {
+        let n = self.width() * self.components.count();
+        (ys.start.max(self.bounds.y1)..ys.end.min(self.bounds.y2))
+            .filter_map(|y| self.row_ptr(y).map(|p| (y, p)))
+            // Safety: as `row_mut`, and the rows do not overlap: they start `row_bytes`
+            // apart and each is `n` floats long, with `|row_bytes| >= 4 n` (checked in
+            // `from_guard`); `&mut self` is held for as long as the slices live.
+            .map(|(y, p)| (y, unsafe { std::slice::from_raw_parts_mut(p, n) }))
+            .collect()
     }
 }

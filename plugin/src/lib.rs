@@ -125,6 +125,8 @@ fn dispatch(
         return finish(std::ptr::null_mut(), host::load().map(|_| kOfxStatOK));
     }
     if action == kOfxActionUnload {
+        // No background job of a destroyed instance may outlive the binary.
+        background::join_retired();
         return kOfxStatOK;
     }
     let suites = match host::suites() {

@@ -14,6 +14,7 @@ use cosmetic::colour::ColourSpace;
 use cosmetic::landmarks::Landmarks;
 use cosmetic::Image;
 use glam::Vec2;
+use rayon::prelude::*;
 
 /// Below this alpha a pixel is not unpremultiplied (its colour is kept as it is).
 const ALPHA_EPS: f32 = 1e-6;
@@ -23,6 +24,12 @@ const ALPHA_EPS: f32 = 1e-6;
 pub trait PixelSource {
     fn bounds(&self) -> OfxRectI;
     fn rgba(&self, x: i32, y: i32) -> [f32; 4];
+    /// `out[i] = rgba(x0 + i, y)`.
+    fn rgba_row(&self, y: i32, x0: i32, out: &mut [[f32; 4]]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.rgba(x0 + i as i32, y);
+        }
+    }
 }
 
 impl PixelSource for HostImage {
@@ -42,28 +49,65 @@ impl PixelSource for HostImage {
             Components::Alpha => [row[i], row[i], row[i], row[i]],
         }
     }
+    fn rgba_row(&self, y: i32, x0: i32, out: &mut [[f32; 4]]) {
+        let Some(row) = self.row(y) else {
+            out.fill([0.0; 4]);
+            return;
+        };
+        let n = self.components.count();
+        for (i, o) in out.iter_mut().enumerate() {
+            let x = x0 + i as i32;
+            if x < self.bounds.x1 || x >= self.bounds.x2 {
+                *o = [0.0; 4];
+                continue;
+            }
+            let p = &row[(x - self.bounds.x1) as usize * n..][..n];
+            *o = match self.components {
+                Components::Rgba => [p[0], p[1], p[2], p[3]],
+                Components::Rgb => [p[0], p[1], p[2], 1.0],
+                Components::Alpha => [p[0]; 4],
+            };
+        }
+    }
 }
+
+/// Rows per band of the parallel row loops: `abort` is polled (on the calling
+/// thread: the host's abort is asked from the render's own thread) once per band.
+const BAND: usize = 32;
 
 /// Reads `grid` (OFX pixel rectangle) of `img` into a top-down core image,
 /// unpremultiplied when the image is premultiplied RGBA; alpha is attached when the
-/// image has one. `abort` is polled once per row; `None` means aborted.
+/// image has one. Rows in parallel; `abort` is polled once per band of rows; `None`
+/// means aborted.
 pub fn read_image(img: &HostImage, grid: OfxRectI, abort: &dyn Fn() -> bool) -> Option<Image> {
     let (w, h) = rect_size(grid);
-    let mut rgb = Vec::with_capacity(w * h);
     let has_alpha = img.components == Components::Rgba;
-    let mut alpha = Vec::with_capacity(if has_alpha { w * h } else { 0 });
-    for r in 0..h {
-        if abort() {
-            return None;
-        }
+    let mut rgb = vec![[0.0f32; 3]; w * h];
+    let mut alpha = vec![0.0f32; if has_alpha { w * h } else { 0 }];
+    let row_of = |r: usize, rgb: &mut [[f32; 3]], alpha: &mut [f32]| {
         let y = grid.y2 - 1 - r as i32;
-        for x in grid.x1..grid.x2 {
+        for (i, x) in (grid.x1..grid.x2).enumerate() {
             let [cr, cg, cb, a] = img.rgba(x, y);
-            let p =
+            rgb[i] =
                 if img.premultiplied && has_alpha { unpremultiply([cr, cg, cb], a) } else { [cr, cg, cb] };
-            rgb.push(p);
             if has_alpha {
-                alpha.push(a);
+                alpha[i] = a;
+            }
+        }
+    };
+    if w > 0 {
+        // Bands of rows: RGB and (when present) alpha, the same rows of both.
+        let mut alpha_bands = alpha.chunks_mut(w * BAND);
+        for (band, rgb) in rgb.chunks_mut(w * BAND).enumerate() {
+            if abort() {
+                return None;
+            }
+            let rows = rgb.par_chunks_mut(w).enumerate();
+            match alpha_bands.next() {
+                Some(al) => {
+                    rows.zip(al.par_chunks_mut(w)).for_each(|((r, px), al)| row_of(band * BAND + r, px, al))
+                }
+                None => rows.for_each(|(r, px)| row_of(band * BAND + r, px, &mut [])),
             }
         }
     }
@@ -76,7 +120,8 @@ pub fn read_image(img: &HostImage, grid: OfxRectI, abort: &dyn Fn() -> bool) -> 
 
 /// Adds `grid` of `img` as the host gave it (layout, premultiplication, raw float
 /// bits row by row; pixels of `grid` outside the image count as absent) to `d`: what
-/// [`read_image`] of the same grid depends on.
+/// [`read_image`] of the same grid depends on. Each row is digested on its own (in
+/// parallel), and the row digests in order, so the result does not depend on threads.
 pub fn digest_image(d: &mut crate::cache::Digest, img: &HostImage, grid: OfxRectI) {
     d.u64(img.components.count() as u64).u64(img.premultiplied as u64);
     for v in [grid.x1, grid.y1, grid.x2, grid.y2, img.bounds.x1, img.bounds.y1, img.bounds.x2, img.bounds.y2]
@@ -85,12 +130,18 @@ pub fn digest_image(d: &mut crate::cache::Digest, img: &HostImage, grid: OfxRect
     }
     let span = intersect(grid, img.bounds);
     let n = img.components.count();
-    for y in span.y1..span.y2 {
-        if let Some(row) = img.row(y) {
-            let from = (span.x1 - img.bounds.x1) as usize * n;
-            let to = (span.x2 - img.bounds.x1) as usize * n;
-            d.floats(&row[from..to]);
-        }
+    let rows: Vec<Option<u64>> = (span.y1..span.y2.max(span.y1))
+        .into_par_iter()
+        .map(|y| {
+            img.row(y).map(|row| {
+                let from = (span.x1 - img.bounds.x1) as usize * n;
+                let to = (span.x2 - img.bounds.x1) as usize * n;
+                crate::cache::Digest::default().floats(&row[from..to]).finish()
+            })
+        })
+        .collect();
+    for r in rows.into_iter().flatten() {
+        d.u64(r);
     }
 }
 
@@ -149,31 +200,40 @@ pub fn premult_mask_mix(source: [f32; 4], premultiplied: bool, result: [f32; 3],
     out
 }
 
-/// Writes `f(x, y)` (RGBA) into `out` for every pixel of `window ∩ out.bounds`,
-/// nothing else. Polls `abort` per row; returns false when aborted.
+/// Writes RGBA pixels into `out` for every pixel of `window ∩ out.bounds`, nothing
+/// else: `f(y, x0, px)` fills `px[i]` with the pixel at `(x0 + i, y)`. Rows in
+/// parallel; polls `abort` once per band of rows; returns false when aborted.
 pub fn write_window(
     out: &mut HostImage,
     window: OfxRectI,
     abort: &dyn Fn() -> bool,
-    mut f: impl FnMut(i32, i32) -> [f32; 4],
+    f: impl Fn(i32, i32, &mut [[f32; 4]]) + Sync,
 ) -> bool {
     let win = intersect(window, out.bounds);
     let comps = out.components;
-    let x1 = out.bounds.x1;
-    for y in win.y1..win.y2 {
+    let n = comps.count();
+    let width = (win.x2 - win.x1).max(0) as usize;
+    let from = (win.x1 - out.bounds.x1).max(0) as usize * n;
+    let mut y = win.y1;
+    while y < win.y2 {
         if abort() {
             return false;
         }
-        let Some(row) = out.row_mut(y) else { continue };
-        for x in win.x1..win.x2 {
-            let p = f(x, y);
-            let i = (x - x1) as usize * comps.count();
-            match comps {
-                Components::Rgba => row[i..i + 4].copy_from_slice(&p),
-                Components::Rgb => row[i..i + 3].copy_from_slice(&p[..3]),
-                Components::Alpha => row[i] = p[3],
-            }
-        }
+        let next = (y + BAND as i32).min(win.y2);
+        out.rows_mut(y..next).into_par_iter().for_each_init(
+            || vec![[0.0f32; 4]; width],
+            |px, (y, row)| {
+                f(y, win.x1, px);
+                for (o, p) in row[from..from + width * n].chunks_exact_mut(n).zip(px.iter()) {
+                    match comps {
+                        Components::Rgba => o.copy_from_slice(p),
+                        Components::Rgb => o.copy_from_slice(&p[..3]),
+                        Components::Alpha => o[0] = p[3],
+                    }
+                }
+            },
+        );
+        y = next;
     }
     true
 }

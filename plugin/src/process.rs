@@ -56,10 +56,8 @@ pub fn core_params(v: &Values) -> Params {
         keep_features: v.keep_features,
         ..Default::default()
     };
-    let appearance = Appearance::Screened {
-        scale: cosmetic::pipeline::DEFAULT_TEXTURE_SCALE,
-        solver: Solver::Multigrid { tolerance: 1e-5, max_cycles: 100 },
-    };
+    let appearance =
+        Appearance::Screened { scale: cosmetic::pipeline::DEFAULT_TEXTURE_SCALE, solver: Solver::default() };
     Params { skin: r(&v.skin), eyes: r(&v.eyes), lips: r(&v.lips), prep, appearance, ..Default::default() }
 }
 

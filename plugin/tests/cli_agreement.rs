@@ -1,6 +1,9 @@
 //! Renders of the shared synthetic cases (`../shared/data/synthetic`, skipped with a
 //! message when absent) through the built plugin, on the fake host, equal
 //! `cosmetic transfer`'s output for the same inputs and settings (max abs ≤ 1e-5).
+//! Texture directions are learnt inside each render (`COSMETIC_OFX_LEARN_TEXTURE=sync`),
+//! so the second look of a case is the reuse a slider drag gets, deterministically,
+//! not a fresh solve.
 
 mod harness;
 
@@ -61,6 +64,8 @@ const LOOKS: &[Look] = &[
 #[test]
 fn synthetic_cases_render_like_the_cli() {
     let Some(root) = synthetic() else { return };
+    // Before any instance exists (read at CreateInstance); the only test in this binary.
+    std::env::set_var("COSMETIC_OFX_LEARN_TEXTURE", "sync");
     let mut cases: Vec<PathBuf> = std::fs::read_dir(&root)
         .unwrap()
         .map(|e| e.unwrap().path())

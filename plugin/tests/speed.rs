@@ -172,13 +172,13 @@ fn report_1080p_render_against_the_cli_and_slider_rerenders() {
         scene.inst.set_param("lipsCover", Value::Double(cover));
         scene.render_ok();
     });
-    // A texture drag. With COSMETIC_OFX_LEARN_TEXTURE=1 the plugin solves after each
-    // render, in the background at low priority, each region's texture direction at the
-    // current amounts (`plugin/src/background.rs`); a user moving from the cover slider
-    // to the texture slider takes a moment (COSMETIC_SPEED_PAUSE_S, default 3 s), after
-    // which the first step is a reuse by linearity (`cosmetic::poisson::SolveMemo`).
-    // Without it (the default), or before the job has finished, the first step solves
-    // the drag's direction and later steps reuse it.
+    // A texture drag. After each render the plugin solves, in the background at low
+    // priority, each region's texture direction at the current amounts
+    // (`plugin/src/background.rs`); a user moving from the cover slider to the texture
+    // slider takes a moment (COSMETIC_SPEED_PAUSE_S, default 3 s), after which the first
+    // step is a reuse by linearity (`cosmetic::poisson::SolveMemo`). With
+    // COSMETIC_OFX_LEARN_TEXTURE=0, or before the job has finished, the first step
+    // solves the drag's direction and later steps reuse it.
     let pause: u64 = std::env::var("COSMETIC_SPEED_PAUSE_S").ok().and_then(|v| v.parse().ok()).unwrap_or(3);
     std::thread::sleep(std::time::Duration::from_secs(pause));
     let mut texture = 1.0;

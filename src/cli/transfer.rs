@@ -70,7 +70,7 @@ pub struct LookArgs {
     #[arg(long, value_parser = parse_finite, default_value_t = pipeline::DEFAULT_TEXTURE_SCALE)]
     pub texture_scale: f32,
     /// Relative residual the multigrid solver stops at.
-    #[arg(long, value_parser = parse_finite, default_value_t = 1e-5)]
+    #[arg(long, value_parser = parse_finite, default_value_t = crate::poisson::DEFAULT_TOLERANCE)]
     pub tolerance: f32,
     /// ε of the cosmetic map, as a fraction of the face's median luminance.
     #[arg(long, value_parser = parse_finite, default_value_t = MapParams::default().epsilon)]

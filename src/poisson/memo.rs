@@ -59,6 +59,8 @@ struct State {
     solver: Solver,
     /// (Δg₁ = g₁ − b, S(0, Δg₁)), oldest first.
     directions: Vec<(Image, Image)>,
+    /// Their Gram matrix `⟨Δgᵢ, Δgⱼ⟩` (f64, all channels), kept with them.
+    gram: Vec<Vec<f64>>,
 }
 
 impl State {
@@ -70,9 +72,10 @@ impl State {
         if self.directions.is_empty() {
             return None;
         }
-        // Every inner product in one pass over the images.
+        // Every inner product with the new change in one pass over the images.
         let dgs: Vec<&Image> = self.directions.iter().map(|(dg, _)| dg).collect();
-        let (gram, v, uu, gg) = normal_equations(g, b, &dgs);
+        let (v, uu, gg) = projections(g, Some(b), &dgs);
+        let gram = self.gram.clone();
         let tolerance = PARALLEL * PARALLEL * gg;
         for (i, (_, d1)) in self.directions.iter().enumerate().rev() {
             let vv = gram[i][i];
@@ -110,14 +113,29 @@ impl State {
     /// the memo holds today's directions rather than near copies, whose Gram matrix
     /// would be near singular; then the oldest goes beyond [`MAX_DIRECTIONS`].
     fn keep(&mut self, dg: Image, d: Image) {
-        self.directions.retain(|(old, _)| {
-            let (ab, aa, bb) = inner(&dg, old);
-            ab * ab <= 0.98 * aa * bb
-        });
-        if self.directions.len() == MAX_DIRECTIONS {
-            self.directions.remove(0);
+        let kept: Vec<&Image> = self.directions.iter().map(|(old, _)| old).collect();
+        let (with_new, new_new, _) = projections(&dg, None, &kept);
+        let mut stay: Vec<bool> =
+            (0..kept.len()).map(|i| with_new[i] * with_new[i] <= 0.98 * self.gram[i][i] * new_new).collect();
+        if stay.iter().filter(|s| **s).count() == MAX_DIRECTIONS {
+            // The oldest kept one goes.
+            if let Some(first) = stay.iter_mut().find(|s| **s) {
+                *first = false;
+            }
         }
+        let idx: Vec<usize> = (0..stay.len()).filter(|&i| stay[i]).collect();
+        let mut gram: Vec<Vec<f64>> = idx
+            .iter()
+            .map(|&i| idx.iter().map(|&j| self.gram[i][j]).chain([with_new[i]]).collect())
+            .collect();
+        gram.push(idx.iter().map(|&i| with_new[i]).chain([new_new]).collect());
+        let mut n = 0;
+        self.directions.retain(|_| {
+            n += 1;
+            stay[n - 1]
+        });
         self.directions.push((dg, d));
+        self.gram = gram;
     }
 }
 
@@ -171,35 +189,32 @@ fn zeros_like(b: &Image) -> Image {
     Image::from_fn(b.width(), b.height(), b.space, |_, _| [0.0; 3])
 }
 
-/// With `u = g − b` (not formed): the Gram matrix `⟨Δgᵢ, Δgⱼ⟩`, `⟨u, Δgᵢ⟩`, `⟨u, u⟩`
-/// and `⟨g, g⟩` over all channels, f64, in one parallel pass.
-fn normal_equations(g: &Image, b: &Image, dgs: &[&Image]) -> (Vec<Vec<f64>>, Vec<f64>, f64, f64) {
+/// With `u = g − b` (not formed; `u = g` without `b`): `⟨u, Δgᵢ⟩`, `⟨u, u⟩` and
+/// `⟨g, g⟩` over all channels, f64, in one parallel pass (the Gram matrix of the `Δgᵢ`
+/// is kept with them).
+fn projections(g: &Image, b: Option<&Image>, dgs: &[&Image]) -> (Vec<f64>, f64, f64) {
     const M: usize = MAX_DIRECTIONS;
     let n = dgs.len();
     assert!(n <= M, "at most {M} directions");
-    type Sums = ([[f64; M]; M], [f64; M], f64, f64);
-    let zero = || -> Sums { ([[0.0; M]; M], [0.0; M], 0.0, 0.0) };
+    type Sums = ([f64; M], f64, f64);
+    let zero = || -> Sums { ([0.0; M], 0.0, 0.0) };
     const CHUNK: usize = 4096;
-    let (lower, v, uu, gg) = g
+    let (v, uu, gg) = g
         .pixels()
         .par_chunks(CHUNK)
         .enumerate()
         .fold(zero, |mut acc, (chunk, gs)| {
             let base = chunk * CHUNK;
+            let bs = b.map(|b| &b.pixels()[base..base + gs.len()]);
+            let ds: Vec<&[[f32; 3]]> = dgs.iter().map(|d| &d.pixels()[base..base + gs.len()]).collect();
             for (j, gp) in gs.iter().enumerate() {
-                let i = base + j;
-                let bp = b.pixels()[i];
+                let bp = bs.map_or([0.0; 3], |bs| bs[j]);
                 for c in 0..3 {
                     let u = f64::from(gp[c] - bp[c]);
-                    acc.2 += u * u;
-                    acc.3 += f64::from(gp[c]) * f64::from(gp[c]);
-                    let mut d = [0.0f64; M];
-                    for r in 0..n {
-                        d[r] = f64::from(dgs[r].pixels()[i][c]);
-                        acc.1[r] += u * d[r];
-                        for q in 0..=r {
-                            acc.0[r][q] += d[r] * d[q];
-                        }
+                    acc.1 += u * u;
+                    acc.2 += f64::from(gp[c]) * f64::from(gp[c]);
+                    for (r, d) in ds.iter().enumerate() {
+                        acc.0[r] += u * f64::from(d[j][c]);
                     }
                 }
             }
@@ -207,17 +222,11 @@ fn normal_equations(g: &Image, b: &Image, dgs: &[&Image]) -> (Vec<Vec<f64>>, Vec
         })
         .reduce(zero, |mut a, b| {
             for r in 0..M {
-                a.1[r] += b.1[r];
-                for q in 0..M {
-                    a.0[r][q] += b.0[r][q];
-                }
+                a.0[r] += b.0[r];
             }
-            (a.0, a.1, a.2 + b.2, a.3 + b.3)
+            (a.0, a.1 + b.1, a.2 + b.2)
         });
-    // The upper triangle from the lower one.
-    let gram =
-        (0..n).map(|r| (0..n).map(|q| if q <= r { lower[r][q] } else { lower[q][r] }).collect()).collect();
-    (gram, v[..n].to_vec(), uu, gg)
+    (v[..n].to_vec(), uu, gg)
 }
 
 /// Least-squares coefficients from the normal equations `a k = v` (`a` a Gram matrix),
@@ -275,20 +284,6 @@ fn combine(base: &Image, k: f64, d: &Image) -> Image {
         }
     });
     out
-}
-
-/// `(⟨a, b⟩, ⟨a, a⟩, ⟨b, b⟩)` over all channels, f64.
-fn inner(a: &Image, b: &Image) -> (f64, f64, f64) {
-    a.pixels()
-        .par_iter()
-        .zip(b.pixels().par_iter())
-        .map(|(p, q)| {
-            (0..3).fold((0.0, 0.0, 0.0), |s, c| {
-                let (x, y) = (f64::from(p[c]), f64::from(q[c]));
-                (s.0 + x * y, s.1 + x * x, s.2 + y * y)
-            })
-        })
-        .reduce(|| (0.0, 0.0, 0.0), |s, t| (s.0 + t.0, s.1 + t.1, s.2 + t.2))
 }
 
 impl SolveMemo {
@@ -355,7 +350,8 @@ impl SolveMemo {
                 && s.mask.data().par_iter().zip(mask.data().par_iter()).all(|(p, q)| p == q)
         });
         if !same {
-            *state = Some(State { mask: mask.clone(), lambda, solver, directions: Vec::new() });
+            *state =
+                Some(State { mask: mask.clone(), lambda, solver, directions: Vec::new(), gram: Vec::new() });
         }
         state.as_mut().expect("set above")
     }

@@ -147,11 +147,17 @@ pub enum Solver {
     GaussSeidel { iterations: usize },
 }
 
+/// The relative residual every product path solves to (`cosmetic transfer`, styles,
+/// batch, the plugin): 1e-6, pyamg's tolerance in the peers. At 1e-5 a 1024² transfer
+/// was up to 5e-6 from the converged answer, and two solves that reach the same answer
+/// by different routes (the plugin's reused directions, [`memo`]) differed by 1.1e-5;
+/// at 1e-6 the first is 9.5e-7, for about 20 % more solve time.
+pub const DEFAULT_TOLERANCE: f32 = 1e-6;
+
 impl Default for Solver {
-    /// Multigrid to a relative residual of 1e-6 (pyamg's tolerance in the peers), at
-    /// most 50 cycles.
+    /// Multigrid to [`DEFAULT_TOLERANCE`], at most 100 cycles.
     fn default() -> Self {
-        Solver::Multigrid { tolerance: 1e-6, max_cycles: 50 }
+        Solver::Multigrid { tolerance: DEFAULT_TOLERANCE, max_cycles: 100 }
     }
 }
 
