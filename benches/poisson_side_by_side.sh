@@ -11,6 +11,10 @@
 #    and --method screened ... --out DIR/x_screened.npy)
 #   cargo build --release --example poisson_npy
 #   ROUNDS=2 benches/poisson_side_by_side.sh 1024x1024 2048x2048 2160x4096
+#
+# ONE_CORE=1 runs both sides pinned to CPU 0 (`taskset -c 0`, RAYON_NUM_THREADS=1):
+# single-core times, which a shared machine disturbs less than two-thread wall times
+# (the peers' scipy.fft still starts two workers, on the one core).
 set -eu
 export OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1}   # as the peers' bench.py
 VENV=${VENV:-$HOME/.venvs/peers}
@@ -19,6 +23,8 @@ DATA=${COSMETIC_PEERS_DATA:-/tmp/peers-data}
 E=${E:-${CARGO_TARGET_DIR:-target}/release/examples/poisson_npy}
 E=$(realpath "$E")
 ROUNDS=${ROUNDS:-2}
+PIN=()
+if [ "${ONE_CORE:-0}" = 1 ]; then PIN=(taskset -c 0); export RAYON_NUM_THREADS=1; fi
 cd "$PEERS"
 # ratio NAME PEER_JSON RUST_JSON: one line from the two JSON lines.
 ratio() {
@@ -37,12 +43,12 @@ for s in "$@"; do
   refopt=(); [ -f "$ref" ] && refopt=(--ref "$ref")
   scr=(); [ -f "$d/x_screened.npy" ] && scr=(--ref "$d/x_screened.npy")
   for r in $(seq "$ROUNDS"); do
-    echo "# $s round $r load $(cut -d' ' -f1-3 /proc/loadavg)"
-    p=$("$VENV"/bin/python poisson.py --method pyamg --g "$d/g.npy" --b "$d/b.npy" --mask "$d/mask.npy" "${refopt[@]}" | tail -1)
-    o=$("$E" --g "$d/g.npy" --b "$d/b.npy" --mask "$d/mask.npy" "${refopt[@]}" --repeat 3)
+    echo "# $s round $r load $(cut -d' ' -f1-3 /proc/loadavg)${PIN:+ one core}"
+    p=$("${PIN[@]}" "$VENV"/bin/python poisson.py --method pyamg --g "$d/g.npy" --b "$d/b.npy" --mask "$d/mask.npy" "${refopt[@]}" | tail -1)
+    o=$("${PIN[@]}" "$E" --g "$d/g.npy" --b "$d/b.npy" --mask "$d/mask.npy" "${refopt[@]}" --repeat 3)
     echo "$p"; echo "$o"; ratio "dirichlet/$s vs pyamg" "$p" "$o"
-    p=$("$VENV"/bin/python poisson.py --method screened --g "$d/g.npy" --b "$d/b.npy" --lam 0.05 | tail -1)
-    o=$("$E" --g "$d/g.npy" --b "$d/b.npy" --full --lam 0.05 "${scr[@]}" --repeat 3)
+    p=$("${PIN[@]}" "$VENV"/bin/python poisson.py --method screened --g "$d/g.npy" --b "$d/b.npy" --lam 0.05 | tail -1)
+    o=$("${PIN[@]}" "$E" --g "$d/g.npy" --b "$d/b.npy" --full --lam 0.05 "${scr[@]}" --repeat 3)
     echo "$p"; echo "$o"; ratio "screened/$s vs scipy DCT" "$p" "$o"
   done
 done

@@ -1,61 +1,55 @@
 //! Exact solve of the whole-image screened Poisson problem `(λ + L) x = λ b + L g`
-//! (Neumann border, λ > 0) by diagonalising the 5-point Laplacian with the DCT-II.
+//! (Neumann border, λ > 0): a DCT-II along the rows, then one tridiagonal solve per
+//! column.
 //!
 //! With in-image neighbours only (peers README "Discretisation"), the 1-D operator
 //! `n_p x_p − Σ_{q~p} x_q` on N cells has the DCT-II vectors `cos(π k (2n + 1) / 2N)`
 //! as eigenvectors with eigenvalues `2 − 2 cos(π k / N)` (Strang, "The discrete cosine
-//! transform", SIAM Review 41, 1999, §2). So `L = C⁻¹ diag(e_y + e_x) C` in 2-D, and
-//! `x = g + C⁻¹ [C(λ (b − g)) / (λ + e_y + e_x)]`, the peers' `screened` formula.
+//! transform", SIAM Review 41, 1999, §2). So `L = L_y + C_x⁻¹ diag(e_x) C_x`, and after
+//! the row transform C_x the problem splits into one tridiagonal system per frequency
+//! k_x: `(λ + e_x[k_x] + L_y) u = C_x(λ (b − g))[·, k_x]`, and `x = g + C_x⁻¹ u`
+//! (Hockney, "A fast direct solution of Poisson's equation using Fourier analysis",
+//! J. ACM 12, 1965). This is the same exact solution as the peers' `screened` formula
+//! `g + C⁻¹ [C(λ (b − g)) / (λ + e_y + e_x)]` (diagonalising L_y too), at half the
+//! transforms: the column DCT, division and inverse column DCT are replaced by one
+//! elimination down and up each column, which streams the rows in memory order.
 //!
 //! The transforms are Makhoul's (IEEE TASSP 28, 1980): a DCT-II of length N is one
 //! complex FFT of length N of the reordered signal `(x_0, x_2, …, x_3, x_1)` and a
 //! twiddle `Re(e^{−iπk/2N} V_k)`; its exact inverse is the twiddled spectrum
 //! `e^{iπk/2N} (X_k − i X_{N−k})` through an inverse FFT. Two real rows share one
 //! complex FFT (real part one row, imaginary part the other), so no FFT work is spent
-//! on zeros. Rows are transformed in parallel (rayon), then the image is transposed in
-//! tiles so that the columns are rows too. The FFTs are `rustfft` (mixed radix, so
-//! 2160 = 2⁴·3³·5 is as cheap as a power of two; AVX when the CPU has it).
+//! on zeros. Rows are transformed in parallel (rayon), the column systems in parallel
+//! blocks of columns. The FFTs are `rustfft` (mixed radix, so any width works; AVX
+//! when the CPU has it).
 
 use rayon::prelude::*;
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftNum, FftPlanner};
 use std::sync::Arc;
 
-/// The working precision of the transforms: f32 or f64.
+/// The working precision of a row transform: f32 (forward) or f64 (inverse), see [`Plan`].
 pub(crate) trait Real: FftNum {
-    fn of_f32(v: f32) -> Self;
     fn of_f64(v: f64) -> Self;
-    fn to_f64(self) -> f64;
 }
 
 impl Real for f32 {
-    fn of_f32(v: f32) -> Self {
-        v
-    }
     fn of_f64(v: f64) -> Self {
         v as f32
-    }
-    fn to_f64(self) -> f64 {
-        f64::from(self)
     }
 }
 
 impl Real for f64 {
-    fn of_f32(v: f32) -> Self {
-        f64::from(v)
-    }
     fn of_f64(v: f64) -> Self {
         v
-    }
-    fn to_f64(self) -> f64 {
-        self
     }
 }
 
 /// Row pairs per rayon task in the row stages (one batched FFT call each).
 const PAIRS_PER_TASK: usize = 8;
-/// Columns per rayon task in the column stage: 16 f64 = two cache lines of each row.
-const BLOCK: usize = 16;
+/// Columns per rayon task in the column stage: 32 f64 = four cache lines of each row;
+/// a block's pivots (2160 rows: 550 KB) stay in L2.
+const BLOCK: usize = 32;
 
 /// Makhoul's position of sample `m` in the reordered signal: `v_j = x_{2j}`,
 /// `v_{N−1−j} = x_{2j+1}`.
@@ -183,15 +177,43 @@ impl<T: Real> RowDct<T> {
     }
 }
 
-/// A plan for one image size: both row transforms and the eigenvalues.
-pub(crate) struct Plan<T: Real> {
+/// Per-worker buffers of the row stages (reused across the chunks a worker takes).
+struct Buffers<T: Real> {
+    /// `PAIRS_PER_TASK` packed row pairs, then the FFT's scratch.
+    z: Vec<Complex<T>>,
+    scratch: Vec<Complex<T>>,
+    /// Two real rows.
+    ra: Vec<T>,
+    rb: Vec<T>,
+}
+
+impl<T: Real> Buffers<T> {
+    fn new(w: usize, scratch_len: usize) -> Self {
+        let zero = Complex::new(T::zero(), T::zero());
+        Buffers {
+            z: vec![zero; PAIRS_PER_TASK * w],
+            scratch: vec![zero; scratch_len],
+            ra: vec![T::zero(); w],
+            rb: vec![T::zero(); w],
+        }
+    }
+}
+
+/// A plan for one image size: the row transforms and the eigenvalues along x. The
+/// forward row DCT runs in f32, the elimination and the inverse row DCT in f64: the
+/// forward transform's rounding is smoothed by the solve, while the inverse's lands on
+/// x unsmoothed, where the Laplacian in the residual amplifies it. Measured on the
+/// peers' 1024² inputs (max |x − exact| / relative residual): f64 throughout 6.0e-8 /
+/// 1.22e-6; f32 forward 6.0e-8 / 1.22e-6; f32 inverse 1.5e-7 / 1.9e-6; f32 both
+/// 1.8e-7 / 1.9e-6. 1.2e-6 is the rounding floor of any f32 x (module header of
+/// `poisson`, "Precision").
+pub(crate) struct Plan {
     w: usize,
     h: usize,
-    rows: RowDct<T>,
-    cols: RowDct<T>,
-    /// `2 − 2 cos(π k / N)` along x and y (the 1-D Neumann Laplacian's eigenvalues).
+    forward: RowDct<f32>,
+    inverse: RowDct<f64>,
+    /// `2 − 2 cos(π k / N)` along x (the 1-D Neumann Laplacian's eigenvalues).
     ex: Vec<f64>,
-    ey: Vec<f64>,
 }
 
 fn eigenvalues(n: usize) -> Vec<f64> {
@@ -199,212 +221,287 @@ fn eigenvalues(n: usize) -> Vec<f64> {
     (0..n).map(|k| 2.0 - 2.0 * (std::f64::consts::PI * k as f64 / n as f64).cos()).collect()
 }
 
-impl<T: Real> Plan<T> {
+impl Plan {
     pub(crate) fn new(w: usize, h: usize) -> Self {
         let mut planner = FftPlanner::new();
-        let rows = RowDct::new(w, &mut planner);
-        let cols = RowDct::new(h, &mut planner);
-        Plan { w, h, rows, cols, ex: eigenvalues(w), ey: eigenvalues(h) }
+        let forward = RowDct::new(w, &mut planner);
+        let inverse = RowDct::new(w, &mut FftPlanner::new());
+        Plan { w, h, forward, inverse, ex: eigenvalues(w) }
     }
 
-    /// `x = g + C⁻¹ [C(λ (b − g)) / (λ + e_y + e_x)]` (module header) for one channel
-    /// of `w`×`h` row-major f32 data; λ > 0.
+    /// `x = g + C_x⁻¹ [(λ + e_x + L_y)⁻¹ C_x(λ (b − g))]` (module header) for every
+    /// channel of `w`×`h` row-major pixels (one f32 per pixel, or interleaved RGB); λ > 0.
     ///
-    /// Three passes over memory: the row DCTs of `λ (b − g)` into `d`; per block of
-    /// [`BLOCK`] columns, the column DCT, the division and the inverse column DCT, into
-    /// `t` (column blocks stored one after the other, each `h` rows of its width); the
-    /// inverse row DCTs of `t` plus `g` into `x`. No transposes, no whole-image
-    /// temporaries beyond `d` and `t`.
-    pub(crate) fn solve(&self, b: &[f32], g: &[f32], lambda: f32, x: &mut [f32]) {
-        let (w, h) = (self.w, self.h);
+    /// Three passes over memory: the row DCTs of `λ (b − g)` into `d` (channel-major
+    /// rows); per block of [`BLOCK`] columns, one tridiagonal solve per column and
+    /// channel, into `t`; the inverse row DCTs of `t` plus `g` into `x`. No transposes,
+    /// no whole-image temporaries beyond `d` and `t`. The channels share the
+    /// elimination's pivots and the FFT batches.
+    pub(crate) fn solve<P: Pixel>(&self, b: &[P], g: &[P], lambda: f32, x: &mut [P]) {
+        let n = self.w * self.h;
         let lam = f64::from(lambda);
-        let mut d: Vec<T> = vec![T::zero(); w * h];
-        self.rows_forward(b, g, T::of_f64(lam), &mut d);
-        let mut t: Vec<T> = vec![T::zero(); w * h];
-        self.columns(&d, lam, &mut t);
+        let mut d = vec![0.0f32; P::C * n];
+        self.rows_forward(b, g, lambda, &mut d);
+        let mut t = vec![0.0f64; P::C * n];
+        self.columns::<P>(&d, lam, &mut t);
         drop(d);
         self.rows_inverse(&t, g, x);
     }
 
-    /// `d` = the DCT-II along rows of `λ (b − g)`.
-    fn rows_forward(&self, b: &[f32], g: &[f32], lt: T, d: &mut [T]) {
+    /// `d` = the DCT-II along rows of `λ (b − g)`; row `c·h + y` of `d` is row y of
+    /// channel c.
+    fn rows_forward<P: Pixel>(&self, b: &[P], g: &[P], lt: f32, d: &mut [f32]) {
         let (w, h) = (self.w, self.h);
-        let scratch_len = self.rows.scratch_len();
-        let zero = Complex::new(T::zero(), T::zero());
-        d.par_chunks_mut(2 * w * PAIRS_PER_TASK).enumerate().for_each(|(ci, chunk)| {
-            let y0 = ci * 2 * PAIRS_PER_TASK;
+        let nrows = P::C * h;
+        let scratch_len = self.forward.scratch_len();
+        let init = || Buffers::new(w, scratch_len);
+        d.par_chunks_mut(2 * w * PAIRS_PER_TASK).enumerate().for_each_init(init, |buf, (ci, chunk)| {
+            let r0 = ci * 2 * PAIRS_PER_TASK;
             let pairs = (chunk.len() / w).div_ceil(2);
-            let mut z = vec![zero; pairs * w];
-            let mut scratch = vec![zero; scratch_len];
-            let (mut ra, mut rb) = (vec![T::zero(); w], vec![T::zero(); w]);
+            let Buffers { z, scratch, ra, rb } = buf;
+            let z = &mut z[..pairs * w];
             for (p, zp) in z.chunks_mut(w).enumerate() {
-                let fill = |r: &mut [T], y: usize| {
-                    if y < h {
+                let fill = |out: &mut [f32], r: usize| {
+                    if r < nrows {
+                        let (c, y) = (r / h, r % h);
                         let (br, gr) = (&b[y * w..][..w], &g[y * w..][..w]);
-                        for ((v, &bv), &gv) in r.iter_mut().zip(br).zip(gr) {
-                            *v = lt * (T::of_f32(bv) - T::of_f32(gv));
+                        for ((v, bv), gv) in out.iter_mut().zip(br).zip(gr) {
+                            *v = lt * (bv.get(c) - gv.get(c));
                         }
                     } else {
-                        r.fill(T::zero());
+                        out.fill(0.0);
                     }
                 };
-                fill(&mut ra, y0 + 2 * p);
-                fill(&mut rb, y0 + 2 * p + 1);
-                self.rows.pack(&ra, &rb, zp);
+                fill(ra, r0 + 2 * p);
+                fill(rb, r0 + 2 * p + 1);
+                self.forward.pack(ra, rb, zp);
             }
-            self.rows.forward.process_with_scratch(&mut z, &mut scratch);
+            self.forward.forward.process_with_scratch(z, scratch);
             for (p, zp) in z.chunks(w).enumerate() {
-                self.rows.spectra(zp, &mut ra, &mut rb);
-                chunk[2 * p * w..][..w].copy_from_slice(&ra);
+                self.forward.spectra(zp, ra, rb);
+                chunk[2 * p * w..][..w].copy_from_slice(ra);
                 if let Some(row) = chunk.get_mut((2 * p + 1) * w..(2 * p + 2) * w) {
-                    row.copy_from_slice(&rb);
+                    row.copy_from_slice(rb);
                 }
             }
         });
     }
 
-    /// `t` = per block of columns of `d`: the inverse column DCT of (the column DCT of
-    /// `d` divided by `λ + e_y + e_x`) (module header). Block `k` covers columns
-    /// `k·BLOCK ..` and is stored at `t[k·BLOCK·h ..]` as `h` rows of its width.
-    fn columns(&self, d: &[T], lam: f64, t: &mut [T]) {
+    /// `t` = per block of columns of `d` (row spectra, column `k` = frequency `k_x`)
+    /// and per channel: the solution `u` of `(λ + e_x[k_x] + L_y) u = d[·, k_x]` along
+    /// every column, where `L_y` is the 1-D Neumann Laplacian (tridiagonal: `n_y` on
+    /// the diagonal, −1 off it) — after the row DCT the problem decouples into one such
+    /// system per `k_x` (Hockney, J. ACM 12, 1965: Fourier analysis in one direction,
+    /// tridiagonal elimination in the other). The systems are strictly diagonally
+    /// dominant (λ > 0), so elimination without pivoting is stable. Block `k` covers
+    /// columns `k·BLOCK ..` and is stored at `t[k·BLOCK·h·C ..]` as C channels of `h`
+    /// rows of its width; the elimination runs in f64 on a per-block scratch.
+    fn columns<P: Pixel>(&self, d: &[f32], lam: f64, t: &mut [f64]) {
         let (w, h) = (self.w, self.h);
-        let scratch_len = self.cols.scratch_len();
-        let zero = Complex::new(T::zero(), T::zero());
-        t.par_chunks_mut(h * BLOCK).enumerate().for_each(|(k, block)| {
-            let c0 = k * BLOCK;
-            let bw = block.len() / h;
-            let pairs = bw.div_ceil(2);
-            let mut z = vec![zero; pairs * h];
-            let mut scratch = vec![zero; scratch_len];
-            // Gather: each row of d contributes one contiguous run of bw values.
-            for y in 0..h {
-                let row = &d[y * w + c0..][..bw];
-                let py = packed_index(y, h);
-                for p in 0..pairs {
-                    let im = if 2 * p + 1 < bw { row[2 * p + 1] } else { T::zero() };
-                    z[p * h + py] = Complex::new(row[2 * p], im);
+        // The pivots' scratch is reused across the blocks a worker takes.
+        t.par_chunks_mut(P::C * h * BLOCK).enumerate().for_each_init(
+            Vec::new,
+            |m: &mut Vec<f64>, (k, block)| {
+                let c0 = k * BLOCK;
+                let bw = block.len() / (P::C * h);
+                // Diagonal without its n_y part: λ + e_x (module header).
+                let mut base = [0.0f64; BLOCK];
+                for (b, &ex) in base.iter_mut().zip(&self.ex[c0..c0 + bw]) {
+                    *b = lam + ex;
                 }
-            }
-            self.cols.forward.process_with_scratch(&mut z, &mut scratch);
-            let (mut ca, mut cb) = (vec![T::zero(); h], vec![T::zero(); h]);
-            for (p, zp) in z.chunks_mut(h).enumerate() {
-                self.cols.spectra(zp, &mut ca, &mut cb);
-                // Divide by the eigenvalues of λ + L (module header).
-                let exa = self.ex[c0 + 2 * p];
-                let exb = self.ex.get(c0 + 2 * p + 1).copied().unwrap_or(exa);
-                for ((a, b), &ey) in ca.iter_mut().zip(cb.iter_mut()).zip(&self.ey) {
-                    *a = T::of_f64(a.to_f64() / (lam + ey + exa));
-                    *b = T::of_f64(b.to_f64() / (lam + ey + exb));
-                }
-                self.cols.unspectra(&ca, &cb, zp);
-            }
-            self.cols.inverse.process_with_scratch(&mut z, &mut scratch);
-            let s = T::of_f64(1.0 / h as f64);
-            for (p, zp) in z.chunks(h).enumerate() {
-                let has_b = 2 * p + 1 < bw;
-                self.cols.unpack(zp, s, |m, va, vb| {
-                    block[m * bw + 2 * p] = va;
-                    if has_b {
-                        block[m * bw + 2 * p + 1] = vb;
+                // Thomas elimination with unit off-diagonals −1 (Hockney 1965): the pivot
+                // inverse m_y = 1 / (λ + e_x + n_y − m_{y−1}), d'_y = (d_y + d'_{y−1}) m_y,
+                // then u_{h−1} = d'_{h−1}, u_y = d'_y + m_y u_{y+1}. The pivots depend on
+                // the operator only, so all channels share them; d' is kept in the output
+                // block (T = f64 in the solver, so nothing is rounded in between).
+                m.resize(h * bw, 0.0);
+                let mut mprev = [0.0f64; BLOCK];
+                for y in 0..h {
+                    // n_y = in-image vertical neighbours (peers README "Discretisation").
+                    let ny = f64::from(u8::from(y > 0) + u8::from(y + 1 < h));
+                    let mr = &mut m[y * bw..][..bw];
+                    for j in 0..bw {
+                        mr[j] = 1.0 / (base[j] + ny - mprev[j]);
+                        mprev[j] = mr[j];
                     }
-                });
-            }
-        });
+                }
+                for (c, out) in block.chunks_exact_mut(h * bw).enumerate() {
+                    let mut dprev = [0.0f64; BLOCK];
+                    for y in 0..h {
+                        let row = &d[(c * h + y) * w + c0..][..bw];
+                        let (mr, o) = (&m[y * bw..][..bw], &mut out[y * bw..][..bw]);
+                        for j in 0..bw {
+                            dprev[j] = (f64::from(row[j]) + dprev[j]) * mr[j];
+                            o[j] = dprev[j];
+                        }
+                    }
+                    let mut next = [0.0f64; BLOCK];
+                    for y in (0..h).rev() {
+                        let (mr, o) = (&m[y * bw..][..bw], &mut out[y * bw..][..bw]);
+                        for j in 0..bw {
+                            // u_{h−1} = d'_{h−1}: next is 0 there.
+                            next[j] = o[j] + mr[j] * next[j];
+                            o[j] = next[j];
+                        }
+                    }
+                }
+            },
+        );
     }
 
-    /// `x = g +` the inverse DCT-II along rows of `t` (in [`Self::columns`]' layout).
-    fn rows_inverse(&self, t: &[T], g: &[f32], x: &mut [f32]) {
+    /// `x = g +` the inverse DCT-II along rows of `t` (in [`Self::columns`]' layout),
+    /// every channel.
+    fn rows_inverse<P: Pixel>(&self, t: &[f64], g: &[P], x: &mut [P]) {
         let (w, h) = (self.w, self.h);
-        let scratch_len = self.rows.scratch_len();
-        let zero = Complex::new(T::zero(), T::zero());
-        let s = T::of_f64(1.0 / w as f64);
-        x.par_chunks_mut(2 * w * PAIRS_PER_TASK).enumerate().for_each(|(ci, chunk)| {
+        let scratch_len = self.inverse.scratch_len();
+        let s = 1.0 / w as f64;
+        let init = || Buffers::new(w, scratch_len);
+        x.par_chunks_mut(2 * w * PAIRS_PER_TASK).enumerate().for_each_init(init, |buf, (ci, chunk)| {
             let y0 = ci * 2 * PAIRS_PER_TASK;
-            let pairs = (chunk.len() / w).div_ceil(2);
-            let mut z = vec![zero; pairs * w];
-            let mut scratch = vec![zero; scratch_len];
-            let (mut ra, mut rb) = (vec![T::zero(); w], vec![T::zero(); w]);
-            let gather = |r: &mut [T], y: usize| {
-                if y >= h {
-                    r.fill(T::zero());
-                    return;
+            let rows = chunk.len() / w;
+            let pairs = rows.div_ceil(2);
+            let Buffers { z, scratch, ra, rb } = buf;
+            let z = &mut z[..pairs * w];
+            for c in 0..P::C {
+                // Row y of channel c of t (block layout of `columns`); zeros past the end.
+                let gather = |r: &mut [f64], y: usize| {
+                    if y >= y0 + rows {
+                        r.fill(0.0);
+                        return;
+                    }
+                    for (k, seg) in r.chunks_mut(BLOCK).enumerate() {
+                        let bw = seg.len();
+                        seg.copy_from_slice(&t[k * BLOCK * h * P::C + (c * h + y) * bw..][..bw]);
+                    }
+                };
+                for (p, zp) in z.chunks_mut(w).enumerate() {
+                    gather(ra, y0 + 2 * p);
+                    gather(rb, y0 + 2 * p + 1);
+                    self.inverse.unspectra(ra, rb, zp);
                 }
-                for (k, seg) in r.chunks_mut(BLOCK).enumerate() {
-                    let bw = seg.len();
-                    seg.copy_from_slice(&t[k * BLOCK * h + y * bw..][..bw]);
-                }
-            };
-            for (p, zp) in z.chunks_mut(w).enumerate() {
-                gather(&mut ra, y0 + 2 * p);
-                gather(&mut rb, y0 + 2 * p + 1);
-                self.rows.unspectra(&ra, &rb, zp);
-            }
-            self.rows.inverse.process_with_scratch(&mut z, &mut scratch);
-            for (p, zp) in z.chunks(w).enumerate() {
-                let (ya, yb) = (y0 + 2 * p, y0 + 2 * p + 1);
-                let (lo, hi) = chunk.split_at_mut((2 * p + 1) * w);
-                let xa = &mut lo[2 * p * w..];
-                let ga = &g[ya * w..][..w];
-                if yb < h {
-                    let (xb, gb) = (&mut hi[..w], &g[yb * w..][..w]);
-                    self.rows.unpack(zp, s, |m, va, vb| {
-                        xa[m] = (f64::from(ga[m]) + va.to_f64()) as f32;
-                        xb[m] = (f64::from(gb[m]) + vb.to_f64()) as f32;
-                    });
-                } else {
-                    self.rows.unpack(zp, s, |m, va, _| xa[m] = (f64::from(ga[m]) + va.to_f64()) as f32);
+                self.inverse.inverse.process_with_scratch(z, scratch);
+                for (p, zp) in z.chunks(w).enumerate() {
+                    let (ya, yb) = (y0 + 2 * p, y0 + 2 * p + 1);
+                    let (lo, hi) = chunk.split_at_mut((2 * p + 1) * w);
+                    let xa = &mut lo[2 * p * w..];
+                    let ga = &g[ya * w..][..w];
+                    if yb < y0 + rows {
+                        let (xb, gb) = (&mut hi[..w], &g[yb * w..][..w]);
+                        self.inverse.unpack(zp, s, |m, va, vb| {
+                            xa[m].set(c, (f64::from(ga[m].get(c)) + va) as f32);
+                            xb[m].set(c, (f64::from(gb[m].get(c)) + vb) as f32);
+                        });
+                    } else {
+                        self.inverse
+                            .unpack(zp, s, |m, va, _| xa[m].set(c, (f64::from(ga[m].get(c)) + va) as f32));
+                    }
                 }
             }
         });
     }
 }
 
-/// `‖rhs − A x‖ / ‖rhs‖` of `(λ + L) x = λ b + L g` over the whole `w`×`h` image
-/// (Neumann border, peers README), f64, rows in parallel; `u ↦ L u` is
-/// `n_p u_p − Σ_{q~p} u_q` with in-image neighbours only.
-pub(crate) fn whole_residual(b: &[f32], g: &[f32], x: &[f32], lambda: f32, w: usize, h: usize) -> f64 {
+/// A pixel the DCT solve works on: one channel (`f32`) or interleaved RGB (`[f32; 3]`,
+/// the layout of [`crate::Image`], so the three channels need no copies).
+pub(crate) trait Pixel: Copy + Send + Sync {
+    /// Channels per pixel (at most 3).
+    const C: usize;
+    fn get(&self, c: usize) -> f32;
+    fn set(&mut self, c: usize, v: f32);
+    /// The pixels as one f32 slice, channels interleaved.
+    fn flat(s: &[Self]) -> &[f32];
+}
+
+impl Pixel for f32 {
+    const C: usize = 1;
+    #[inline]
+    fn get(&self, _: usize) -> f32 {
+        *self
+    }
+    #[inline]
+    fn set(&mut self, _: usize, v: f32) {
+        *self = v;
+    }
+    fn flat(s: &[Self]) -> &[f32] {
+        s
+    }
+}
+
+impl Pixel for [f32; 3] {
+    const C: usize = 3;
+    #[inline]
+    fn get(&self, c: usize) -> f32 {
+        self[c]
+    }
+    #[inline]
+    fn set(&mut self, c: usize, v: f32) {
+        self[c] = v;
+    }
+    fn flat(s: &[Self]) -> &[f32] {
+        s.as_flattened()
+    }
+}
+
+/// `‖rhs − A x‖ / ‖rhs‖` per channel of `(λ + L) x = λ b + L g` over the whole
+/// `w`×`h` image (Neumann border, peers README), f64, rows in parallel. One pass over
+/// the interleaved rows (all channels at once, neighbours C floats apart): with a
+/// missing (out-of-image) neighbour replaced by the pixel itself, `L u` is
+/// `Σ_{4 neighbours} (u_p − u_q)`, which is `n_p u_p − Σ_{q~p} u_q`; and
+/// `rhs − A x = λ (b − x) + L (g − x)`, with `g − x` exact in f64.
+pub(crate) fn whole_residual<P: Pixel>(
+    b: &[P],
+    g: &[P],
+    x: &[P],
+    lambda: f32,
+    w: usize,
+    h: usize,
+) -> Vec<f64> {
     let lam = f64::from(lambda);
-    // out = L u on row y (module header), branch-free inner loops.
-    let lap_row = |u: &[f32], y: usize, out: &mut [f64]| {
-        let row = &u[y * w..][..w];
-        out.iter_mut().for_each(|o| *o = 0.0);
-        for (o, pair) in out.iter_mut().zip(row.windows(2)) {
-            *o += f64::from(pair[0]) - f64::from(pair[1]);
-        }
-        for (o, pair) in out[1..].iter_mut().zip(row.windows(2)) {
-            *o += f64::from(pair[1]) - f64::from(pair[0]);
-        }
-        for ny in [y.wrapping_sub(1), y + 1] {
-            if ny < h {
-                let nb = &u[ny * w..][..w];
-                for ((o, &c), &n) in out.iter_mut().zip(row).zip(nb) {
-                    *o += f64::from(c) - f64::from(n);
-                }
-            }
-        }
-    };
-    let parts: Vec<(f64, f64)> = (0..h)
+    let c = P::C;
+    let (b, g, x) = (P::flat(b), P::flat(g), P::flat(x));
+    let rw = c * w;
+    let parts: Vec<[(f64, f64); 3]> = (0..h)
         .into_par_iter()
-        .map_init(
-            || (vec![0.0f64; w], vec![0.0f64; w]),
-            |(lg, lx), y| {
-                lap_row(g, y, lg);
-                lap_row(x, y, lx);
-                let (br, xr) = (&b[y * w..][..w], &x[y * w..][..w]);
-                let (mut num, mut den) = (0.0f64, 0.0f64);
-                for (((&bv, &xv), &lgv), &lxv) in br.iter().zip(xr).zip(lg.iter()).zip(lx.iter()) {
-                    // rhs = λ b + L g; A x = λ x + L x (module header).
-                    let rhs = lam * f64::from(bv) + lgv;
-                    let r = rhs - lam * f64::from(xv) - lxv;
-                    num += r * r;
-                    den += rhs * rhs;
+        .map(|y| {
+            fn row(v: &[f32], yy: usize, rw: usize) -> &[f32] {
+                &v[yy * rw..][..rw]
+            }
+            // Missing rows above / below: the row itself (contributes u_p − u_p = 0).
+            let (yu, yd) = (y.saturating_sub(1), (y + 1).min(h - 1));
+            let (gc, gu, gd) = (row(g, y, rw), row(g, yu, rw), row(g, yd, rw));
+            let (xc, xu, xd) = (row(x, y, rw), row(x, yu, rw), row(x, yd, rw));
+            let bc = row(b, y, rw);
+            let mut acc = [(0.0f64, 0.0f64); 3];
+            for k in 0..rw {
+                // West / east neighbour in the same channel, or the pixel itself.
+                let kw = if k >= c { k - c } else { k };
+                let ke = if k + c < rw { k + c } else { k };
+                let (g0, x0) = (f64::from(gc[k]), f64::from(xc[k]));
+                let u0 = g0 - x0;
+                let nb = [(gc[kw], xc[kw]), (gc[ke], xc[ke]), (gu[k], xu[k]), (gd[k], xd[k])];
+                let (mut lg, mut lu) = (0.0f64, 0.0f64);
+                for (gq, xq) in nb {
+                    let gq = f64::from(gq);
+                    lg += g0 - gq;
+                    lu += u0 - (gq - f64::from(xq));
                 }
-                (num, den)
-            },
-        )
+                let bv = f64::from(bc[k]);
+                // rhs = λ b + L g; rhs − A x = λ (b − x) + L (g − x) (module header).
+                let rhs = lam * bv + lg;
+                let r = lam * (bv - x0) + lu;
+                let a = &mut acc[k % c];
+                a.0 += r * r;
+                a.1 += rhs * rhs;
+            }
+            acc
+        })
         .collect();
-    let (num, den) = parts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
-    super::relative_norm(num, den)
+    (0..c)
+        .map(|ch| {
+            let (num, den) = parts.iter().fold((0.0, 0.0), |a, p| (a.0 + p[ch].0, a.1 + p[ch].1));
+            super::relative_norm(num, den)
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -485,15 +582,48 @@ mod tests {
             let g: Vec<f32> = (0..w * h).map(|i| ((i * 7 % 13) as f32) * 0.05).collect();
             let want = reference_solve(&b, &g, 0.05, w, h);
             let mut x = vec![0.0f32; w * h];
-            Plan::<f64>::new(w, h).solve(&b, &g, 0.05, &mut x);
+            Plan::new(w, h).solve(&b, &g, 0.05, &mut x);
             for (i, (&got, &want)) in x.iter().zip(&want).enumerate() {
                 assert!(
                     (f64::from(got) - want).abs() <= 1e-6 * want.abs().max(1.0),
                     "{w}x{h} pixel {i}: {got} vs {want}"
                 );
             }
-            let rr = whole_residual(&b, &g, &x, 0.05, w, h);
+            let rr = whole_residual(&b, &g, &x, 0.05, w, h)[0];
             assert!(rr < 1e-5, "{w}x{h}: relative residual {rr}");
+        }
+    }
+
+    #[test]
+    fn interleaved_rgb_matches_the_reference_per_channel() {
+        // Odd heights pair rows of different channels in one FFT; widths across BLOCK.
+        for (w, h) in [(1usize, 1usize), (7, 1), (1, 6), (33, 7), (17, 36), (40, 9)] {
+            let chan = |c: usize, k: usize, s: f32| -> Vec<f32> {
+                (0..w * h).map(|i| (((i + 5 * c) * k % 19) as f32) * s + 0.1 * c as f32).collect()
+            };
+            let (bs, gs): (Vec<Vec<f32>>, Vec<Vec<f32>>) =
+                (0..3).map(|c| (chan(c, 31, 0.1), chan(c, 7, 0.05))).unzip();
+            let px = |v: &[Vec<f32>]| -> Vec<[f32; 3]> {
+                (0..w * h).map(|i| [v[0][i], v[1][i], v[2][i]]).collect()
+            };
+            let (b, g) = (px(&bs), px(&gs));
+            let mut x = vec![[0.0f32; 3]; w * h];
+            Plan::new(w, h).solve(&b, &g, 0.05, &mut x);
+            let rr = whole_residual(&b, &g, &x, 0.05, w, h);
+            for c in 0..3 {
+                let want = reference_solve(&bs[c], &gs[c], 0.05, w, h);
+                for (i, want) in want.iter().enumerate() {
+                    let got = f64::from(x[i][c]);
+                    assert!(
+                        (got - want).abs() <= 1e-6 * want.abs().max(1.0),
+                        "{w}x{h} c {c} pixel {i}: {got} vs {want}"
+                    );
+                }
+                let xc: Vec<f32> = x.iter().map(|p| p[c]).collect();
+                let single = whole_residual(&bs[c], &gs[c], &xc, 0.05, w, h)[0];
+                assert_eq!(rr[c], single, "{w}x{h} c {c}: residual per channel");
+                assert!(rr[c] < 1e-5, "{w}x{h} c {c}: relative residual {}", rr[c]);
+            }
         }
     }
 }

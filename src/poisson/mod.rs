@@ -126,9 +126,6 @@ mod dct;
 mod memo;
 mod multigrid;
 
-/// Working precision of the whole-image DCT solve (see "Whole image" in the module header).
-type DctReal = f64;
-
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
 pub use memo::{solve_correction, Route, SolveMemo};
@@ -387,7 +384,7 @@ enum Prepared {
     Singular,
     /// λ > 0 and every pixel masked, multigrid asked for: the exact DCT solve
     /// ([`dct`]), whose answer is the one multigrid converges to.
-    Dct(dct::Plan<DctReal>),
+    Dct(dct::Plan),
     Grid {
         crop: Crop,
         hierarchy: Option<Hierarchy>,
@@ -444,7 +441,7 @@ fn solve_prepared(
         }
         Prepared::Dct(plan) => {
             plan.solve(b.data(), g.data(), lambda, out.data_mut());
-            let rr = dct::whole_residual(b.data(), g.data(), out.data(), lambda, b.width(), b.height());
+            let rr = dct::whole_residual(b.data(), g.data(), out.data(), lambda, b.width(), b.height())[0];
             return (out, SolveStats { iterations: 0, relative_residual: rr });
         }
         Prepared::Grid { crop, hierarchy, fine } => (crop, hierarchy, fine),
@@ -452,12 +449,40 @@ fn solve_prepared(
     let (cw, ch) = (crop.w, crop.h);
     let lam = f64::from(lambda);
     // Right-hand side on the crop (0 at non-unknowns), computed in f64, stored f32.
+    // Row slices instead of `rhs_at`'s per-pixel bounds checks: a missing (out-of-image)
+    // neighbour is replaced by p itself, which adds g_p − g_p = 0 and, p being masked, no
+    // b term, so the sum (in `rhs_at`'s order) is the same, bit for bit.
     let mut f = vec![0.0f32; cw * ch];
+    let (w, h) = (b.width(), b.height());
     f.par_chunks_mut(cw).enumerate().for_each(|(y, row)| {
+        let gy = crop.y0 + y;
+        fn rows(v: &Plane, ys: [usize; 3], w: usize) -> [&[f32]; 3] {
+            ys.map(|yy| &v.data()[yy * w..][..w])
+        }
+        let ys = [gy, gy.saturating_sub(1), (gy + 1).min(h - 1)];
+        let ([gr, gu, gd], [br, bu, bd], [mr, mu, md]) = (rows(g, ys, w), rows(b, ys, w), rows(mask, ys, w));
         for (x, v) in row.iter_mut().enumerate() {
-            if crop.active[y * cw + x] {
-                *v = rhs_at(b, g, mask, lam, crop.x0 + x, crop.y0 + y) as f32;
+            if !crop.active[y * cw + x] {
+                continue;
             }
+            let gx = crop.x0 + x;
+            let (xw, xe) = (gx.saturating_sub(1), (gx + 1).min(w - 1));
+            let gp = f64::from(gr[gx]);
+            // λ b_p + Σ_{q~p} (g_p − g_q) + Σ_{q~p, q unmasked} b_q (module header).
+            let mut s = lam * f64::from(br[gx]);
+            let nb = [
+                (gr[xw], br[xw], mr[xw]),
+                (gr[xe], br[xe], mr[xe]),
+                (gu[gx], bu[gx], mu[gx]),
+                (gd[gx], bd[gx], md[gx]),
+            ];
+            for (gq, bq, mq) in nb {
+                s += gp - f64::from(gq);
+                if !is_masked(mq) {
+                    s += f64::from(bq);
+                }
+            }
+            *v = s as f32;
         }
     });
     // Start on the unknowns: `init` if given (paper: the Eq. 1 image); else b for
@@ -543,14 +568,35 @@ pub fn solve_screened_rgb(
             init.map_or(String::new(), |i| format!(", init {:?}", i.dimensions()))
         )));
     }
-    let bc: Vec<Plane> = (0..3).map(|c| b.channel(c)).collect();
-    let gc: Vec<Plane> = (0..3).map(|c| g.channel(c)).collect();
-    let ic: Option<Vec<Plane>> = init.map(|i| (0..3).map(|c| i.channel(c)).collect());
-    for c in 0..3 {
-        validate(&bc[c], &gc[c], mask, lambda, ic.as_ref().map(|v| &v[c]))?;
+    // One parallel scan of the interleaved pixels; the per-channel checks (and their
+    // messages) only when something is wrong.
+    let finite = |im: &Image| im.pixels().par_chunks(4096).all(|c| c.iter().flatten().all(|v| v.is_finite()));
+    let quick = mask.width() == b.width()
+        && mask.height() == b.height()
+        && lambda.is_finite()
+        && lambda >= 0.0
+        && finite(b)
+        && finite(g)
+        && init.is_none_or(finite);
+    if !quick {
+        let ic: Option<Vec<Plane>> = init.map(|i| (0..3).map(|c| i.channel(c)).collect());
+        for c in 0..3 {
+            validate(&b.channel(c), &g.channel(c), mask, lambda, ic.as_ref().map(|v| &v[c]))?;
+        }
     }
     validate_solver(solver)?;
     let prep = prepare(mask, lambda, solver);
+    if let Prepared::Dct(plan) = &prep {
+        // The three channels in one batched solve on the interleaved pixels (`dct`).
+        let mut out = b.clone();
+        plan.solve(b.pixels(), g.pixels(), lambda, out.pixels_mut());
+        let rr = dct::whole_residual(b.pixels(), g.pixels(), out.pixels(), lambda, b.width(), b.height());
+        let stats = [0, 1, 2].map(|c| SolveStats { iterations: 0, relative_residual: rr[c] });
+        return Ok((out, stats));
+    }
+    let bc: Vec<Plane> = (0..3).map(|c| b.channel(c)).collect();
+    let gc: Vec<Plane> = (0..3).map(|c| g.channel(c)).collect();
+    let ic: Option<Vec<Plane>> = init.map(|i| (0..3).map(|c| i.channel(c)).collect());
     let results: Vec<(Plane, SolveStats)> = (0..3)
         .into_par_iter()
         .map(|c| solve_prepared(&prep, &bc[c], &gc[c], mask, lambda, solver, ic.as_ref().map(|v| &v[c])))

@@ -654,56 +654,129 @@ fn apply(lv: &Level, x: &[f32], out: &mut [f32]) -> f64 {
         .sum()
 }
 
-/// `fc = Pᵀ r` (restriction), zero on inactive coarse cells.
+/// `fc = Pᵀ r` (restriction), zero on inactive coarse cells. Rows of r are combined
+/// first (`tmp`), then each coarse cell sums its fine cells from `t.rx` in table order;
+/// the interior cells (fine 2x−1 … 2x+2, weights ¼ ¾ ¾ ¼, the cell-centred bilinear
+/// transpose) take an unrolled loop that adds in the same order, so the bits are the
+/// table's (tested against [`restrict_reference`]).
 fn restrict(fine: &Level, coarse: &Level, t: &Transfer, r: &[f32], fc: &mut [f32]) {
     let (wf, wc) = (fine.w, coarse.w);
-    let body = |(yc, o): (usize, &mut [f32])| {
-        let mut tmp = vec![0.0f32; wf];
+    // Coarse cells 1..hi have the four interior fine cells 2x − 1 ..= 2x + 2.
+    let hi = (wc.saturating_sub(1)).min(wf.saturating_sub(1) / 2).max(1);
+    let body = |tmp: &mut Vec<f32>, (yc, o): (usize, &mut [f32])| {
+        tmp.fill(0.0);
         for &(yf, wy) in &t.ry[yc] {
             let row = &r[yf * wf..(yf + 1) * wf];
             for (a, &v) in tmp.iter_mut().zip(row) {
                 *a += wy * v;
             }
         }
-        for (xc, out) in o.iter_mut().enumerate() {
-            if coarse.diag[yc * wc + xc] == 0.0 {
-                *out = 0.0;
-                continue;
+        let diag = &coarse.diag[yc * wc..(yc + 1) * wc];
+        let cell = |xc: usize| {
+            let s = t.rx[xc].iter().fold(0.0f32, |s, &(xf, wx)| s + wx * tmp[xf]);
+            if diag[xc] == 0.0 {
+                0.0
+            } else {
+                s
             }
+        };
+        o[0] = cell(0);
+        if hi > 1 {
+            let src = &tmp[1..2 * hi + 1];
+            for ((out, q), &d) in o[1..hi].iter_mut().zip(src.windows(4).step_by(2)).zip(&diag[1..hi]) {
+                // Pᵀ weights ¼ ¾ ¾ ¼ (interp_table), added in table order from 0.
+                let s = 0.0f32 + 0.25 * q[0] + 0.75 * q[1] + 0.75 * q[2] + 0.25 * q[3];
+                *out = if d == 0.0 { 0.0 } else { s };
+            }
+        }
+        for xc in hi..wc {
+            o[xc] = cell(xc);
+        }
+    };
+    if fine.n() < PARALLEL_CELLS {
+        let mut tmp = vec![0.0f32; wf];
+        fc.chunks_mut(wc).enumerate().for_each(|row| body(&mut tmp, row));
+    } else {
+        fc.par_chunks_mut(wc).enumerate().for_each_init(|| vec![0.0f32; wf], body);
+    }
+}
+
+/// The table-driven restriction (the reference [`restrict`] is tested against).
+#[cfg(test)]
+fn restrict_reference(fine: &Level, coarse: &Level, t: &Transfer, r: &[f32], fc: &mut [f32]) {
+    let (wf, wc) = (fine.w, coarse.w);
+    for (yc, o) in fc.chunks_mut(wc).enumerate() {
+        let mut tmp = vec![0.0f32; wf];
+        for &(yf, wy) in &t.ry[yc] {
+            for (a, &v) in tmp.iter_mut().zip(&r[yf * wf..(yf + 1) * wf]) {
+                *a += wy * v;
+            }
+        }
+        for (xc, out) in o.iter_mut().enumerate() {
             let mut s = 0.0;
             for &(xf, wx) in &t.rx[xc] {
                 s += wx * tmp[xf];
             }
-            *out = s;
+            *out = if coarse.diag[yc * wc + xc] == 0.0 { 0.0 } else { s };
         }
-    };
-    if fine.n() < PARALLEL_CELLS {
-        fc.chunks_mut(wc).enumerate().for_each(body);
-    } else {
-        fc.par_chunks_mut(wc).enumerate().for_each(body);
     }
 }
 
-/// `z += P zc` (cell-centred bilinear prolongation) on active fine cells.
+/// `z += P zc` (cell-centred bilinear prolongation) on active fine cells. Interior
+/// fine cells 2c, 2c + 1 (c = 1 .. wc − 1) take ¾ of coarse c and ¼ of c ∓ 1 in an
+/// unrolled loop with the table's expression (same bits), the ends go through `t.px`.
 fn prolong_add(fine: &Level, coarse: &Level, t: &Transfer, zc: &[f32], z: &mut [f32]) {
     let (wf, wc) = (fine.w, coarse.w);
-    let body = |(yf, o): (usize, &mut [f32])| {
+    let hi = wc.saturating_sub(1).max(1);
+    let body = |tmp: &mut Vec<f32>, (yf, o): (usize, &mut [f32])| {
         let iy = t.py[yf];
         let r0 = &zc[iy.c * wc..(iy.c + 1) * wc];
         let r1 = &zc[iy.cn * wc..(iy.cn + 1) * wc];
-        let tmp: Vec<f32> = r0.iter().zip(r1).map(|(&a, &b)| iy.wc * a + iy.wn * b).collect();
+        for ((a, &u), &v) in tmp.iter_mut().zip(r0).zip(r1) {
+            *a = iy.wc * u + iy.wn * v;
+        }
         // Active fine cells only (inv ≠ 0).
         let inv = &fine.inv[yf * wf..(yf + 1) * wf];
-        for (xf, (out, &iv)) in o.iter_mut().zip(inv).enumerate() {
+        let at = |xf: usize| {
             let ix = t.px[xf];
-            let v = ix.wc * tmp[ix.c] + ix.wn * tmp[ix.cn];
-            *out += if iv != 0.0 { v } else { 0.0 };
+            ix.wc * tmp[ix.c] + ix.wn * tmp[ix.cn]
+        };
+        let ends = (0..2.min(wf)).chain((2 * hi).max(2)..wf);
+        for xf in ends {
+            o[xf] += if inv[xf] != 0.0 { at(xf) } else { 0.0 };
+        }
+        if hi > 1 {
+            let (op, ip) = (&mut o[2..2 * hi], &inv[2..2 * hi]);
+            for (((pair, iv), q), _) in
+                op.chunks_exact_mut(2).zip(ip.chunks_exact(2)).zip(tmp.windows(3)).zip(1..hi)
+            {
+                // Fine 2c: ¾ coarse c + ¼ coarse c − 1; fine 2c + 1: ¾ c + ¼ c + 1 (interp_table).
+                let (a, b) = (0.75 * q[1] + 0.25 * q[0], 0.75 * q[1] + 0.25 * q[2]);
+                pair[0] += if iv[0] != 0.0 { a } else { 0.0 };
+                pair[1] += if iv[1] != 0.0 { b } else { 0.0 };
+            }
         }
     };
     if fine.n() < PARALLEL_CELLS {
-        z.chunks_mut(wf).enumerate().for_each(body);
+        let mut tmp = vec![0.0f32; wc];
+        z.chunks_mut(wf).enumerate().for_each(|row| body(&mut tmp, row));
     } else {
-        z.par_chunks_mut(wf).enumerate().for_each(body);
+        z.par_chunks_mut(wf).enumerate().for_each_init(|| vec![0.0f32; wc], body);
+    }
+}
+
+/// The table-driven prolongation (the reference [`prolong_add`] is tested against).
+#[cfg(test)]
+fn prolong_add_reference(fine: &Level, coarse: &Level, t: &Transfer, zc: &[f32], z: &mut [f32]) {
+    let (wf, wc) = (fine.w, coarse.w);
+    for (yf, o) in z.chunks_mut(wf).enumerate() {
+        let iy = t.py[yf];
+        let tmp: Vec<f32> = (0..wc).map(|x| iy.wc * zc[iy.c * wc + x] + iy.wn * zc[iy.cn * wc + x]).collect();
+        for (xf, out) in o.iter_mut().enumerate() {
+            let ix = t.px[xf];
+            let v = ix.wc * tmp[ix.c] + ix.wn * tmp[ix.cn];
+            *out += if fine.inv[yf * wf + xf] != 0.0 { v } else { 0.0 };
+        }
     }
 }
 
@@ -978,5 +1051,48 @@ pub(crate) fn gauss_seidel(h: &Level, f: &[f32], x: &mut [f32], iterations: usiz
         0.0
     } else {
         f64::INFINITY
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transfers_match_the_tables_bit_for_bit() {
+        // Odd and even sides, thin grids, levels above and below PARALLEL_CELLS.
+        for (w, h) in [(203usize, 151usize), (300, 3), (3, 300), (129, 130), (64, 64), (65, 33), (260, 1)] {
+            let active: Vec<bool> = (0..w * h).map(|p| p * 7919 % 13 != 0).collect();
+            let count: Vec<u8> = (0..w * h)
+                .map(|p| {
+                    let (x, y) = (p % w, p / w);
+                    u8::from(x > 0) + u8::from(x + 1 < w) + u8::from(y > 0) + u8::from(y + 1 < h)
+                })
+                .collect();
+            let (fine, leak) = fine_level(w, h, &active, &count, 0.05);
+            let hier = Hierarchy::new(fine, leak, 0.05);
+            assert!(!hier.transfers.is_empty(), "{w}x{h}: no coarse level");
+            for (l, t) in hier.transfers.iter().enumerate() {
+                let (f, c) = (&hier.levels[l], &hier.levels[l + 1]);
+                let val = |i: usize, k: usize| ((i * k % 101) as f32 - 50.0) * 0.013;
+                let r: Vec<f32> = (0..f.n()).map(|i| val(i, 37)).collect();
+                let (mut a, mut b) = (vec![1.0f32; c.n()], vec![2.0f32; c.n()]);
+                restrict(f, c, t, &r, &mut a);
+                restrict_reference(f, c, t, &r, &mut b);
+                assert!(
+                    a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits()),
+                    "restrict {w}x{h} level {l}"
+                );
+                let zc: Vec<f32> = (0..c.n()).map(|i| val(i, 53)).collect();
+                let z0: Vec<f32> = (0..f.n()).map(|i| val(i, 11)).collect();
+                let (mut a, mut b) = (z0.clone(), z0);
+                prolong_add(f, c, t, &zc, &mut a);
+                prolong_add_reference(f, c, t, &zc, &mut b);
+                assert!(
+                    a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits()),
+                    "prolong {w}x{h} level {l}"
+                );
+            }
+        }
     }
 }
