@@ -18,17 +18,21 @@
 //! # Method
 //!
 //! **Whole image** (every pixel masked, λ > 0, [`Solver::Multigrid`] asked for): the
-//! system is `(λ + L) x = λ b + L g` on the rectangle with Neumann border, which the
-//! DCT-II diagonalises, so it is solved exactly by one forward and one inverse 2-D DCT
-//! per channel (`dct` module: Makhoul's FFT form on `rustfft`, two rows per complex FFT,
-//! three fused passes: row DCTs, per column block the column DCT + division + inverse,
-//! inverse rows). [`solve_screened`] and [`solve_screened_rgb`]
-//! take this route by themselves; the answer is the one multigrid converges to (tested
-//! against multigrid, an independent f64 CG and a known discrete solution). The
-//! transforms run in f64 (`DctReal`), so the result differs from the peers' exact f64
-//! solve only by its final rounding to f32 (measured at 1024²: max 6.0e-8, rms 1.8e-9;
-//! relative residual 1.2e-6, which is the f32 rounding floor of any f32 answer, see
-//! Precision). f32 transforms were not measured.
+//! system is `(λ + L) x = λ b + L g` on the rectangle with Neumann border. A DCT-II
+//! along the rows diagonalises the horizontal part of L, which leaves one tridiagonal
+//! system per frequency along the columns (Hockney 1965), solved exactly by elimination
+//! (`dct` module: Makhoul's FFT form on `rustfft`, two rows per complex FFT; three
+//! passes: row DCTs, per column block the eliminations, inverse rows plus g). The
+//! three channels of [`solve_screened_rgb`] go through one batched solve on the
+//! interleaved pixels (no channel copies; shared pivots and FFT batches).
+//! [`solve_screened`] and [`solve_screened_rgb`] take this route by themselves; the
+//! answer is the one multigrid converges to (tested against multigrid, an independent
+//! f64 CG, a 2-D DCT reference and a known discrete solution). The forward row DCT runs
+//! in f32, the elimination and the inverse in f64, so the result differs from the
+//! peers' exact f64 solve only by its final rounding to f32 (measured at 1024²: max
+//! 6.0e-8, rms 1.8e-9; relative residual 1.22e-6, the f32 rounding floor of any f32
+//! answer, see Precision). All-f32 transforms were measured and rejected: max 1.8e-7,
+//! residual 1.9e-6 (`dct::Plan`).
 //!
 //! **Masked** — [`Solver::Multigrid`]: conjugate gradients preconditioned by one geometric-multigrid
 //! V-cycle per iteration, on the mask's bounding box grown by one pixel (work scales
@@ -82,12 +86,19 @@
 //!
 //! # Measured
 //!
-//! DCT path, 2026-12-13 session 3 (`benches/poisson_side_by_side.sh`, peers' inputs,
-//! 3 channels, back to back with scipy): 1024² 0.087 s wall against scipy's 0.100 s with
-//! the machine quiet (1.1×); at load 8 (nice'd builds) 1.0–1.3× at 1024², 2048² and
-//! 2160×4096. Not the 3× asked. Masked multigrid in the same runs: 16.4× pyamg quiet at
-//! 1024², 10–12× at load 8 (README "Performance"). The table below is older: the
-//! multigrid solver before the DCT path existed (whole-image rows now go to the DCT).
+//! 2026-12-13 session 4 (`benches/poisson_side_by_side.sh`, peers' inputs, 3 channels,
+//! back to back; Rust = best of 3 in-process runs; load average 3.7–5):
+//!
+//! | case | two threads: peer s / Rust s (ratio) | one core: peer s / Rust s (ratio) |
+//! |---|---|---|
+//! | disk λ=0, 1024², pyamg | 3.63 / 0.260 (14.0×) | 3.33 / 0.367 (9.1×) |
+//! | disk λ=0, 2160×4096, pyamg | 18.1 / 1.64 (11.1×) | 15.6 / 1.99 (7.8×) |
+//! | whole λ=0.05, 1024², scipy DCT | 0.199 / 0.117 (1.7×) | 0.196 / 0.091 (2.2×) |
+//! | whole λ=0.05, 2160×4096, scipy DCT | 1.28 / 0.694 (1.8×) | 1.93 / 1.07 (1.8×) |
+//!
+//! Neither target (20× pyamg, 3× scipy) is met. Before this session the same commands
+//! gave 11.3× / 12.5× (pyamg) and 1.3× / 1.2× (scipy) at load 0.7–1.4. The table below
+//! is older still: the multigrid solver before the DCT path existed.
 //!
 //! Run on 2026-12-13 on this project's 2-core Xeon VM (default x86-64 target, SSE2).
 //! Other sessions' builds ran the whole time (1-minute load average 5.3–9 on 2 cores),
