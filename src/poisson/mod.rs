@@ -18,17 +18,21 @@
 //! # Method
 //!
 //! **Whole image** (every pixel masked, λ > 0, [`Solver::Multigrid`] asked for): the
-//! system is `(λ + L) x = λ b + L g` on the rectangle with Neumann border, which the
-//! DCT-II diagonalises, so it is solved exactly by one forward and one inverse 2-D DCT
-//! per channel (`dct` module: Makhoul's FFT form on `rustfft`, two rows per complex FFT,
-//! three fused passes: row DCTs, per column block the column DCT + division + inverse,
-//! inverse rows). [`solve_screened`] and [`solve_screened_rgb`]
-//! take this route by themselves; the answer is the one multigrid converges to (tested
-//! against multigrid, an independent f64 CG and a known discrete solution). The
-//! transforms run in f64 (`DctReal`), so the result differs from the peers' exact f64
-//! solve only by its final rounding to f32 (measured at 1024²: max 6.0e-8, rms 1.8e-9;
-//! relative residual 1.2e-6, which is the f32 rounding floor of any f32 answer, see
-//! Precision). f32 transforms were not measured.
+//! system is `(λ + L) x = λ b + L g` on the rectangle with Neumann border. A DCT-II
+//! along the rows diagonalises the horizontal part of L, which leaves one tridiagonal
+//! system per frequency along the columns (Hockney 1965), solved exactly by elimination
+//! (`dct` module: Makhoul's FFT form on `rustfft`, two rows per complex FFT; three
+//! passes: row DCTs, per column block the eliminations, inverse rows plus g). The
+//! three channels of [`solve_screened_rgb`] go through one batched solve on the
+//! interleaved pixels (no channel copies; shared pivots and FFT batches).
+//! [`solve_screened`] and [`solve_screened_rgb`] take this route by themselves; the
+//! answer is the one multigrid converges to (tested against multigrid, an independent
+//! f64 CG, a 2-D DCT reference and a known discrete solution). The forward row DCT runs
+//! in f32, the elimination and the inverse in f64, so the result differs from the
+//! peers' exact f64 solve only by its final rounding to f32 (measured at 1024²: max
+//! 6.0e-8, rms 1.8e-9; relative residual 1.22e-6, the f32 rounding floor of any f32
+//! answer, see Precision). All-f32 transforms were measured and rejected: max 1.8e-7,
+//! residual 1.9e-6 (`dct::Plan`).
 //!
 //! **Masked** — [`Solver::Multigrid`]: conjugate gradients preconditioned by one geometric-multigrid
 //! V-cycle per iteration, on the mask's bounding box grown by one pixel (work scales
@@ -82,12 +86,19 @@
 //!
 //! # Measured
 //!
-//! DCT path, 2026-12-13 session 3 (`benches/poisson_side_by_side.sh`, peers' inputs,
-//! 3 channels, back to back with scipy): 1024² 0.087 s wall against scipy's 0.100 s with
-//! the machine quiet (1.1×); at load 8 (nice'd builds) 1.0–1.3× at 1024², 2048² and
-//! 2160×4096. Not the 3× asked. Masked multigrid in the same runs: 16.4× pyamg quiet at
-//! 1024², 10–12× at load 8 (README "Performance"). The table below is older: the
-//! multigrid solver before the DCT path existed (whole-image rows now go to the DCT).
+//! 2026-12-13 session 4 (`benches/poisson_side_by_side.sh`, peers' inputs, 3 channels,
+//! back to back; Rust = best of 3 in-process runs; load average 3.7–5):
+//!
+//! | case | two threads: peer s / Rust s (ratio) | one core: peer s / Rust s (ratio) |
+//! |---|---|---|
+//! | disk λ=0, 1024², pyamg | 3.63 / 0.260 (14.0×) | 3.33 / 0.367 (9.1×) |
+//! | disk λ=0, 2160×4096, pyamg | 18.1 / 1.64 (11.1×) | 15.6 / 1.99 (7.8×) |
+//! | whole λ=0.05, 1024², scipy DCT | 0.199 / 0.117 (1.7×) | 0.196 / 0.091 (2.2×) |
+//! | whole λ=0.05, 2160×4096, scipy DCT | 1.28 / 0.694 (1.8×) | 1.93 / 1.07 (1.8×) |
+//!
+//! Neither target (20× pyamg, 3× scipy) is met. Before this session the same commands
+//! gave 11.3× / 12.5× (pyamg) and 1.3× / 1.2× (scipy) at load 0.7–1.4. The table below
+//! is older still: the multigrid solver before the DCT path existed.
 //!
 //! Run on 2026-12-13 on this project's 2-core Xeon VM (default x86-64 target, SSE2).
 //! Other sessions' builds ran the whole time (1-minute load average 5.3–9 on 2 cores),
@@ -125,9 +136,6 @@
 mod dct;
 mod memo;
 mod multigrid;
-
-/// Working precision of the whole-image DCT solve (see "Whole image" in the module header).
-type DctReal = f64;
 
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
@@ -393,7 +401,7 @@ enum Prepared {
     Singular,
     /// λ > 0 and every pixel masked, multigrid asked for: the exact DCT solve
     /// ([`dct`]), whose answer is the one multigrid converges to.
-    Dct(dct::Plan<DctReal>),
+    Dct(dct::Plan),
     Grid {
         crop: Crop,
         hierarchy: Option<Hierarchy>,
@@ -450,7 +458,7 @@ fn solve_prepared(
         }
         Prepared::Dct(plan) => {
             plan.solve(b.data(), g.data(), lambda, out.data_mut());
-            let rr = dct::whole_residual(b.data(), g.data(), out.data(), lambda, b.width(), b.height());
+            let rr = dct::whole_residual(b.data(), g.data(), out.data(), lambda, b.width(), b.height())[0];
             return (out, SolveStats { iterations: 0, relative_residual: rr });
         }
         Prepared::Grid { crop, hierarchy, fine } => (crop, hierarchy, fine),
@@ -458,12 +466,40 @@ fn solve_prepared(
     let (cw, ch) = (crop.w, crop.h);
     let lam = f64::from(lambda);
     // Right-hand side on the crop (0 at non-unknowns), computed in f64, stored f32.
+    // Row slices instead of `rhs_at`'s per-pixel bounds checks: a missing (out-of-image)
+    // neighbour is replaced by p itself, which adds g_p − g_p = 0 and, p being masked, no
+    // b term, so the sum (in `rhs_at`'s order) is the same, bit for bit.
     let mut f = vec![0.0f32; cw * ch];
+    let (w, h) = (b.width(), b.height());
     f.par_chunks_mut(cw).enumerate().for_each(|(y, row)| {
+        let gy = crop.y0 + y;
+        fn rows(v: &Plane, ys: [usize; 3], w: usize) -> [&[f32]; 3] {
+            ys.map(|yy| &v.data()[yy * w..][..w])
+        }
+        let ys = [gy, gy.saturating_sub(1), (gy + 1).min(h - 1)];
+        let ([gr, gu, gd], [br, bu, bd], [mr, mu, md]) = (rows(g, ys, w), rows(b, ys, w), rows(mask, ys, w));
         for (x, v) in row.iter_mut().enumerate() {
-            if crop.active[y * cw + x] {
-                *v = rhs_at(b, g, mask, lam, crop.x0 + x, crop.y0 + y) as f32;
+            if !crop.active[y * cw + x] {
+                continue;
             }
+            let gx = crop.x0 + x;
+            let (xw, xe) = (gx.saturating_sub(1), (gx + 1).min(w - 1));
+            let gp = f64::from(gr[gx]);
+            // λ b_p + Σ_{q~p} (g_p − g_q) + Σ_{q~p, q unmasked} b_q (module header).
+            let mut s = lam * f64::from(br[gx]);
+            let nb = [
+                (gr[xw], br[xw], mr[xw]),
+                (gr[xe], br[xe], mr[xe]),
+                (gu[gx], bu[gx], mu[gx]),
+                (gd[gx], bd[gx], md[gx]),
+            ];
+            for (gq, bq, mq) in nb {
+                s += gp - f64::from(gq);
+                if !is_masked(mq) {
+                    s += f64::from(bq);
+                }
+            }
+            *v = s as f32;
         }
     });
     // Start on the unknowns: `init` if given (paper: the Eq. 1 image); else b for
@@ -549,14 +585,35 @@ pub fn solve_screened_rgb(
             init.map_or(String::new(), |i| format!(", init {:?}", i.dimensions()))
         )));
     }
-    let bc: Vec<Plane> = (0..3).map(|c| b.channel(c)).collect();
-    let gc: Vec<Plane> = (0..3).map(|c| g.channel(c)).collect();
-    let ic: Option<Vec<Plane>> = init.map(|i| (0..3).map(|c| i.channel(c)).collect());
-    for c in 0..3 {
-        validate(&bc[c], &gc[c], mask, lambda, ic.as_ref().map(|v| &v[c]))?;
+    // One parallel scan of the interleaved pixels; the per-channel checks (and their
+    // messages) only when something is wrong.
+    let finite = |im: &Image| im.pixels().par_chunks(4096).all(|c| c.iter().flatten().all(|v| v.is_finite()));
+    let quick = mask.width() == b.width()
+        && mask.height() == b.height()
+        && lambda.is_finite()
+        && lambda >= 0.0
+        && finite(b)
+        && finite(g)
+        && init.is_none_or(finite);
+    if !quick {
+        let ic: Option<Vec<Plane>> = init.map(|i| (0..3).map(|c| i.channel(c)).collect());
+        for c in 0..3 {
+            validate(&b.channel(c), &g.channel(c), mask, lambda, ic.as_ref().map(|v| &v[c]))?;
+        }
     }
     validate_solver(solver)?;
     let prep = prepare(mask, lambda, solver);
+    if let Prepared::Dct(plan) = &prep {
+        // The three channels in one batched solve on the interleaved pixels (`dct`).
+        let mut out = b.clone();
+        plan.solve(b.pixels(), g.pixels(), lambda, out.pixels_mut());
+        let rr = dct::whole_residual(b.pixels(), g.pixels(), out.pixels(), lambda, b.width(), b.height());
+        let stats = [0, 1, 2].map(|c| SolveStats { iterations: 0, relative_residual: rr[c] });
+        return Ok((out, stats));
+    }
+    let bc: Vec<Plane> = (0..3).map(|c| b.channel(c)).collect();
+    let gc: Vec<Plane> = (0..3).map(|c| g.channel(c)).collect();
+    let ic: Option<Vec<Plane>> = init.map(|i| (0..3).map(|c| i.channel(c)).collect());
     let results: Vec<(Plane, SolveStats)> = (0..3)
         .into_par_iter()
         .map(|c| solve_prepared(&prep, &bc[c], &gc[c], mask, lambda, solver, ic.as_ref().map(|v| &v[c])))
