@@ -306,16 +306,27 @@ pub fn gaussian_image(img: &Image, sigma: f32) -> Image {
 /// Normalised (masked) Gaussian: `blur(w·v) / blur(w)`, and `blur(w)` itself
 /// (Knutsson & Westin 1993). Where `blur(w)` is below `1e-6` the result is 0.
 pub fn masked_gaussian_plane(v: &Plane, weight: &Plane, sigma: f32) -> (Plane, Plane) {
+    let den = gaussian_plane(weight, sigma);
+    (masked_gaussian_plane_over(v, weight, &den, sigma), den)
+}
+
+/// [`masked_gaussian_plane`] with `blur(w)` already made (`den = gaussian_plane(weight,
+/// sigma)`), for several planes blurred over one weight: the same values.
+pub fn masked_gaussian_plane_over(v: &Plane, weight: &Plane, den: &Plane, sigma: f32) -> Plane {
     let wv = Plane::from_vec(
         v.width(),
         v.height(),
-        v.data().iter().zip(weight.data()).map(|(a, b)| a * b).collect(),
+        v.data().par_iter().zip(weight.data().par_iter()).map(|(a, b)| a * b).collect(),
     )
     .expect("same size");
     let num = gaussian_plane(&wv, sigma);
-    let den = gaussian_plane(weight, sigma);
-    let out = num.data().iter().zip(den.data()).map(|(n, d)| if *d > 1e-6 { n / d } else { 0.0 }).collect();
-    (Plane::from_vec(v.width(), v.height(), out).expect("same size"), den)
+    let out = num
+        .data()
+        .par_iter()
+        .zip(den.data().par_iter())
+        .map(|(n, d)| if *d > 1e-6 { n / d } else { 0.0 })
+        .collect();
+    Plane::from_vec(v.width(), v.height(), out).expect("same size")
 }
 
 /// [`masked_gaussian_plane`] on every channel; also returns `blur(w)`.

@@ -239,9 +239,10 @@ impl Image {
 
     /// The first non-finite value as `(x, y, channel)`, if any.
     pub fn find_nonfinite(&self) -> Option<(usize, usize, usize)> {
-        self.rgb.iter().enumerate().find_map(|(i, p)| {
-            p.iter().position(|v| !v.is_finite()).map(|c| (i % self.width, i / self.width, c))
-        })
+        // The first such pixel in scan order, searched in parallel.
+        let i = self.rgb.par_iter().position_first(|p| p.iter().any(|v| !v.is_finite()))?;
+        let c = self.rgb[i].iter().position(|v| !v.is_finite())?;
+        Some((i % self.width, i / self.width, c))
     }
 
     /// Replaces non-finite values by 0 and returns how many there were.

@@ -449,10 +449,17 @@ impl Staged {
         let a_star = in_space(&after.image, ws);
         let mesh_a = FaceMesh::new(&before.landmarks, Path::new("before landmarks (A)"))?;
         let mesh_as = FaceMesh::new(&after.landmarks, Path::new("after landmarks (A*)"))?;
-        let pair = timings::stage("A, A*: pre-processing", || {
-            prepare_pair(&a, &before.landmarks, &a_star, &after.landmarks, &params.prep, trimaps)
-        })?;
-        let target_frame = TargetFrame::with_trimap(target, params, trimaps.target.as_ref())?;
+        // A/A*'s pre-processing and B's masks and pre-processing are independent: on
+        // two threads (each stage is a pure function of its inputs, so the same result).
+        let (pair, target_frame) = timings::join(
+            || {
+                timings::stage("A, A*: pre-processing", || {
+                    prepare_pair(&a, &before.landmarks, &a_star, &after.landmarks, &params.prep, trimaps)
+                })
+            },
+            || TargetFrame::with_trimap(target, params, trimaps.target.as_ref()),
+        );
+        let (pair, target_frame) = (pair?, target_frame?);
         let (w, h) = target_frame.b.dimensions();
         let (warp_a, warp_as, a_w, as_w) = timings::stage("warp A, A*", || {
             let warp_a = Warp::new(&target_frame.mesh.points, &mesh_a.points, w, h);

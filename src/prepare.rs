@@ -21,6 +21,7 @@ use crate::mesh::FaceMesh;
 use crate::skin::{apply_features, remove_features, skin_components, SkinComponents};
 use crate::specular::{specular_mask, SpecularSplit};
 use crate::warp::Warp;
+use rayon::prelude::*;
 use std::borrow::Cow;
 use std::path::Path;
 
@@ -169,8 +170,9 @@ fn dehair(
             &auto
         }
     };
-    let matte = bayesian_matte(img, trimap, &MattingOptions::default())
-        .map_err(|e| Error::pixels(label, format!("brow/lash matting failed: {e}")))?;
+    let matte =
+        crate::timings::stage("hair matting", || bayesian_matte(img, trimap, &MattingOptions::default()))
+            .map_err(|e| Error::pixels(label, format!("brow/lash matting failed: {e}")))?;
     let hole = Plane::from_vec(
         w,
         h,
@@ -190,7 +192,8 @@ fn dehair(
             .collect(),
     )
     .expect("size");
-    Ok((inpaint(img, &hole, Some(&source), INPAINT_SEED), matte))
+    let repaired = crate::timings::stage("hole repair", || inpaint(img, &hole, Some(&source), INPAINT_SEED));
+    Ok((repaired, matte))
 }
 
 /// What the skin-feature stage does to one face.
@@ -437,25 +440,21 @@ pub fn feature_holes(melanin_detail: &Plane, radius: f32) -> Plane {
     .expect("size");
     let r = (0.5 * radius).max(0.0).round() as usize;
     let (w, h) = (g.width(), g.height());
-    let max_rows = |src: &[f32], w: usize, h: usize| -> Vec<f32> {
-        let mut out = vec![0.0f32; w * h];
-        for y in 0..h {
-            let row = &src[y * w..(y + 1) * w];
-            for x in 0..w {
-                let (lo, hi) = (x.saturating_sub(r), (x + r).min(w - 1));
-                out[y * w + x] = row[lo..=hi].iter().copied().fold(0.0, f32::max);
-            }
+    // Separable square max filter, rows in parallel (each output row is independent).
+    let mut rows = vec![0.0f32; w * h];
+    rows.par_chunks_mut(w.max(1)).zip(g.data().par_chunks(w.max(1))).for_each(|(out, row)| {
+        for x in 0..w {
+            let (lo, hi) = (x.saturating_sub(r), (x + r).min(w - 1));
+            out[x] = row[lo..=hi].iter().copied().fold(0.0, f32::max);
         }
-        out
-    };
-    let rows = max_rows(g.data(), w, h);
+    });
     let mut out = vec![0.0f32; w * h];
-    for y in 0..h {
+    out.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, o)| {
         let (lo, hi) = (y.saturating_sub(r), (y + r).min(h - 1));
         for x in 0..w {
-            out[y * w + x] = (lo..=hi).map(|yy| rows[yy * w + x]).fold(0.0, f32::max);
+            o[x] = (lo..=hi).map(|yy| rows[yy * w + x]).fold(0.0, f32::max);
         }
-    }
+    });
     Plane::from_vec(w, h, out).expect("size")
 }
 
@@ -502,44 +501,53 @@ pub fn prepare_pair(
     params: &PrepParams,
     trimaps: &Trimaps,
 ) -> Result<PreparedPair> {
-    let mut gain = [1.0; 3];
-    let mut a_star_m = a_star.clone();
     let masks_a = masks_of(a, la, "before landmarks (A)")?;
     // A* is usually the same photo geometry as A: its masks are A's when its landmarks are.
     let masks_as = if la == las { Some(masks_a.clone()) } else { None };
-    if params.match_exposure && a.dimensions() == a_star.dimensions() {
-        // Untouched by make-up: everything outside A's face mesh (DESIGN.md, issue 3.4).
-        let masks = &masks_a;
-        let untouched = Plane::from_vec(
+    // Untouched by make-up: everything outside A's face mesh (DESIGN.md, issue 3.4).
+    let untouched = (params.match_exposure && a.dimensions() == a_star.dimensions()).then(|| {
+        Plane::from_vec(
             a.width(),
             a.height(),
-            masks.face.data().iter().map(|f| (*f <= 0.0) as u8 as f32).collect(),
+            masks_a.face.data().iter().map(|f| (*f <= 0.0) as u8 as f32).collect(),
         )
-        .expect("size");
-        if let Ok(est) = gain_estimate(a, a_star, &untouched) {
-            gain = est.gain;
-            a_star_m = apply_gain(a_star, gain.map(|g| 1.0 / g));
-        }
-    }
-    let before = prepare_with_masks(
-        a,
-        la,
-        params,
-        trimaps.before.as_ref(),
-        if params.remove_features { Features::Locate } else { Features::Skip },
-        "before image (A)",
-        Some(masks_a),
-    )?;
-    let after = prepare_with_masks(
-        &a_star_m,
-        las,
-        params,
-        trimaps.after.as_ref(),
-        Features::Skip,
-        "after image (A*)",
-        masks_as,
-    )?;
-    Ok(PreparedPair { before, after, gain })
+        .expect("size")
+    });
+    // A's pre-processing does not need the gain: A on one thread, the exposure match
+    // and A*'s pre-processing on the other.
+    let (before, after) = crate::timings::join(
+        || {
+            prepare_with_masks(
+                a,
+                la,
+                params,
+                trimaps.before.as_ref(),
+                if params.remove_features { Features::Locate } else { Features::Skip },
+                "before image (A)",
+                Some(masks_a),
+            )
+        },
+        || {
+            let est = untouched.as_ref().and_then(|u| gain_estimate(a, a_star, u).ok());
+            let gain = est.as_ref().map_or([1.0; 3], |e| e.gain);
+            let a_star_m = match est {
+                Some(_) => Cow::Owned(apply_gain(a_star, gain.map(|g| 1.0 / g))),
+                None => Cow::Borrowed(a_star),
+            };
+            let after = prepare_with_masks(
+                &a_star_m,
+                las,
+                params,
+                trimaps.after.as_ref(),
+                Features::Skip,
+                "after image (A*)",
+                masks_as,
+            );
+            after.map(|p| (p, gain))
+        },
+    );
+    let (after, gain) = after?;
+    Ok(PreparedPair { before: before?, after, gain })
 }
 
 /// Pre-processes B: hair and highlights are taken out to be put back. B's features

@@ -73,9 +73,10 @@
 //! rounding would light other pixels (what broke tests/properties.rs before).
 
 use crate::error::{Error, Result};
-use crate::filter::masked_gaussian_plane;
+use crate::filter::{gaussian_plane, masked_gaussian_plane_over};
 use crate::image::{Image, Plane};
 use glam::{DMat3, DVec3};
+use rayon::prelude::*;
 
 /// Upper bound on the pixels used for ICA (a deterministic stride above it).
 const MAX_ICA_SAMPLES: usize = 1 << 16;
@@ -290,14 +291,17 @@ pub fn skin_components_with(
     // Step 4 on the plane directions, then step 3 (restore the (1,1,1) parts).
     let decompose = |m: DMat3| -> (Plane, Plane, Plane) {
         let inv = m.inverse();
-        let mut c = [Plane::zeros(w, h), Plane::zeros(w, h), Plane::zeros(w, h)];
-        for (i, p) in img.pixels().iter().enumerate() {
-            let v = if finite(p) { inv * density(*p) } else { DVec3::ZERO };
-            c[0].data_mut()[i] = v.x as f32;
-            c[1].data_mut()[i] = v.y as f32;
-            c[2].data_mut()[i] = v.z as f32;
-        }
-        let [a, b, s] = c;
+        let (mut a, mut b, mut s) = (Plane::zeros(w, h), Plane::zeros(w, h), Plane::zeros(w, h));
+        // Per pixel, independent: in parallel.
+        a.data_mut()
+            .par_iter_mut()
+            .zip(b.data_mut().par_iter_mut())
+            .zip(s.data_mut().par_iter_mut())
+            .zip(img.pixels().par_iter())
+            .for_each(|(((a, b), s), p)| {
+                let v = if finite(p) { inv * density(*p) } else { DVec3::ZERO };
+                (*a, *b, *s) = (v.x as f32, v.y as f32, v.z as f32);
+            });
         (a, b, s)
     };
     let mask_w = Plane::from_vec(
@@ -311,12 +315,19 @@ pub fn skin_components_with(
             .collect(),
     )
     .expect("size");
+    // blur(w) of the normalised convolutions, made once for the six high-passes.
+    let den = gaussian_plane(&mask_w, scale_px);
     let highpass = |p: &Plane| -> Plane {
-        let (lo, _) = masked_gaussian_plane(p, &mask_w, scale_px);
+        let lo = masked_gaussian_plane_over(p, &mask_w, &den, scale_px);
         Plane::from_vec(
             w,
             h,
-            p.data().iter().zip(lo.data()).zip(mask_w.data()).map(|((v, l), m)| (v - l) * m).collect(),
+            p.data()
+                .par_iter()
+                .zip(lo.data().par_iter())
+                .zip(mask_w.data().par_iter())
+                .map(|((v, l), m)| (v - l) * m)
+                .collect(),
         )
         .expect("size")
     };

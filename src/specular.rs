@@ -335,36 +335,43 @@ fn solve_laplace(vals: &mut [f32], fixed: &[bool], w: usize, h: usize, tol: f32)
     // Red-black SOR on the 5-point stencil: u_p ← u_p + ω (mean of neighbours − u_p).
     let omega = 1.7f32;
     let max_sweeps = 20 * (w.max(h)) + 100;
+    // Red-black SOR over the unknown cells only, listed per colour ((x + y) mod 2): a
+    // cell's update reads only the other colour, so this is the whole-box sweep's
+    // arithmetic, bit for bit, without visiting the (many more) fixed cells.
+    let mut cells: [Vec<(u32, u32)>; 2] = [Vec::new(), Vec::new()];
+    for y in 0..h {
+        for x in 0..w {
+            if !fixed[y * w + x] {
+                cells[(x + y) % 2].push((x as u32, y as u32));
+            }
+        }
+    }
     for _ in 0..max_sweeps {
         let mut max_d = 0.0f32;
-        for colour in 0..2 {
-            for y in 0..h {
-                for x in ((y + colour) % 2..w).step_by(2) {
-                    let i = y * w + x;
-                    if fixed[i] {
-                        continue;
-                    }
-                    let (mut s, mut n) = (0.0f32, 0.0f32);
-                    if x > 0 {
-                        s += vals[i - 1];
-                        n += 1.0;
-                    }
-                    if x + 1 < w {
-                        s += vals[i + 1];
-                        n += 1.0;
-                    }
-                    if y > 0 {
-                        s += vals[i - w];
-                        n += 1.0;
-                    }
-                    if y + 1 < h {
-                        s += vals[i + w];
-                        n += 1.0;
-                    }
-                    let d = omega * (s / n - vals[i]);
-                    vals[i] += d;
-                    max_d = max_d.max(d.abs());
+        for colour_cells in &cells {
+            for &(x, y) in colour_cells {
+                let (x, y) = (x as usize, y as usize);
+                let i = y * w + x;
+                let (mut s, mut n) = (0.0f32, 0.0f32);
+                if x > 0 {
+                    s += vals[i - 1];
+                    n += 1.0;
                 }
+                if x + 1 < w {
+                    s += vals[i + 1];
+                    n += 1.0;
+                }
+                if y > 0 {
+                    s += vals[i - w];
+                    n += 1.0;
+                }
+                if y + 1 < h {
+                    s += vals[i + w];
+                    n += 1.0;
+                }
+                let d = omega * (s / n - vals[i]);
+                vals[i] += d;
+                max_d = max_d.max(d.abs());
             }
         }
         if max_d <= tol {

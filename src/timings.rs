@@ -57,6 +57,21 @@ pub fn stage<T>(name: &'static str, f: impl FnOnce() -> T) -> T {
     out
 }
 
+/// `rayon::join(a, b)`, with the stages inside either closure nested under the
+/// caller's current stage, whichever thread runs it (the depth is kept per thread).
+pub fn join<RA: Send, RB: Send>(a: impl FnOnce() -> RA + Send, b: impl FnOnce() -> RB + Send) -> (RA, RB) {
+    let depth = DEPTH.with(Cell::get);
+    rayon::join(|| at_depth(depth, a), || at_depth(depth, b))
+}
+
+/// Runs `f` with this thread's stage depth set to `depth`, then restores it.
+fn at_depth<R>(depth: usize, f: impl FnOnce() -> R) -> R {
+    let outer = DEPTH.with(|d| d.replace(depth));
+    let out = f();
+    DEPTH.with(|d| d.set(outer));
+    out
+}
+
 /// The records so far, in order of their start, and clears them.
 pub fn take() -> Vec<Record> {
     let mut r = std::mem::take(&mut *records());
@@ -107,9 +122,22 @@ mod tests {
             stage("inner", || std::thread::sleep(Duration::from_millis(2)));
             stage("inner", || 1) + 1
         });
+        // Stages in a join, and on another thread at a given depth, nest under the caller.
+        stage("outer", || {
+            let d = DEPTH.with(Cell::get);
+            join(|| stage("joined", || ()), || stage("joined", || ()));
+            std::thread::scope(|s| {
+                s.spawn(|| at_depth(d, || stage("joined", || ())));
+            });
+        });
         enable(false);
         assert_eq!(v, 2);
-        let r: Vec<Record> = take().into_iter().filter(|r| ["outer", "inner"].contains(&r.stage)).collect();
+        let all = take();
+        let joined: Vec<&Record> = all.iter().filter(|r| r.stage == "joined").collect();
+        assert_eq!(joined.len(), 3);
+        assert!(joined.iter().all(|r| r.depth == 1), "{joined:?}");
+        let r: Vec<Record> =
+            all.into_iter().filter(|r| ["outer", "inner"].contains(&r.stage)).take(3).collect();
         assert_eq!(r.len(), 3);
         assert_eq!((r[0].stage, r[0].depth), ("outer", 0));
         assert!(r[1..].iter().all(|r| r.stage == "inner" && r.depth == 1));

@@ -477,9 +477,17 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     ];
     io::check_not_input(&args.output, &inputs)?;
     Format::from_path(&args.output)?;
-    let a = args.io.read(&args.before, "before image (A)")?;
-    let a_star = args.io.read(&args.after, "after image (A*)")?;
-    let b = args.io.read(&args.target, "target image (B)")?;
+    // The three reads are independent: in parallel, errors reported in A, A*, B order.
+    let (a, (a_star, b)) = crate::timings::join(
+        || args.io.read(&args.before, "before image (A)"),
+        || {
+            crate::timings::join(
+                || args.io.read(&args.after, "after image (A*)"),
+                || args.io.read(&args.target, "target image (B)"),
+            )
+        },
+    );
+    let (a, a_star, b) = (a?, a_star?, b?);
     if a.dimensions() != a_star.dimensions() {
         return Err(Error::pixels(
             &args.after,

@@ -251,7 +251,7 @@ fn collect_attributes(shared: &x::ImageAttributes, own: &x::LayerAttributes) -> 
 
 /// Writes RGB(A) as one scan-line part, half or float, with the chosen compression.
 /// ZIP and ZIPS are written uncompressed by the `exr` crate and compressed here in
-/// parallel ([`super::exr_zip`]: the same bytes, faster).
+/// parallel ([`super::exr_zip`]: the same pixels, faster).
 pub fn write(path: &Path, img: &Image, options: &WriteOptions) -> Result<()> {
     let zip = match options.compression {
         ExrCompression::Zip => Some(Zip::Lines16),
@@ -453,7 +453,7 @@ mod tests {
     }
 
     #[test]
-    fn parallel_zip_writes_the_bytes_of_the_crates_own_zip_writer() {
+    fn parallel_zip_blocks_decode_to_the_bytes_of_the_crates_own_zip_writer() {
         let path = Path::new("unused.exr");
         for (w, h, noise, alpha, origin) in [
             (1usize, 1usize, 0.0f32, false, [0, 0]),
@@ -477,15 +477,19 @@ mod tests {
                     let zip = if ours == ExrCompression::Zip { Zip::Lines16 } else { Zip::Single };
                     let fast = recompress(&raw, zip).expect("the crate's uncompressed layout");
                     let crate_zip = encode(path, &img, &options).unwrap();
-                    assert_eq!(fast.len(), crate_zip.len(), "{w}x{h} half {half} {theirs:?}");
-                    let first = fast.iter().zip(&crate_zip).position(|(a, b)| a != b);
-                    assert!(
-                        first.is_none(),
-                        "{w}x{h} half {half} {theirs:?}: bytes differ from {first:?}: {:?}",
-                        first
-                            .map(|i| String::from_utf8_lossy(&crate_zip[i.saturating_sub(40)..i + 8])
-                                .to_string())
-                    );
+                    // Another deflate (zlib-rs, not the crate's miniz_oxide): the same
+                    // header, and every block decodes to the same raw bytes.
+                    let ours = super::super::exr_zip::decoded_blocks(&fast, &raw, zip).expect("ours");
+                    let crates =
+                        super::super::exr_zip::decoded_blocks(&crate_zip, &raw, zip).expect("crate's");
+                    let case = format!("{w}x{h} half {half} {theirs:?}");
+                    assert_eq!(ours.header, crates.header, "{case}");
+                    assert_eq!(ours.decoded.len(), ours.raw.len(), "{case}");
+                    assert!(ours.decoded == ours.raw, "{case}: our blocks decode to other bytes");
+                    assert!(crates.decoded == crates.raw, "{case}: the test's decoder is wrong");
+                    // Within 1 % of the crate's size (the same level of the same format).
+                    let (a, b) = (fast.len() as f64, crate_zip.len() as f64);
+                    assert!((a - b).abs() <= 0.01 * b + 64.0, "{case}: {a} vs {b} bytes");
                 }
             }
         }

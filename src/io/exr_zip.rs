@@ -16,8 +16,11 @@
 //! odd-indexed ones, then each byte replaced by its difference to the previous one
 //! plus 128 (mod 256), then zlib at level 4 (OpenEXR's default level). A block whose
 //! compressed form is not smaller than its raw bytes is stored raw, which readers
-//! recognise by its size. With miniz at level 4, as the `exr` crate uses, the result
-//! is byte-identical to the crate's own ZIP writer (tested), only faster.
+//! recognise by its size. The deflate is zlib-rs's (a port of zlib-ng) at OpenEXR's
+//! level 4: on 1024² float blocks ~1.5× faster than miniz_oxide (which the `exr` crate
+//! uses) for the same size (measured: 0.946 of raw for both, `benches/transfer_speed.sh`
+//! notes). The deflate streams differ from the crate's, the decoded blocks are the same
+//! bytes (tested).
 
 use rayon::prelude::*;
 
@@ -26,7 +29,7 @@ const NO_COMPRESSION: u8 = 0;
 const ZIPS_COMPRESSION: u8 = 2;
 const ZIP_COMPRESSION: u8 = 3;
 /// The deflate level (OpenEXR's default, and the `exr` crate's).
-const LEVEL: u8 = 4;
+const LEVEL: i32 = 4;
 
 /// ZIP (16 scan lines per block) or ZIPS (one line per block).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -128,11 +131,10 @@ fn compress_block(raw: &[u8]) -> Vec<u8> {
         previous = *v;
         *v = d;
     }
-    let z = miniz_oxide::deflate::compress_to_vec_zlib(&t, LEVEL);
-    if z.len() < n {
-        z
-    } else {
-        raw.to_vec()
+    let mut z = vec![0u8; zlib_rs::compress_bound(n)];
+    match zlib_rs::compress_slice(&mut z, &t, zlib_rs::DeflateConfig::new(LEVEL)) {
+        (out, zlib_rs::ReturnCode::Ok) if out.len() < n => out.to_vec(),
+        _ => raw.to_vec(),
     }
 }
 
@@ -140,24 +142,7 @@ fn compress_block(raw: &[u8]) -> Vec<u8> {
 /// `exr` crate writes it: one line per chunk, in increasing order) re-encoded with
 /// `zip`. `None` when the bytes are not such a file (the caller then keeps them).
 pub(crate) fn recompress(uncompressed: &[u8], zip: Zip) -> Option<Vec<u8>> {
-    let Layout { compression, chunk_count, lines: (y_min, y_max), table } = header_layout(uncompressed)?;
-    if uncompressed[compression] != NO_COMPRESSION || y_max < y_min {
-        return None;
-    }
-    let height = usize::try_from(i64::from(y_max) - i64::from(y_min) + 1).ok()?;
-    // The line chunks: (y, data) in file order, checked against the offset table.
-    let mut lines: Vec<&[u8]> = Vec::with_capacity(height);
-    for i in 0..height {
-        let at = table + 8 * i;
-        let offset =
-            usize::try_from(u64::from_le_bytes(uncompressed.get(at..at + 8)?.try_into().ok()?)).ok()?;
-        let y = i32_at(uncompressed, offset)?;
-        let size = usize::try_from(i32_at(uncompressed, offset + 4)?).ok()?;
-        if i64::from(y) != i64::from(y_min) + i as i64 {
-            return None;
-        }
-        lines.push(uncompressed.get(offset + 8..offset + 8 + size)?);
-    }
+    let (Layout { compression, chunk_count, lines: (y_min, _), table }, lines) = line_chunks(uncompressed)?;
     let per = zip.lines();
     let blocks: Vec<Vec<u8>> = lines.par_chunks(per).map(|group| compress_block(&group.concat())).collect();
     let mut out = Vec::with_capacity(uncompressed.len());
@@ -178,4 +163,66 @@ pub(crate) fn recompress(uncompressed: &[u8], zip: Zip) -> Option<Vec<u8>> {
         out.extend_from_slice(block);
     }
     Some(out)
+}
+
+/// The layout of `uncompressed` (as [`recompress`] takes it) and its line chunks' data
+/// in file order, checked against the offset table.
+fn line_chunks(uncompressed: &[u8]) -> Option<(Layout, Vec<&[u8]>)> {
+    let layout = header_layout(uncompressed)?;
+    let Layout { compression, lines: (y_min, y_max), table, .. } = layout;
+    if uncompressed[compression] != NO_COMPRESSION || y_max < y_min {
+        return None;
+    }
+    let height = usize::try_from(i64::from(y_max) - i64::from(y_min) + 1).ok()?;
+    // The line chunks: (y, data) in file order, checked against the offset table.
+    let mut lines: Vec<&[u8]> = Vec::with_capacity(height);
+    for i in 0..height {
+        let at = table + 8 * i;
+        let offset =
+            usize::try_from(u64::from_le_bytes(uncompressed.get(at..at + 8)?.try_into().ok()?)).ok()?;
+        let y = i32_at(uncompressed, offset)?;
+        let size = usize::try_from(i32_at(uncompressed, offset + 4)?).ok()?;
+        if i64::from(y) != i64::from(y_min) + i as i64 {
+            return None;
+        }
+        lines.push(uncompressed.get(offset + 8..offset + 8 + size)?);
+    }
+    Some((layout, lines))
+}
+
+/// For tests: the header of a ZIP/ZIPS file made from `uncompressed` (the bytes before
+/// its offset table), and each block decoded back to its raw bytes (inflated, the
+/// predictor and the byte split undone; a stored block as it is), next to the raw
+/// blocks of `uncompressed`, grouped as `zip` groups them.
+#[cfg(test)]
+pub(crate) fn decoded_blocks(file: &[u8], uncompressed: &[u8], zip: Zip) -> Option<DecodedBlocks> {
+    let (_, lines) = line_chunks(uncompressed)?;
+    let raw: Vec<Vec<u8>> = lines.chunks(zip.lines()).map(|g| g.concat()).collect();
+    let table = header_layout(file)?.table;
+    let mut decoded = Vec::with_capacity(raw.len());
+    for (k, want) in raw.iter().enumerate() {
+        let at = table + 8 * k;
+        let offset = usize::try_from(u64::from_le_bytes(file.get(at..at + 8)?.try_into().ok()?)).ok()?;
+        let size = usize::try_from(i32_at(file, offset + 4)?).ok()?;
+        let data = file.get(offset + 8..offset + 8 + size)?;
+        if size == want.len() {
+            decoded.push(data.to_vec());
+            continue;
+        }
+        let mut t = miniz_oxide::inflate::decompress_to_vec_zlib(data).ok()?;
+        for i in 1..t.len() {
+            t[i] = t[i].wrapping_add(t[i - 1]).wrapping_sub(128);
+        }
+        let (even, odd) = t.split_at(t.len().div_ceil(2));
+        decoded.push((0..t.len()).map(|i| if i % 2 == 0 { even[i / 2] } else { odd[i / 2] }).collect());
+    }
+    Some(DecodedBlocks { header: file[..table].to_vec(), decoded, raw })
+}
+
+/// [`decoded_blocks`]' answer.
+#[cfg(test)]
+pub(crate) struct DecodedBlocks {
+    pub header: Vec<u8>,
+    pub decoded: Vec<Vec<u8>>,
+    pub raw: Vec<Vec<u8>>,
 }
