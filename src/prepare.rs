@@ -443,16 +443,16 @@ pub fn feature_holes(melanin_detail: &Plane, radius: f32) -> Plane {
     // Separable square max filter, rows in parallel (each output row is independent).
     let mut rows = vec![0.0f32; w * h];
     rows.par_chunks_mut(w.max(1)).zip(g.data().par_chunks(w.max(1))).for_each(|(out, row)| {
-        for x in 0..w {
+        for (x, o) in out.iter_mut().enumerate() {
             let (lo, hi) = (x.saturating_sub(r), (x + r).min(w - 1));
-            out[x] = row[lo..=hi].iter().copied().fold(0.0, f32::max);
+            *o = row[lo..=hi].iter().copied().fold(0.0, f32::max);
         }
     });
     let mut out = vec![0.0f32; w * h];
     out.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, o)| {
         let (lo, hi) = (y.saturating_sub(r), (y + r).min(h - 1));
-        for x in 0..w {
-            o[x] = (lo..=hi).map(|yy| rows[yy * w + x]).fold(0.0, f32::max);
+        for (x, v) in o.iter_mut().enumerate() {
+            *v = (lo..=hi).map(|yy| rows[yy * w + x]).fold(0.0, f32::max);
         }
     });
     Plane::from_vec(w, h, out).expect("size")
