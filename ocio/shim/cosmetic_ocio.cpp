@@ -306,16 +306,32 @@ int cosmetic_ocio_cpu_cache_id(const cosmetic_ocio_cpu_processor *cpu, const cha
     COSMETIC_CATCH
 }
 
+// Pixels per OCIO scanline. OCIO's CPU processor copies each scanline into an RGBA
+// float buffer of its width and runs every op over that buffer in turn, so a line that
+// fits in L1 beside its source (512 px: 8 KiB RGBA + 6 KiB RGB) keeps those passes in
+// cache; one 16 Ki-pixel line (256 KiB) ran 1.1x the instructions and up to 1.5x the
+// time (ocio/README.md "Speed").
+static const size_t kLine = 512;
+
 static int apply_packed(const cosmetic_ocio_cpu_processor *cpu, float *data, size_t npixels,
                         long channels) {
     if (!cpu) return invalid("null CPU processor");
     if (npixels == 0) return COSMETIC_OCIO_OK;
     if (!data) return invalid("null pixel buffer");
-    // PackedImageDesc takes `long` sizes: feed rows of at most 1 << 20 pixels.
-    const size_t row = size_t(1) << 20;
-    for (size_t start = 0; start < npixels; start += row) {
-        size_t n = npixels - start < row ? npixels - start : row;
-        OCIO::PackedImageDesc desc(data + start * size_t(channels), long(n), 1L, channels);
+    // Whole lines of kLine pixels as one image (PackedImageDesc takes `long` sizes:
+    // at most 1 << 20 lines per call), then the remainder as one short line.
+    const size_t max_lines = size_t(1) << 20;
+    size_t lines = npixels / kLine, start = 0;
+    while (lines > 0) {
+        size_t n = lines < max_lines ? lines : max_lines;
+        OCIO::PackedImageDesc desc(data + start * size_t(channels), long(kLine), long(n), channels);
+        cpu->cpu->apply(desc);
+        start += n * kLine;
+        lines -= n;
+    }
+    if (start < npixels) {
+        OCIO::PackedImageDesc desc(data + start * size_t(channels), long(npixels - start), 1L,
+                                   channels);
         cpu->cpu->apply(desc);
     }
     return COSMETIC_OCIO_OK;

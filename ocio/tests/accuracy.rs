@@ -411,3 +411,25 @@ fn one_config_serves_many_threads() {
         }
     });
 }
+
+#[test]
+fn long_buffers_are_cut_into_lines_without_losing_a_pixel() {
+    // The shim feeds OCIO whole lines of 512 pixels plus a short last line: every pixel
+    // of a buffer that is not a multiple of 512 must convert as it does on its own.
+    let config = Config::cosmetic().unwrap();
+    let cpu = config.cpu_processor("acescg", "srgb", Optimization::Lossless).unwrap();
+    let input = ramp(-0.1, 4.0, 3 * 512 + 7);
+    let mut rgb = input.clone();
+    cpu.apply_rgb(&mut rgb).unwrap();
+    let mut rgba: Vec<[f32; 4]> =
+        input.iter().enumerate().map(|(i, p)| [p[0], p[1], p[2], i as f32]).collect();
+    cpu.apply_rgba(&mut rgba).unwrap();
+    for (i, p) in input.iter().enumerate() {
+        assert_eq!(rgb[i], cpu.apply_pixel(*p).unwrap(), "RGB pixel {i}");
+        // (OCIO runs alpha through the curve's alpha parameters, an identity up to
+        // rounding: compare with the same pixel converted alone.)
+        let mut one = [[p[0], p[1], p[2], i as f32]];
+        cpu.apply_rgba(&mut one).unwrap();
+        assert_eq!(rgba[i], one[0], "RGBA pixel {i}");
+    }
+}

@@ -101,6 +101,20 @@ bool from_base(int base, TypeDesc *out) {
     }
 }
 
+// The in-memory sample types of pixel buffers crossing the shim: float or half.
+bool sample_type(int base, TypeDesc *out) {
+    if (base != COSMETIC_OIIO_BASE_FLOAT && base != COSMETIC_OIIO_BASE_HALF) return false;
+    return from_base(base, out);
+}
+
+// Whether every channel is stored as `spec.format` (OIIO fills channelformats only when
+// they differ, but a reader may list equal ones).
+bool uniform_format(const ImageSpec &spec) {
+    for (const TypeDesc &t : spec.channelformats)
+        if (t != spec.format) return false;
+    return true;
+}
+
 }  // namespace
 
 #define COSMETIC_TRY \
@@ -189,10 +203,12 @@ int cosmetic_oiio_input_subimage_spec(cosmetic_oiio_input *input, int subimage,
     COSMETIC_CATCH
 }
 
-int cosmetic_oiio_input_read(cosmetic_oiio_input *input, int subimage, float *data,
-                             size_t nfloats) {
+int cosmetic_oiio_input_read(cosmetic_oiio_input *input, int subimage, int basetype,
+                             void *data, size_t nvalues) {
     COSMETIC_TRY
     if (!input || !data) return invalid("null argument");
+    TypeDesc type;
+    if (!sample_type(basetype, &type)) return invalid("read as float or half only");
     ImageInput &in = *input->in;
     if (!in.seek_subimage(subimage, 0))
         return fail_object(in, COSMETIC_OIIO_ERR_OIIO,
@@ -207,8 +223,11 @@ int cosmetic_oiio_input_read(cosmetic_oiio_input *input, int subimage, float *da
         return COSMETIC_OIIO_ERR_UNSUPPORTED;
     }
     size_t want = size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels);
-    if (nfloats != want) return invalid("pixel buffer size does not match the data window");
-    bool ok = in.read_image(subimage, 0, 0, spec.nchannels, TypeDesc::FLOAT, data);
+    if (nvalues != want) return invalid("pixel buffer size does not match the data window");
+    // Half out only from half in: OIIO would round other channels to half silently.
+    if (type == TypeDesc::HALF && !(uniform_format(spec) && spec.format == TypeDesc::HALF))
+        return invalid("read as half only when every channel is stored as half");
+    bool ok = in.read_image(subimage, 0, 0, spec.nchannels, type, data);
     // A reader may return true yet record an error (e.g. a scanline it could not
     // decode): treat both as failure so damaged files never pass as good.
     if (!ok || in.has_error())
@@ -253,6 +272,7 @@ int cosmetic_oiio_spec_dims(const cosmetic_oiio_spec *spec, cosmetic_oiio_dims *
     out->tile_width = s.tile_width;
     out->tile_height = s.tile_height;
     out->alpha_channel = s.alpha_channel;
+    out->uniform_format = uniform_format(s) ? 1 : 0;
     return COSMETIC_OIIO_OK;
     COSMETIC_CATCH
 }
@@ -372,9 +392,12 @@ int cosmetic_oiio_spec_erase_attr(cosmetic_oiio_spec *spec, const char *name) {
 }
 
 int cosmetic_oiio_write(const char *path, const char *format_name,
-                        const cosmetic_oiio_spec *const *specs, const float *const *data, int n) {
+                        const cosmetic_oiio_spec *const *specs, int basetype,
+                        const void *const *data, int n) {
     COSMETIC_TRY
     if (!path || !specs || !data || n <= 0) return invalid("null or empty argument");
+    TypeDesc type;
+    if (!sample_type(basetype, &type)) return invalid("write from float or half only");
     std::vector<ImageSpec> all;
     all.reserve(size_t(n));
     for (int i = 0; i < n; ++i) {
@@ -403,7 +426,7 @@ int cosmetic_oiio_write(const char *path, const char *format_name,
     for (int i = 0; i < n; ++i) {
         if (i > 0 && !out->open(path, all[size_t(i)], ImageOutput::AppendSubimage))
             return fail(std::string("cannot append subimage ") + std::to_string(i) + " to " + path);
-        if (!out->write_image(TypeDesc::FLOAT, data[i]))
+        if (!out->write_image(type, data[i]))
             return fail(std::string("cannot write ") + path);
     }
     if (!out->close()) return fail(std::string("cannot finish ") + path);

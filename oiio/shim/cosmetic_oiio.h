@@ -81,6 +81,8 @@ typedef struct cosmetic_oiio_dims {
     int32_t tile_width, tile_height;
     /* index of the alpha channel or -1 */
     int32_t alpha_channel;
+    /* 1 when every channel is stored as `format`, 0 when channels differ (channelformats) */
+    int32_t uniform_format;
 } cosmetic_oiio_dims;
 
 /* One metadata attribute of a spec, borrowed from it. */
@@ -114,10 +116,12 @@ int cosmetic_oiio_input_format_name(const cosmetic_oiio_input *input, const char
  * has no such subimage (not an error). */
 int cosmetic_oiio_input_subimage_spec(cosmetic_oiio_input *input, int subimage,
                                       cosmetic_oiio_spec **out);
-/* Reads all channels of `subimage` (MIP level 0) as interleaved float: `nfloats` must be
- * width * height * nchannels of its data window. */
-int cosmetic_oiio_input_read(cosmetic_oiio_input *input, int subimage, float *data,
-                             size_t nfloats);
+/* Reads all channels of `subimage` (MIP level 0) as interleaved samples of `basetype`
+ * (COSMETIC_OIIO_BASE_FLOAT: 4-byte floats; COSMETIC_OIIO_BASE_HALF: 2-byte IEEE halves,
+ * refused unless every channel is stored as half, so it never rounds): `nvalues` must be
+ * width * height * nchannels of its data window. On success all `nvalues` are written. */
+int cosmetic_oiio_input_read(cosmetic_oiio_input *input, int subimage, int basetype,
+                             void *data, size_t nvalues);
 
 /* A new float spec with a data window of width x height at (0, 0), display window the
  * same, channels named R, G, B, A, then channelN. */
@@ -145,12 +149,13 @@ int cosmetic_oiio_type_info(const char *type_name, int *basetype, int *count);
 int cosmetic_oiio_spec_erase_attr(cosmetic_oiio_spec *spec, const char *name);
 
 /* Writes `n` subimages (n > 1 needs a multi-image format, e.g. multi-part EXR) of
- * interleaved float pixels to `path`. `format_name` (e.g. "openexr") picks the writer;
- * NULL picks it from the file extension. data[i] holds width*height*nchannels floats of
- * specs[i]; the file's pixel type is each spec's format. */
+ * interleaved pixels to `path`. `format_name` (e.g. "openexr") picks the writer;
+ * NULL picks it from the file extension. data[i] holds width*height*nchannels samples of
+ * specs[i], each of `basetype` (COSMETIC_OIIO_BASE_FLOAT or _HALF); the file's pixel type
+ * is each spec's format (no conversion when the two agree). */
 int cosmetic_oiio_write(const char *path, const char *format_name,
-                        const cosmetic_oiio_spec *const *specs, const float *const *data,
-                        int n);
+                        const cosmetic_oiio_spec *const *specs, int basetype,
+                        const void *const *data, int n);
 
 #ifdef __cplusplus
 } /* extern "C" */

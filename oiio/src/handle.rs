@@ -15,6 +15,7 @@
 //! self-contained. Every FFI call goes through the returned function table.
 
 use crate::raw;
+use crate::Sample;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::ptr::{self, NonNull};
 use std::sync::OnceLock;
@@ -210,14 +211,34 @@ impl Input {
         Ok(NonNull::new(p).map(Spec))
     }
 
-    /// Reads all channels of `subimage` into `data` (sized by the caller from its spec).
-    pub fn read(&mut self, subimage: usize, data: &mut [f32]) -> Result<(), Failure> {
+    /// Reads all channels of `subimage` as `count` interleaved samples of `T` into a
+    /// new vector (`count` from the caller's spec). The vector is filled by OIIO directly
+    /// (no zeroing pass before it); `None` when it cannot be allocated.
+    pub fn read<T: Sample>(&mut self, subimage: usize, count: usize) -> Result<Option<Vec<T>>, Failure> {
         let index = c_int::try_from(subimage).map_err(|_| invalid("subimage index too large"))?;
-        // Safety: live handle, exclusively borrowed; `data` is `data.len()` writable f32s
-        // and the shim checks that length against the subimage before writing.
+        let mut data: Vec<T> = Vec::new();
+        // Fallible allocation: a damaged header must give an error, not abort the process.
+        if data.try_reserve_exact(count).is_err() {
+            return Ok(None);
+        }
+        // Safety: live handle, exclusively borrowed; `data` has room for `count` values of
+        // `T`, whose layout is the shim's `T::BASE` (f32: 4-byte float, f16: 2-byte IEEE
+        // half, both `Copy` with every bit pattern valid); the shim checks `count` against
+        // the subimage before writing and on success has written all `count` values
+        // (OIIO's read_image fills the whole buffer or fails).
         check(unsafe {
-            shim()?.cosmetic_oiio_input_read(self.0.as_ptr(), index, data.as_mut_ptr(), data.len())
-        })
+            shim()?.cosmetic_oiio_input_read(
+                self.0.as_ptr(),
+                index,
+                T::BASE,
+                data.as_mut_ptr().cast::<c_void>(),
+                count,
+            )
+        })?;
+        // Safety: the call succeeded, so the first `count` values are initialised (above),
+        // and `count <= capacity` by the reservation.
+        unsafe { data.set_len(count) };
+        Ok(Some(data))
     }
 }
 
@@ -282,6 +303,7 @@ impl Spec {
             tile_width: 0,
             tile_height: 0,
             alpha_channel: -1,
+            uniform_format: 0,
         };
         // Safety: live spec; `d` a valid out-struct of the header's layout (bindgen's
         // layout tests check it).
@@ -450,11 +472,11 @@ unsafe fn copy_values(attr: &mut RawAttr, data: *const c_void, count: usize) {
 }
 
 /// Writes subimages; `specs[i]` describes `data[i]`.
-pub(crate) fn write(
+pub(crate) fn write<T: Sample>(
     path: &str,
     format: Option<&str>,
     specs: &[&Spec],
-    data: &[&[f32]],
+    data: &[&[T]],
 ) -> Result<(), Failure> {
     if specs.len() != data.len() || specs.is_empty() {
         return Err(invalid("one pixel buffer per subimage"));
@@ -463,21 +485,23 @@ pub(crate) fn write(
         let dims = s.dims()?;
         let want = dims.width as usize * dims.height as usize * dims.nchannels as usize;
         if d.len() != want {
-            return Err(invalid(format!("pixel buffer holds {} floats, the spec needs {want}", d.len())));
+            return Err(invalid(format!("pixel buffer holds {} samples, the spec needs {want}", d.len())));
         }
     }
     let n = c_int::try_from(specs.len()).map_err(|_| invalid("too many subimages"))?;
     let cpath = cstring(path)?;
     let cformat = format.map(cstring).transpose()?;
     let spec_ptrs: Vec<*const raw::cosmetic_oiio_spec> = specs.iter().map(|s| s.as_ptr()).collect();
-    let data_ptrs: Vec<*const f32> = data.iter().map(|d| d.as_ptr()).collect();
+    let data_ptrs: Vec<*const c_void> = data.iter().map(|d| d.as_ptr().cast::<c_void>()).collect();
     // Safety: all pointers are valid for the call: C strings owned above, `n` live specs
-    // borrowed from `specs`, `n` buffers each checked to hold width*height*channels f32s.
+    // borrowed from `specs`, `n` buffers each checked to hold width*height*channels
+    // samples of `T`, whose layout is the shim's `T::BASE` (the shim only reads them).
     check(unsafe {
         shim()?.cosmetic_oiio_write(
             cpath.as_ptr(),
             cformat.as_ref().map_or(ptr::null(), |c| c.as_ptr()),
             spec_ptrs.as_ptr(),
+            T::BASE,
             data_ptrs.as_ptr(),
             n,
         )

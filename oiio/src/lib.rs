@@ -43,6 +43,46 @@ mod raw {
 
 use handle::{Failure, Input, Spec};
 
+/// Half floats (IEEE 754 binary16), the sample type of [`ImageData<f16>`].
+pub use half::f16;
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for half::f16 {}
+}
+
+/// A sample type that pixel buffers cross the shim in: `f32`, or [`f16`] for files whose
+/// channels are all stored as half (OpenImageIO then converts nothing on read or write;
+/// the caller converts, e.g. in parallel while it reorders channels).
+pub trait Sample:
+    sealed::Sealed + Copy + Default + Send + Sync + std::fmt::Debug + PartialEq + 'static
+{
+    /// The shim's `COSMETIC_OIIO_BASE_*` of this type.
+    #[doc(hidden)]
+    const BASE: std::ffi::c_int;
+    /// `n` zeros, from zeroed pages (`calloc`), so untouched pages cost nothing.
+    #[doc(hidden)]
+    fn zeros(n: usize) -> Vec<Self>;
+}
+
+impl Sample for f32 {
+    const BASE: std::ffi::c_int = raw::COSMETIC_OIIO_BASE_FLOAT;
+    fn zeros(n: usize) -> Vec<f32> {
+        vec![0.0; n]
+    }
+}
+
+impl Sample for f16 {
+    const BASE: std::ffi::c_int = raw::COSMETIC_OIIO_BASE_HALF;
+    fn zeros(n: usize) -> Vec<f16> {
+        use half::vec::HalfBitsVecExt;
+        // All-zero bits are +0.0; `vec![0u16; n]` is a zeroed allocation, reinterpreted
+        // in place (same size and alignment).
+        vec![0u16; n].reinterpret_into()
+    }
+}
+
 /// Errors of this crate: each names the file and carries OIIO's message.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -137,7 +177,7 @@ impl Window {
     }
 }
 
-/// How samples are stored in the file (they are always read as `f32`).
+/// How samples are stored in the file (read as `f32`, or as [`f16`] by [`read_image_as_stored`] when all are half).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum SampleFormat {
@@ -274,7 +314,7 @@ impl AttrValue {
 
 /// One image (one subimage of a file, or one layer of it) as plain data.
 #[derive(Clone, Debug, PartialEq)]
-pub struct ImageData {
+pub struct ImageData<T = f32> {
     /// Size of the data window (= `data_window.width`, `.height`).
     pub width: u32,
     pub height: u32,
@@ -283,7 +323,7 @@ pub struct ImageData {
     pub channels: Vec<String>,
     /// Interleaved samples, row-major from the data window's top-left:
     /// `data[(y * width + x) * channels.len() + c]`.
-    pub data: Vec<f32>,
+    pub data: Vec<T>,
     /// Where the pixels are (EXR data window).
     pub data_window: Window,
     /// The frame (EXR display window); equal to the data window for most formats.
@@ -300,12 +340,20 @@ pub struct ImageData {
 impl ImageData {
     /// A float image of `channels` at the origin, all zeros, no metadata.
     pub fn new(width: u32, height: u32, channels: &[&str]) -> ImageData {
+        ImageData::zeroed(width, height, channels)
+    }
+}
+
+impl<T: Sample> ImageData<T> {
+    /// An image of `T` samples (`f32` or [`f16`]) of `channels` at the origin, all
+    /// zeros, no metadata.
+    pub fn zeroed(width: u32, height: u32, channels: &[&str]) -> ImageData<T> {
         let n = width as usize * height as usize * channels.len();
         ImageData {
             width,
             height,
             channels: channels.iter().map(|c| c.to_string()).collect(),
-            data: vec![0.0; n],
+            data: T::zeros(n),
             data_window: Window::new(width, height),
             display_window: Window::new(width, height),
             attributes: Vec::new(),
@@ -445,6 +493,8 @@ fn window(x: i32, y: i32, w: i32, h: i32) -> Window {
 struct Sub {
     info: SubimageInfo,
     spec: Spec,
+    /// Every channel is stored as half, so reading it as [`f16`] rounds nothing.
+    all_half: bool,
 }
 
 fn subimage(input: &mut Input, path: &Path, index: usize, format_name: &str) -> Result<Option<Sub>> {
@@ -463,7 +513,8 @@ fn subimage(input: &mut Input, path: &Path, index: usize, format_name: &str) -> 
         sample_format: SampleFormat::from_base(d.format),
         format_name: format_name.to_owned(),
     };
-    Ok(Some(Sub { info, spec }))
+    let all_half = d.format == raw::COSMETIC_OIIO_BASE_HALF && d.uniform_format != 0;
+    Ok(Some(Sub { info, spec, all_half }))
 }
 
 fn all_subimages(input: &mut Input, path: &Path) -> Result<Vec<Sub>> {
@@ -486,15 +537,15 @@ pub fn list_subimages(path: impl AsRef<Path>) -> Result<Vec<SubimageInfo>> {
     Ok(all_subimages(&mut input, path)?.into_iter().map(|s| s.info).collect())
 }
 
-/// Reads a subimage's pixels and keeps the channels in `keep` (all if `None`), with
-/// `strip` removed from the front of their names.
-fn read_sub(
+/// Reads a subimage's pixels as `T` and keeps the channels in `keep` (all if `None`),
+/// with `strip` removed from the front of their names.
+fn read_sub<T: Sample>(
     input: &mut Input,
     path: &Path,
     sub: Sub,
     keep: Option<Vec<usize>>,
     strip: Option<&str>,
-) -> Result<ImageData> {
+) -> Result<ImageData<T>> {
     let e = |f| Error::from_failure(f, path, Stage::Read);
     let info = sub.info;
     let d = sub.spec.dims().map_err(e)?;
@@ -514,11 +565,7 @@ fn read_sub(
         .and_then(|p| p.checked_mul(n))
         .filter(|&c| c <= MAX_SAMPLES)
         .ok_or_else(too_large)?;
-    // Fallible allocation: a damaged header must give an error, not abort the process.
-    let mut all: Vec<f32> = Vec::new();
-    all.try_reserve_exact(count).map_err(|_| too_large())?;
-    all.resize(count, 0.0);
-    input.read(info.index, &mut all).map_err(e)?;
+    let all = input.read::<T>(info.index, count).map_err(e)?.ok_or_else(too_large)?;
     let attributes =
         sub.spec.attrs().map_err(e)?.into_iter().map(|a| (a.name.clone(), AttrValue::from_raw(a))).collect();
     let (channels, data) = match keep {
@@ -550,6 +597,16 @@ fn read_sub(
     })
 }
 
+/// An image as [`read_image_as_stored`] returns it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StoredImage {
+    /// Every channel of the subimage is stored as half: the file's own samples,
+    /// unconverted.
+    Half(ImageData<f16>),
+    /// Anything else, converted to `f32` by OpenImageIO.
+    Float(ImageData<f32>),
+}
+
 /// Reads an image as float.
 ///
 /// - `layer = None`: subimage 0, all channels, names as in the file.
@@ -561,6 +618,27 @@ fn read_sub(
 ///   file has.
 pub fn read_image(path: impl AsRef<Path>, layer: Option<&str>) -> Result<ImageData> {
     let path = path.as_ref();
+    let (mut input, sub, keep) = select(path, layer)?;
+    read_sub(&mut input, path, sub, keep, layer)
+}
+
+/// Like [`read_image`], but a subimage whose channels are all stored as half comes back
+/// as [`StoredImage::Half`], the file's samples with no conversion (half the memory of
+/// `f32`, and OpenImageIO's serial half → float pass is left to the caller, who can
+/// fuse it with its own copy); anything else as [`StoredImage::Float`].
+pub fn read_image_as_stored(path: impl AsRef<Path>, layer: Option<&str>) -> Result<StoredImage> {
+    let path = path.as_ref();
+    let (mut input, sub, keep) = select(path, layer)?;
+    Ok(if sub.all_half {
+        StoredImage::Half(read_sub(&mut input, path, sub, keep, layer)?)
+    } else {
+        StoredImage::Float(read_sub(&mut input, path, sub, keep, layer)?)
+    })
+}
+
+/// The open file, the subimage `layer` selects (see [`read_image`]) and the channels
+/// to keep of it (`None`: all).
+fn select(path: &Path, layer: Option<&str>) -> Result<(Input, Sub, Option<Vec<usize>>)> {
     let mut input = open(path)?;
     let Some(layer) = layer else {
         let format_name = input.format_name().map_err(|f| Error::from_failure(f, path, Stage::Read))?;
@@ -568,13 +646,13 @@ pub fn read_image(path: impl AsRef<Path>, layer: Option<&str>) -> Result<ImageDa
             path: path.to_path_buf(),
             message: "the file has no images".into(),
         })?;
-        return read_sub(&mut input, path, sub, None, None);
+        return Ok((input, sub, None));
     };
     let subs = all_subimages(&mut input, path)?;
     if !layer.is_empty() {
         if let Some(i) = subs.iter().position(|s| s.info.name.as_deref() == Some(layer)) {
             let sub = subs.into_iter().nth(i).expect("index from position");
-            return read_sub(&mut input, path, sub, None, Some(layer));
+            return Ok((input, sub, None));
         }
     }
     let pick = |s: &Sub| -> Vec<usize> {
@@ -589,7 +667,7 @@ pub fn read_image(path: impl AsRef<Path>, layer: Option<&str>) -> Result<ImageDa
     if let Some(i) = subs.iter().position(|s| !pick(s).is_empty()) {
         let sub = subs.into_iter().nth(i).expect("index from position");
         let keep = pick(&sub);
-        return read_sub(&mut input, path, sub, Some(keep), Some(layer));
+        return Ok((input, sub, Some(keep)));
     }
     let mut available: Vec<String> = Vec::new();
     for s in &subs {
@@ -634,7 +712,7 @@ pub const MAX_SAMPLES: usize = 1 << 32;
 /// them, so they are never copied from an [`ImageData`].
 const STRUCTURAL: [&str; 3] = ["oiio:subimages", "oiio:subimagename", "oiio:BitsPerSample"];
 
-fn make_spec(image: &ImageData, opts: &WriteOptions) -> Result<Spec> {
+fn make_spec<T: Sample>(image: &ImageData<T>, opts: &WriteOptions) -> Result<Spec> {
     image.validate()?;
     let e = |f: Failure| Error::InvalidData(f.message);
     let mut spec = Spec::new(image.width, image.height, image.channels.len()).map_err(e)?;
@@ -693,20 +771,31 @@ fn make_spec(image: &ImageData, opts: &WriteOptions) -> Result<Spec> {
 /// type is half or float (`opts.half`); attributes are written as they are, except
 /// OIIO's structural ones (`oiio:subimages`, `oiio:BitsPerSample`). On failure no
 /// partial file is left. The core adds its own temporary-file + rename on top.
-pub fn write_image(path: impl AsRef<Path>, image: &ImageData, opts: &WriteOptions) -> Result<()> {
+///
+/// The samples may be `f32` or [`f16`]: half samples written to a half file
+/// (`opts.half`) are copied as they are, with no conversion inside OpenImageIO.
+pub fn write_image<T: Sample>(
+    path: impl AsRef<Path>,
+    image: &ImageData<T>,
+    opts: &WriteOptions,
+) -> Result<()> {
     write_subimages(path, std::slice::from_ref(image), opts)
 }
 
 /// Writes several subimages to one file (a multi-part EXR: give each an
 /// [`ImageData::name`], which becomes its part name).
-pub fn write_subimages(path: impl AsRef<Path>, images: &[ImageData], opts: &WriteOptions) -> Result<()> {
+pub fn write_subimages<T: Sample>(
+    path: impl AsRef<Path>,
+    images: &[ImageData<T>],
+    opts: &WriteOptions,
+) -> Result<()> {
     let path = path.as_ref();
     if images.is_empty() {
         return Err(Error::InvalidData("no image to write".into()));
     }
     let specs = images.iter().map(|i| make_spec(i, opts)).collect::<Result<Vec<_>>>()?;
     let spec_refs: Vec<&Spec> = specs.iter().collect();
-    let data: Vec<&[f32]> = images.iter().map(|i| i.data.as_slice()).collect();
+    let data: Vec<&[T]> = images.iter().map(|i| i.data.as_slice()).collect();
     handle::write(path_str(path)?, opts.format.as_deref(), &spec_refs, &data)
         .map_err(|f| Error::from_failure(f, path, Stage::Write))
 }

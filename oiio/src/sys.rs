@@ -52,10 +52,11 @@ pub struct cosmetic_oiio_dims {
     pub tile_width: i32,
     pub tile_height: i32,
     pub alpha_channel: i32,
+    pub uniform_format: i32,
 }
 #[allow(clippy::unnecessary_operation, clippy::identity_op)]
 const _: () = {
-    ["Size of cosmetic_oiio_dims"][::std::mem::size_of::<cosmetic_oiio_dims>() - 60usize];
+    ["Size of cosmetic_oiio_dims"][::std::mem::size_of::<cosmetic_oiio_dims>() - 64usize];
     ["Alignment of cosmetic_oiio_dims"][::std::mem::align_of::<cosmetic_oiio_dims>() - 4usize];
     ["Offset of field: cosmetic_oiio_dims::x"][::std::mem::offset_of!(cosmetic_oiio_dims, x) - 0usize];
     ["Offset of field: cosmetic_oiio_dims::y"][::std::mem::offset_of!(cosmetic_oiio_dims, y) - 4usize];
@@ -84,6 +85,8 @@ const _: () = {
         [::std::mem::offset_of!(cosmetic_oiio_dims, tile_height) - 52usize];
     ["Offset of field: cosmetic_oiio_dims::alpha_channel"]
         [::std::mem::offset_of!(cosmetic_oiio_dims, alpha_channel) - 56usize];
+    ["Offset of field: cosmetic_oiio_dims::uniform_format"]
+        [::std::mem::offset_of!(cosmetic_oiio_dims, uniform_format) - 60usize];
 };
 #[repr(C)]
 #[derive(Debug, Copy, Clone)]
@@ -133,8 +136,9 @@ pub struct Shim {
     pub cosmetic_oiio_input_read: unsafe extern "C" fn(
         input: *mut cosmetic_oiio_input,
         subimage: ::std::os::raw::c_int,
-        data: *mut f32,
-        nfloats: usize,
+        basetype: ::std::os::raw::c_int,
+        data: *mut ::std::os::raw::c_void,
+        nvalues: usize,
     ) -> ::std::os::raw::c_int,
     pub cosmetic_oiio_spec_new: unsafe extern "C" fn(
         width: ::std::os::raw::c_int,
@@ -198,7 +202,8 @@ pub struct Shim {
         path: *const ::std::os::raw::c_char,
         format_name: *const ::std::os::raw::c_char,
         specs: *const *const cosmetic_oiio_spec,
-        data: *const *const f32,
+        basetype: ::std::os::raw::c_int,
+        data: *const *const ::std::os::raw::c_void,
         n: ::std::os::raw::c_int,
     ) -> ::std::os::raw::c_int,
 }
@@ -311,10 +316,11 @@ impl Shim {
         &self,
         input: *mut cosmetic_oiio_input,
         subimage: ::std::os::raw::c_int,
-        data: *mut f32,
-        nfloats: usize,
+        basetype: ::std::os::raw::c_int,
+        data: *mut ::std::os::raw::c_void,
+        nvalues: usize,
     ) -> ::std::os::raw::c_int {
-        (self.cosmetic_oiio_input_read)(input, subimage, data, nfloats)
+        (self.cosmetic_oiio_input_read)(input, subimage, basetype, data, nvalues)
     }
     pub unsafe fn cosmetic_oiio_spec_new(
         &self,
@@ -414,9 +420,10 @@ impl Shim {
         path: *const ::std::os::raw::c_char,
         format_name: *const ::std::os::raw::c_char,
         specs: *const *const cosmetic_oiio_spec,
-        data: *const *const f32,
+        basetype: ::std::os::raw::c_int,
+        data: *const *const ::std::os::raw::c_void,
         n: ::std::os::raw::c_int,
     ) -> ::std::os::raw::c_int {
-        (self.cosmetic_oiio_write)(path, format_name, specs, data, n)
+        (self.cosmetic_oiio_write)(path, format_name, specs, basetype, data, n)
     }
 }

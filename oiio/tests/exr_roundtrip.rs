@@ -201,3 +201,68 @@ fn reads_and_writes_run_in_parallel_threads() {
         }
     });
 }
+
+#[test]
+fn half_files_read_and_write_as_half_without_conversion() {
+    use cosmetic_oiio::{f16, read_image_as_stored, ImageData, StoredImage};
+    let dir = tempfile::tempdir().unwrap();
+    let img = hdr_image(&["R", "G", "B", "A"], 37, 23, 5);
+    for comp in COMPRESSIONS {
+        let opts = WriteOptions { half: true, compression: Some(comp.into()), format: None, bits: None };
+        // Half samples in: written as they are, read back bit for bit.
+        let mut halves = ImageData::<f16>::zeroed(img.width, img.height, &["R", "G", "B", "A"]);
+        halves.data = img.data.iter().map(|&v| f16::from_f32(v)).collect();
+        halves.data_window = img.data_window;
+        halves.display_window = img.display_window;
+        let path = dir.path().join(format!("h_{comp}.exr"));
+        write_image(&path, &halves, &opts).unwrap();
+        let StoredImage::Half(back) = read_image_as_stored(&path, None).unwrap() else {
+            panic!("{comp}: a half file must come back as half")
+        };
+        assert_eq!((back.data_window, back.display_window), (img.data_window, img.display_window));
+        let order: Vec<usize> = halves.channels.iter().map(|c| back.channel_index(c).unwrap()).collect();
+        for (p, px) in halves.data.chunks_exact(4).enumerate() {
+            for (c, v) in px.iter().enumerate() {
+                assert_eq!(
+                    back.data[p * 4 + order[c]].to_bits(),
+                    v.to_bits(),
+                    "{comp} pixel {p} channel {c}"
+                );
+            }
+        }
+        // The same file as f32 (OIIO converting) is the exact widening of those halves.
+        let floats = read_image(&path, None).unwrap();
+        let widened: Vec<f32> = back.data.iter().map(|h| h.to_f32()).collect();
+        assert_eq!(
+            floats.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            widened.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+        // f32 samples written as half round like f16::from_f32 (nearest even).
+        let path32 = dir.path().join(format!("f_{comp}.exr"));
+        write_image(&path32, &img, &opts).unwrap();
+        let StoredImage::Half(back32) = read_image_as_stored(&path32, None).unwrap() else {
+            panic!("half file")
+        };
+        assert_eq!(back32.data, back.data, "{comp}: OIIO's float -> half equals f16::from_f32");
+    }
+    // A float file, and a file mixing half and float channels, come back as f32.
+    let path = dir.path().join("float.exr");
+    write_image(&path, &img, &WriteOptions::default()).unwrap();
+    assert!(matches!(read_image_as_stored(&path, None).unwrap(), StoredImage::Float(_)));
+    let mut mixed = exr::prelude::Image::from_channels(
+        (4, 2),
+        exr::prelude::SpecificChannels::rgba(|_: exr::math::Vec2<usize>| {
+            (f16::from_f32(0.5), f16::from_f32(0.25), f16::from_f32(2.0), 0.123_456_79_f32)
+        }),
+    );
+    mixed.layer_data.encoding = exr::prelude::Encoding::UNCOMPRESSED;
+    let path = dir.path().join("mixed.exr");
+    exr::prelude::WritableImage::write(&mixed).to_file(&path).unwrap();
+    match read_image_as_stored(&path, None).unwrap() {
+        StoredImage::Float(d) => {
+            let a = d.channel_index("A").unwrap();
+            assert_eq!(d.data[a], 0.123_456_79_f32, "float alpha kept exactly");
+        }
+        StoredImage::Half(_) => panic!("a float channel must not be read as half"),
+    }
+}

@@ -98,12 +98,12 @@ pub fn map_error(e: o::Error) -> Error {
 }
 
 /// Channel `name` (case-insensitive, as `exr_file` finds them).
-fn channel(d: &o::ImageData, name: &str) -> Option<usize> {
+fn channel<T>(d: &o::ImageData<T>, name: &str) -> Option<usize> {
     d.channels.iter().position(|c| c.eq_ignore_ascii_case(name))
 }
 
 /// The built-in space the samples are in when nothing overrides it (DESIGN.md).
-fn default_space(path: &Path, d: &o::ImageData, overridden: bool) -> Result<ColourSpace> {
+fn default_space<T>(path: &Path, d: &o::ImageData<T>, overridden: bool) -> Result<ColourSpace> {
     // DESIGN.md "Pixels and colour": 8/16-bit files are display-referred sRGB.
     if d.sample_format.is_integer() {
         return Ok(ColourSpace::Srgb);
@@ -215,6 +215,76 @@ pub fn attributes_from_oiio(attrs: &[(String, o::AttrValue)]) -> Attributes {
         .collect()
 }
 
+/// The two sample types OpenImageIO hands over ([`o::read_image_as_stored`]) and takes
+/// ([`o::write_image`]): `f32`, or the file's own half floats. Half rows are converted
+/// here, row by row on rayon and fused with the channel reordering, instead of in
+/// OpenImageIO's serial conversion pass (issue 4 "Speed": overhead must be copies only).
+trait Samples: o::Sample {
+    /// `row` as `f32`: itself, or converted into `scratch`.
+    fn as_f32<'a>(row: &'a [Self], scratch: &'a mut Vec<f32>) -> &'a [f32];
+    /// Fills `out` with the `f32` samples `fill` writes: directly, or through `scratch`.
+    fn fill(out: &mut [Self], scratch: &mut Vec<f32>, fill: impl FnOnce(&mut [f32]));
+}
+
+impl Samples for f32 {
+    fn as_f32<'a>(row: &'a [f32], _: &'a mut Vec<f32>) -> &'a [f32] {
+        row
+    }
+    fn fill(out: &mut [f32], _: &mut Vec<f32>, fill: impl FnOnce(&mut [f32])) {
+        fill(out)
+    }
+}
+
+impl Samples for half::f16 {
+    fn as_f32<'a>(row: &'a [half::f16], scratch: &'a mut Vec<f32>) -> &'a [f32] {
+        use half::slice::HalfFloatSliceExt;
+        scratch.resize(row.len(), 0.0);
+        // Exact (every half is an f32); vectorised (F16C when the CPU has it).
+        row.convert_to_f32_slice(scratch);
+        scratch
+    }
+    fn fill(out: &mut [half::f16], scratch: &mut Vec<f32>, fill: impl FnOnce(&mut [f32])) {
+        use half::slice::HalfFloatSliceExt;
+        scratch.resize(out.len(), 0.0);
+        fill(scratch);
+        // Round to nearest even, as OpenImageIO's (Imath's) float → half and the `exr` crate.
+        out.convert_from_f32_slice(scratch);
+    }
+}
+
+/// RGB (from channels `rgb`) and alpha (from channel `a`) of `n`-channel interleaved
+/// samples, `w` pixels a row, converted and reordered in one parallel pass over rows.
+fn planes<T: Samples>(
+    data: &[T],
+    (w, h, n): (usize, usize, usize),
+    rgb: [usize; 3],
+    a: Option<usize>,
+) -> (Vec<[f32; 3]>, Option<Vec<f32>>) {
+    // Zeroed allocations (calloc): their pages are first touched by the writes below.
+    let mut out = vec![[0.0f32; 3]; w * h];
+    let mut alpha = a.map(|_| vec![0.0f32; w * h]);
+    let (w1, [r, g, b]) = (w.max(1), rgb);
+    let rows = out.par_chunks_mut(w1).zip(data.par_chunks(w1 * n));
+    match (alpha.as_mut(), a) {
+        (Some(alpha), Some(ai)) => {
+            rows.zip(alpha.par_chunks_mut(w1)).for_each_init(Vec::new, |scratch, ((o, src), al)| {
+                let src = T::as_f32(src, scratch);
+                for ((o, al), px) in o.iter_mut().zip(al).zip(src.chunks_exact(n)) {
+                    *o = [px[r], px[g], px[b]];
+                    *al = px[ai];
+                }
+            })
+        }
+        _ => rows.for_each_init(Vec::new, |scratch, (o, src)| {
+            let src = T::as_f32(src, scratch);
+            for (o, px) in o.iter_mut().zip(src.chunks_exact(n)) {
+                *o = [px[r], px[g], px[b]];
+            }
+        }),
+    }
+    (out, alpha)
+}
+
 /// Reads `path` (subimage 0, or `layer`) into an [`Image`].
 pub fn read(path: &Path, layer: Option<&str>, limits: &Limits, space_given: bool) -> Result<Image> {
     // Headers first (no pixels decoded), so a huge plate fails before any allocation.
@@ -230,7 +300,20 @@ pub fn read(path: &Path, layer: Option<&str>, limits: &Limits, space_given: bool
     let layered = subs.len() > 1
         || subs.iter().any(|s| s.name.is_some() || s.layers().iter().any(|l| !l.name.is_empty()));
     let layer = layer.filter(|_| layered);
-    let d = o::read_image(path, layer).map_err(map_error)?;
+    match o::read_image_as_stored(path, layer).map_err(map_error)? {
+        o::StoredImage::Half(d) => to_image(path, d, &subs, is_exr, space_given),
+        o::StoredImage::Float(d) => to_image(path, d, &subs, is_exr, space_given),
+    }
+}
+
+/// The [`Image`] of what OpenImageIO read (`subs`: the file's subimages, for messages).
+fn to_image<T: Samples>(
+    path: &Path,
+    d: o::ImageData<T>,
+    subs: &[o::SubimageInfo],
+    is_exr: bool,
+    space_given: bool,
+) -> Result<Image> {
     let (w, h) = (d.width as usize, d.height as usize);
     let n = d.channels.len();
     let rgb_channels = match (channel(&d, "R"), channel(&d, "G"), channel(&d, "B"), channel(&d, "Y")) {
@@ -257,13 +340,9 @@ pub fn read(path: &Path, layer: Option<&str>, limits: &Limits, space_given: bool
             ));
         }
     };
-    let px = |i: usize, c: usize| d.data[i * n + c];
-    // The copies out of OIIO's interleaved buffer run on rayon (issue 4: copies only).
-    let rgb: Vec<[f32; 3]> = (0..w * h).into_par_iter().map(|i| rgb_channels.map(|c| px(i, c))).collect();
+    let (rgb, alpha) = planes(&d.data, (w, h, n), rgb_channels, channel(&d, "A"));
     let mut img = Image::from_rgb(w, h, rgb, default_space(path, &d, space_given)?)?;
-    if let Some(a) = channel(&d, "A") {
-        img.set_alpha(Some((0..w * h).into_par_iter().map(|i| px(i, a)).collect()))?;
-    }
+    img.set_alpha(alpha)?;
     let (dw, fw) = (d.data_window, d.display_window);
     let trivial = dw == fw && dw.x == 0 && dw.y == 0;
     if is_exr || !trivial {
@@ -286,21 +365,67 @@ pub fn write(tmp: &Path, dest: &Path, img: &Image, options: &WriteOptions) -> Re
     let format = super::Format::from_path(dest)?;
     let float_file = matches!(format, super::Format::Exr)
         || dest.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("hdr"));
-    let (w, h) = img.dimensions();
     let alpha = img.alpha().filter(|_| format != super::Format::Jpeg);
     let names: &[&str] = if alpha.is_some() { &["R", "G", "B", "A"] } else { &["R", "G", "B"] };
-    let mut d = o::ImageData::new(w as u32, h as u32, names);
     let max = if options.eight_bit || format == super::Format::Jpeg { 255.0 } else { 65535.0 };
-    let q = |v: f32| if float_file { v } else { quantise(v, max) };
-    let n = names.len();
-    d.data.par_chunks_mut(n).zip(img.pixels().par_iter()).enumerate().for_each(|(i, (out, p))| {
-        for c in 0..3 {
-            out[c] = q(p[c]);
-        }
-        if let Some(a) = alpha {
-            out[3] = q(a[i]);
-        }
-    });
+    let opts = o::WriteOptions {
+        half: options.half,
+        compression: (format == super::Format::Exr).then(|| options.compression.name().to_string()),
+        format: None,
+        // Integer formats get the --depth they were asked for (JPEG: 8).
+        bits: (!float_file).then_some(if max == 255.0 { 8 } else { 16 }),
+    };
+    // A half EXR gets half samples (converted here, in parallel), so OpenImageIO writes
+    // them as they are; everything else gets f32 and OpenImageIO's conversion.
+    if format == super::Format::Exr && options.half {
+        let d = interleaved::<half::f16>(img, alpha, names, |v| v);
+        o::write_image(tmp, &with_metadata(d, img, options, float_file), &opts).map_err(map_error)
+    } else {
+        let q = |v: f32| if float_file { v } else { quantise(v, max) };
+        let d = interleaved::<f32>(img, alpha, names, q);
+        o::write_image(tmp, &with_metadata(d, img, options, float_file), &opts).map_err(map_error)
+    }
+}
+
+/// `img`'s RGB (and `alpha`) as interleaved `T` samples through `q`, one parallel pass
+/// over rows.
+fn interleaved<T: Samples>(
+    img: &Image,
+    alpha: Option<&[f32]>,
+    names: &[&str],
+    q: impl Fn(f32) -> f32 + Sync,
+) -> o::ImageData<T> {
+    let (w, h) = img.dimensions();
+    let mut d = o::ImageData::<T>::zeroed(w as u32, h as u32, names);
+    let (n, w1) = (names.len(), w.max(1));
+    d.data.par_chunks_mut(w1 * n).zip(img.pixels().par_chunks(w1)).enumerate().for_each_init(
+        Vec::new,
+        |scratch, (y, (out, rgb))| {
+            T::fill(out, scratch, |out| match alpha.map(|a| &a[y * w1..][..rgb.len()]) {
+                Some(a) => {
+                    for ((o, p), &a) in out.chunks_exact_mut(4).zip(rgb).zip(a) {
+                        o.copy_from_slice(&[q(p[0]), q(p[1]), q(p[2]), q(a)]);
+                    }
+                }
+                None => {
+                    for (o, p) in out.chunks_exact_mut(3).zip(rgb) {
+                        o.copy_from_slice(&[q(p[0]), q(p[1]), q(p[2])]);
+                    }
+                }
+            })
+        },
+    );
+    d
+}
+
+/// `d` with `img`'s windows, carried attributes, provenance (`options`) and, for float
+/// files in a linear space, chromaticities.
+fn with_metadata<T: o::Sample>(
+    mut d: o::ImageData<T>,
+    img: &Image,
+    options: &WriteOptions,
+    float_file: bool,
+) -> o::ImageData<T> {
     if let Some(win) = img.windows {
         d.data_window.x = win.data_origin[0];
         d.data_window.y = win.data_origin[1];
@@ -321,14 +446,7 @@ pub fn write(tmp: &Path, dest: &Path, img: &Image, options: &WriteOptions) -> Re
             [c.red, c.green, c.blue, c.white].iter().flat_map(|p| [p[0] as f32, p[1] as f32]).collect();
         d.set_attribute("chromaticities", o::AttrValue::Floats { type_name: "float[8]".into(), values });
     }
-    let opts = o::WriteOptions {
-        half: options.half,
-        compression: (format == super::Format::Exr).then(|| options.compression.name().to_string()),
-        format: None,
-        // Integer formats get the --depth they were asked for (JPEG: 8).
-        bits: (!float_file).then_some(if max == 255.0 { 8 } else { 16 }),
-    };
-    o::write_image(tmp, &d, &opts).map_err(map_error)
+    d
 }
 
 /// The largest data window of `path`'s subimages, from the headers only.
