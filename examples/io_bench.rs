@@ -6,7 +6,7 @@
 //! io_bench make DIR                 # DIR/{half,float}_{none,zip,piz}.exr, 4096x2160 RGBA
 //! io_bench split DIR [ROUNDS]       # in-process read and write times, both backends
 //! io_bench roundtrip oiio|native IN OUT   # one read + one write (same type and compression)
-//! io_bench ocio [ROUNDS]            # OCIO conversion of a 4096x2160 frame, rayon vs 1 thread
+//! io_bench ocio [ROUNDS]            # OCIO conversion of a 4096x2160 frame, rayon vs 1 thread, / 150 ms
 //! ```
 //!
 //! `split` runs the two backends back to back on each file (so both see the same machine
@@ -164,26 +164,44 @@ fn main() {
             let _ = std::fs::remove_dir_all(&out);
         }
         Some("ocio") => {
-            // OCIO's CPU apply is single-threaded; OcioColour::convert splits the frame
-            // over rayon (src/colour/ocio.rs). Both against one serial apply.
+            // Issue 4: "OCIO's CPU apply is single-threaded: split the frame across rayon;
+            // conversion of that frame under 150 ms on 2 cores". OcioColour::convert is the
+            // product path (src/colour/ocio.rs: one shared LOSSLESS CPU processor, rayon
+            // over 16 Ki-pixel chunks, in place); "one thread" is one OCIO apply over the
+            // whole frame, the same processor, for the speed-up.
             let rounds = args.get(1).and_then(|r| r.parse().ok()).unwrap_or(5);
             let cfg = cosmetic::colour::ocio::OcioColour::cosmetic().expect("cosmetic.ocio");
             let cpu = cosmetic_ocio::Config::cosmetic().expect("config");
             let frame = plate();
-            println!("rayon threads: {}", rayon::current_num_threads());
-            for (src, dst) in [("acescg", "srgb"), ("lin_rec709", "acescg"), ("srgb", "lin_rec709")] {
+            println!("rayon threads: {}, target 150 ms", rayon::current_num_threads());
+            // "halves": the same processor applied to the two halves of the frame on two
+            // plain threads, i.e. OCIO's own cost split perfectly over 2 cores with no
+            // scheduling at all: the floor of any 2-core split of this OCIO.
+            println!(
+                "| conversion | rayon ms (best of {rounds}) | / 150 ms | 2 threads, halves ms | rayon / halves | \
+                 one thread ms | speed-up | load1 |"
+            );
+            println!("|---|---|---|---|---|---|---|---|");
+            for (src, dst) in [("acescg", "srgb"), ("srgb", "lin_rec709"), ("lin_rec709", "acescg")] {
                 let mut px = frame.pixels().to_vec();
-                let (par, par_cpu) = best_cpu(rounds, || cfg.convert(&mut px, src, dst).expect("convert"));
+                let par = best(rounds, || cfg.convert(&mut px, src, dst).expect("convert"));
                 let one = cpu.cpu_processor(src, dst, cosmetic_ocio::Optimization::Lossless).expect("cpu");
                 let mut px = frame.pixels().to_vec();
-                let (serial, serial_cpu) = best_cpu(rounds, || one.apply_rgb(&mut px).expect("apply"));
+                let halves = best(rounds, || {
+                    let (a, b) = px.split_at_mut(W * H / 2);
+                    std::thread::scope(|s| {
+                        s.spawn(|| one.apply_rgb(a).expect("apply"));
+                        one.apply_rgb(b).expect("apply");
+                    })
+                });
+                let serial = best(rounds, || one.apply_rgb(&mut px).expect("apply"));
                 println!(
-                    "{src} -> {dst}: {W}x{H} rayon {:.1} ms wall ({:.0} ms CPU), one thread {:.1} ms wall ({:.0} ms \
-                     CPU), speed-up {:.2}x, load1 {}",
+                    "| {src} -> {dst} {W}x{H} | {:.1} | {:.2} | {:.1} | {:.2} | {:.1} | {:.2} | {} |",
                     par * 1e3,
-                    par_cpu * 1e3,
+                    par * 1e3 / 150.0,
+                    halves * 1e3,
+                    par / halves,
                     serial * 1e3,
-                    serial_cpu * 1e3,
                     serial / par,
                     load1()
                 );

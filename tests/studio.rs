@@ -239,6 +239,43 @@ fn oiio_writes_what_the_exr_crate_reads() {
 }
 
 #[test]
+fn oiio_and_exr_crate_write_the_same_samples() {
+    // Both writers round f32 -> half to nearest even (the OIIO path hands OIIO half
+    // samples converted by the core, in parallel) and keep f32 as it is; with alpha and
+    // without (the two layouts of the core's copies), read back by both readers.
+    let dir = tempfile::tempdir().unwrap();
+    let with_alpha = plate(ColourSpace::LinRec709);
+    let mut no_alpha = with_alpha.clone();
+    no_alpha.set_alpha(None).unwrap();
+    for (name, img) in [("rgba", &with_alpha), ("rgb", &no_alpha)] {
+        for (half, compression) in [
+            (true, ExrCompression::None),
+            (true, ExrCompression::Zip),
+            (false, ExrCompression::Piz),
+            (false, ExrCompression::None),
+        ] {
+            let write = |backend: Backend, tag: &str| {
+                let p = dir.path().join(format!("{name}_{half}_{compression:?}_{tag}.exr"));
+                write_image(&p, img, &WriteOptions { half, compression, backend, ..Default::default() })
+                    .unwrap();
+                p
+            };
+            let (by_oiio, by_exr) = (write(Backend::Oiio, "oiio"), write(Backend::Native, "exr"));
+            for reader in [native(), oiio()] {
+                let (a, b) = (read_image(&by_oiio, &reader).unwrap(), read_image(&by_exr, &reader).unwrap());
+                let what = format!("{name} half={half} {compression:?} read by {:?}", reader.backend);
+                assert!(a.pixels() == b.pixels(), "{what}: pixels differ by {:e}", max_abs(&a, &b));
+                assert_eq!(a.alpha(), b.alpha(), "{what}");
+                assert_eq!(a.alpha().is_some(), img.alpha().is_some(), "{what}");
+                if !half {
+                    assert!(a.pixels() == img.pixels(), "{what}: f32 kept exactly");
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn formats_only_oiio_handles() {
     let dir = tempfile::tempdir().unwrap();
     let face = read_image(&data("eileen_collins_nasa.png"), &ReadOptions::default()).unwrap();

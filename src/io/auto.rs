@@ -24,19 +24,30 @@ pub enum Op {
 }
 
 /// (operation, half samples, compression) where OpenImageIO 2.4 measured faster than the
-/// `exr` crate by a clear margin (≥ 1.4× wall, `io_bench split`, README.md "Studio I/O
-/// speed"): PIZ reads (1.43–1.57× half, 1.55–2.08× float) and PIZ writes (1.3–3.2×).
-/// ZIP writes went to OpenImageIO until the `exr` crate path compressed its blocks in
-/// parallel (`super::exr_zip`); since then a ZIP round trip of a 4096×2160 RGBA plate
-/// is faster natively (float 3.5–3.9 s against 4.3 s, half 1.7 s against 2.0–2.1 s,
-/// `benches/io_side_by_side.sh`, 2026-12-13), so ZIP stays native. Uncompressed and ZIP
-/// reads are 1.1–2.2× faster natively; RLE, ZIPS, PXR24 and B44 were not measured and
-/// stay native.
-pub const OIIO_FASTER: [(Op, bool, ExrCompression); 4] = [
+/// `exr` crate by a clear margin (≥ 1.4× wall in both of two `io_bench split /tmp/io-bench
+/// 2` runs, 2026-12-13 22:06 and 22:09, load average 13.3–14.5, both backends back to
+/// back; README.md "Studio I/O speed"), since our OpenImageIO path reads and writes half
+/// files as half (no conversion inside OpenImageIO; `super::oiio`):
+///
+/// | case | exr crate / OIIO wall, run 1, run 2 |
+/// |---|---|
+/// | half none read / write | 1.68, 1.46 / 2.57, 3.46 |
+/// | half PIZ read / write | 1.61, 1.86 / 1.56, 1.57 |
+/// | float PIZ read | 1.66, 2.01 |
+/// | float none write | 1.61, 1.69 |
+///
+/// Native elsewhere: half ZIP (read 1.38, 1.13; write 1.31, 1.44: the `exr` crate's
+/// parallel ZIP, `super::exr_zip`, keeps up), float none and ZIP reads (0.51–0.56: the
+/// `exr` crate is twice as fast), float ZIP write (1.03, 1.12) and float PIZ write (0.86,
+/// 1.04; it was on OpenImageIO before, from a debug-profile run). RLE, ZIPS, PXR24 and
+/// B44 were not measured and stay native.
+pub const OIIO_FASTER: [(Op, bool, ExrCompression); 6] = [
+    (Op::Read, true, ExrCompression::None),
+    (Op::Write, true, ExrCompression::None),
     (Op::Read, true, ExrCompression::Piz),
-    (Op::Read, false, ExrCompression::Piz),
     (Op::Write, true, ExrCompression::Piz),
-    (Op::Write, false, ExrCompression::Piz),
+    (Op::Read, false, ExrCompression::Piz),
+    (Op::Write, false, ExrCompression::None),
 ];
 /// Pixels from which a faster OpenImageIO case pays for loading OpenImageIO (0.3 s CPU)
 /// out of its own saving: an estimate (~0.05 s saved per Mpx, so ~6 Mpx, under one
@@ -59,12 +70,14 @@ mod tests {
         let big = 4096 * 2160;
         assert!(prefers_oiio(Op::Read, false, ExrCompression::Piz, big, false));
         assert!(prefers_oiio(Op::Read, true, ExrCompression::Piz, big, false));
+        assert!(prefers_oiio(Op::Read, true, ExrCompression::None, big, false));
+        assert!(!prefers_oiio(Op::Read, false, ExrCompression::None, big, true));
         assert!(!prefers_oiio(Op::Read, true, ExrCompression::Zip, big, true));
-        assert!(!prefers_oiio(Op::Write, false, ExrCompression::None, big, true));
-        assert!(prefers_oiio(Op::Write, false, ExrCompression::Piz, big, false));
+        assert!(prefers_oiio(Op::Write, false, ExrCompression::None, big, false));
+        assert!(!prefers_oiio(Op::Write, false, ExrCompression::Piz, big, true));
         assert!(!prefers_oiio(Op::Write, true, ExrCompression::Zip, big, true));
         // A 1024² still: not worth 0.3 s of loading, unless OIIO is loaded anyway.
-        assert!(!prefers_oiio(Op::Write, false, ExrCompression::Piz, 1024 * 1024, false));
-        assert!(prefers_oiio(Op::Write, false, ExrCompression::Piz, 1024 * 1024, true));
+        assert!(!prefers_oiio(Op::Write, true, ExrCompression::Piz, 1024 * 1024, false));
+        assert!(prefers_oiio(Op::Write, true, ExrCompression::Piz, 1024 * 1024, true));
     }
 }

@@ -98,12 +98,12 @@ pub fn map_error(e: o::Error) -> Error {
 }
 
 /// Channel `name` (case-insensitive, as `exr_file` finds them).
-fn channel<T>(d: &o::ImageData<T>, name: &str) -> Option<usize> {
+fn channel<T: o::Sample>(d: &o::ImageData<T>, name: &str) -> Option<usize> {
     d.channels.iter().position(|c| c.eq_ignore_ascii_case(name))
 }
 
 /// The built-in space the samples are in when nothing overrides it (DESIGN.md).
-fn default_space<T>(path: &Path, d: &o::ImageData<T>, overridden: bool) -> Result<ColourSpace> {
+fn default_space<T: o::Sample>(path: &Path, d: &o::ImageData<T>, overridden: bool) -> Result<ColourSpace> {
     // DESIGN.md "Pixels and colour": 8/16-bit files are display-referred sRGB.
     if d.sample_format.is_integer() {
         return Ok(ColourSpace::Srgb);
