@@ -55,3 +55,10 @@ if command -v pkg-config >/dev/null; then
     fi
   done
 fi
+
+# The MediaPipe face models for automatic landmarks (issue 8; models/README.md), into
+# $COSMETIC_MODELS or ~/.cache/cosmetic/models. Not fatal: without them the detector
+# tests skip with a printed reason and `cosmetic landmarks` says how to fetch them.
+if ! bash "$(dirname "$0")/fetch-models.sh"; then
+  echo "setup: fetching the face models failed (see above); detection tests will skip" >&2
+fi

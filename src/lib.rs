@@ -15,6 +15,8 @@ pub mod blur;
 pub mod cli;
 pub mod colour;
 pub mod compare;
+#[cfg(feature = "detect")]
+pub mod detect;
 pub mod error;
 pub mod exposure;
 pub mod filter;

@@ -49,8 +49,10 @@ pub struct BatchArgs {
     #[arg(long)]
     pub target: String,
     /// Landmarks of each target frame (pattern; a plain path is the same file every frame).
+    /// Default: detected and tracked (the detector runs on the first frame and whenever
+    /// the face is lost; every other frame's crop comes from the last frame's points).
     #[arg(long)]
-    pub target_landmarks: String,
+    pub target_landmarks: Option<String>,
     /// Frames: FIRST-LAST[xSTEP], a frame, or a comma-separated list (e.g. 1001-1100x2).
     #[arg(long)]
     pub frames: String,
@@ -98,7 +100,7 @@ enum Outcome {
 
 pub fn run(args: &BatchArgs) -> Result<()> {
     let target = FramePattern::parse(&args.target)?;
-    let target_lm = FramePattern::parse(&args.target_landmarks)?;
+    let target_lm = args.target_landmarks.as_deref().map(FramePattern::parse).transpose()?;
     let output = FramePattern::parse(&args.output)?;
     if !target.has_token() {
         return Err(Error::parameter(format!(
@@ -128,7 +130,15 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         return Ok(());
     }
     // DESIGN.md "Interfaces": an input is never overwritten; say so before any work.
-    io::check_not_input(&output.path(frames[0]), &[&target.path(frames[0]), &target_lm.path(frames[0])])?;
+    let first_inputs: Vec<PathBuf> =
+        [Some(target.path(frames[0])), target_lm.as_ref().map(|t| t.path(frames[0]))]
+            .into_iter()
+            .flatten()
+            .collect();
+    io::check_not_input(
+        &output.path(frames[0]),
+        &first_inputs.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
+    )?;
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if jobs == 0 {
         return Err(Error::parameter("--jobs must be at least 1"));
@@ -143,16 +153,32 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     // run writes the same bytes as a whole one (DESIGN.md "Scale-out": pure function of
     // the frame).
     let r = args.smooth_landmarks;
+    let lo = range.start.saturating_sub(r);
+    let hi = (range.end + r).min(all_frames.len());
+    // Without landmark files: tracked over the chunk and its smoothing margin, in order
+    // (a chunk starts its own track, so frames next to a chunk border may differ slightly
+    // from an unchunked run).
+    let tracked: Option<Vec<std::result::Result<Landmarks, String>>> = match &target_lm {
+        Some(_) => None,
+        None => {
+            let paths: Vec<PathBuf> = all_frames[lo..hi].iter().map(|f| target.path(*f)).collect();
+            Some(super::landmarks::track_sequence(&args.io, &paths)?)
+        }
+    };
     let smoothed: Option<Vec<Option<Landmarks>>> = (r > 0).then(|| {
-        let lo = range.start.saturating_sub(r);
-        let hi = (range.end + r).min(all_frames.len());
-        let raw: Vec<Option<Landmarks>> = all_frames[lo..hi]
-            .iter()
-            .map(|f| read_landmarks(&target_lm.path(*f), args.io.landmark_origin, None).ok())
-            .collect();
+        let raw: Vec<Option<Landmarks>> = match (&target_lm, &tracked) {
+            (Some(t), _) => all_frames[lo..hi]
+                .iter()
+                .map(|f| read_landmarks(&t.path(*f), args.io.landmark_origin, None).ok())
+                .collect(),
+            (None, Some(tr)) => tr.iter().map(|l| l.as_ref().ok().cloned()).collect(),
+            (None, None) => Vec::new(),
+        };
         let s = smooth_landmarks(&raw, r);
         s[range.start - lo..range.end - lo].to_vec()
     });
+    let tracked: Option<Vec<std::result::Result<Landmarks, String>>> =
+        tracked.map(|t| t[range.start - lo..range.end - lo].to_vec());
 
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
@@ -171,7 +197,9 @@ pub fn run(args: &BatchArgs) -> Result<()> {
             }
             let frame = frames[k];
             let smooth = smoothed.as_ref().map(|s| s[k].clone());
-            let result = process(args, &source, &params, &target, &target_lm, &output, frame, smooth);
+            let own = tracked.as_ref().map(|t| t[k].clone());
+            let lm = target_lm.as_ref().map_or(FrameLandmarks::Detected(own), FrameLandmarks::File);
+            let result = process(args, &source, &params, &target, lm, &output, frame, smooth);
             progress.done(frame, &result);
             results.lock().expect("results").push((k, result));
         });
@@ -228,13 +256,19 @@ fn load_source(args: &BatchArgs) -> Result<Source> {
     })))
 }
 
+/// Where a frame's own landmarks come from: a file pattern, or the tracked detection.
+enum FrameLandmarks<'a> {
+    File(&'a FramePattern),
+    Detected(Option<std::result::Result<Landmarks, String>>),
+}
+
 #[allow(clippy::too_many_arguments)]
 fn process(
     args: &BatchArgs,
     source: &Source,
     params: &Params,
     target: &FramePattern,
-    target_lm: &FramePattern,
+    target_lm: FrameLandmarks,
     output: &FramePattern,
     frame: i64,
     smoothed: Option<Option<Landmarks>>,
@@ -244,7 +278,10 @@ fn process(
         return Ok(Outcome::Skipped);
     }
     let b_path = target.path(frame);
-    let lm_path = target_lm.path(frame);
+    let lm_path = match &target_lm {
+        FrameLandmarks::File(t) => t.path(frame),
+        FrameLandmarks::Detected(_) => b_path.clone(),
+    };
     let mut inputs: Vec<&Path> = vec![&b_path, &lm_path];
     match source {
         Source::Styles(r) => inputs.extend(r.inputs()),
@@ -253,7 +290,12 @@ fn process(
     io::check_not_input(&out, &inputs)?;
     let b = args.io.read(&b_path, "target frame")?;
     // The frame's own file is always read with the bounds check, smoothed or not.
-    let own = args.io.read_landmarks(&lm_path, &b)?;
+    let own = match target_lm {
+        FrameLandmarks::File(_) => args.io.read_landmarks(&lm_path, &b)?,
+        FrameLandmarks::Detected(Some(Ok(l))) => l,
+        FrameLandmarks::Detected(Some(Err(e))) => return Err(Error::landmarks(&b_path, e)),
+        FrameLandmarks::Detected(None) => return Err(Error::landmarks(&b_path, "no tracked landmarks")),
+    };
     let lb = match smoothed {
         Some(Some(s)) => s,
         _ => own,

@@ -3,6 +3,7 @@
 
 mod batch;
 mod compare;
+mod landmarks;
 mod sheet;
 mod style;
 mod transfer;
@@ -33,6 +34,8 @@ pub enum Command {
     Batch(Box<batch::BatchArgs>),
     /// A contact sheet: one face in many styles, a labelled grid (sRGB PNG).
     Sheet(Box<sheet::SheetArgs>),
+    /// Detect faces and their 68 landmarks (MediaPipe models; scripts/fetch-models.sh).
+    Landmarks(Box<landmarks::LandmarksArgs>),
 }
 
 /// Runs the CLI on `args` and returns the process exit code.
@@ -55,6 +58,7 @@ where
         Command::Style(a) => style::run(&a),
         Command::Batch(a) => batch::run(&a),
         Command::Sheet(a) => sheet::run(&a),
+        Command::Landmarks(a) => landmarks::run(&a),
     };
     match result {
         Ok(()) => 0,

@@ -17,9 +17,9 @@ pub struct SheetArgs {
     /// B: the face to show in every style.
     #[arg(long)]
     pub target: PathBuf,
-    /// Landmarks of B.
+    /// Landmarks of B (default: detected).
     #[arg(long)]
-    pub target_landmarks: PathBuf,
+    pub target_landmarks: Option<PathBuf>,
     /// A style to show (repeat: one tile each, labelled with the file name).
     #[arg(long = "style", required = true)]
     pub styles: Vec<PathBuf>,
@@ -43,13 +43,14 @@ pub struct SheetArgs {
 
 pub fn run(args: &SheetArgs) -> Result<()> {
     let params = args.look.params()?;
-    let mut inputs: Vec<&Path> = vec![&args.target, &args.target_landmarks];
+    let mut inputs: Vec<&Path> = vec![&args.target];
+    inputs.extend(args.target_landmarks.as_deref());
     inputs.extend(args.styles.iter().map(PathBuf::as_path));
     io::check_not_input(&args.output, &inputs)?;
     Format::from_path(&args.output)?;
     let b = args.io.read(&args.target, "target image (B)")?;
-    let lb = args.io.read_landmarks(&args.target_landmarks, &b)?;
-    FaceMesh::new(&lb, &args.target_landmarks)?;
+    let lb = super::landmarks::resolve(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;
+    FaceMesh::new(&lb, args.target_landmarks.as_deref().unwrap_or(&args.target))?;
     let mut styles = Vec::new();
     for p in &args.styles {
         super::check_exists(p, "style file")?;

@@ -210,9 +210,9 @@ pub struct ApplyArgs {
     /// B: the face to put the make-up on.
     #[arg(long)]
     pub target: PathBuf,
-    /// Landmarks of B.
+    /// Landmarks of B (default: detected).
     #[arg(long)]
-    pub target_landmarks: PathBuf,
+    pub target_landmarks: Option<PathBuf>,
     /// Output image (.exr, .png, .tif, .jpg).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -260,13 +260,14 @@ fn extract(args: &ExtractArgs) -> Result<()> {
 
 fn apply(args: &ApplyArgs) -> Result<()> {
     let resolved = args.styles.resolve(&args.look)?;
-    let mut inputs: Vec<&Path> = vec![&args.target, &args.target_landmarks];
+    let mut inputs: Vec<&Path> = vec![&args.target];
+    inputs.extend(args.target_landmarks.as_deref());
     inputs.extend(resolved.inputs());
     io::check_not_input(&args.output, &inputs)?;
     Format::from_path(&args.output)?;
     let b = args.io.read(&args.target, "target image (B)")?;
-    let lb = args.io.read_landmarks(&args.target_landmarks, &b)?;
-    FaceMesh::new(&lb, &args.target_landmarks)?;
+    let lb = super::landmarks::resolve(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;
+    FaceMesh::new(&lb, args.target_landmarks.as_deref().unwrap_or(&args.target))?;
     let result = apply_mixed(&resolved.region_styles(), &Face { image: b, landmarks: lb }, &resolved.params)?;
     let mut prov = provenance(&resolved.params, &[("target", &args.target)]);
     prov.extend(resolved.provenance());

@@ -1,5 +1,6 @@
 //! `cosmetic transfer`: A, A*, B (+ landmarks) → B*.
 
+use super::landmarks::resolve;
 use super::{check_exists, parse_finite, parse_origin, parse_space};
 use crate::colour::ColourSpace;
 use crate::error::{Error, Result};
@@ -186,6 +187,14 @@ pub struct IoArgs {
     /// Landmark files are 0-based pixel centres (0, default) or classic 1-based iBUG (1).
     #[arg(long, default_value = "0", value_parser = parse_origin)]
     pub landmark_origin: Origin,
+    /// Folder of the face models used when a landmark file is not given (default:
+    /// $COSMETIC_MODELS, else ~/.cache/cosmetic/models; scripts/fetch-models.sh fills it).
+    #[arg(long, value_name = "DIR")]
+    pub models: Option<PathBuf>,
+    /// Which detected face to use when a landmark file is not given: 0 = the largest
+    /// (default; refused when another is nearly as large), 1 = the next, ...
+    #[arg(long, value_name = "N")]
+    pub face: Option<usize>,
     /// Replace NaN/Inf input pixels by 0 instead of refusing the file.
     #[arg(long)]
     pub fix_nonfinite: bool,
@@ -381,15 +390,15 @@ pub struct TransferArgs {
     /// B: the face to put the make-up on.
     #[arg(long)]
     pub target: PathBuf,
-    /// Landmarks of A (iBUG .pts or JSON, 68 points).
+    /// Landmarks of A (iBUG .pts or JSON, 68 points; default: detected).
     #[arg(long)]
-    pub before_landmarks: PathBuf,
+    pub before_landmarks: Option<PathBuf>,
     /// Landmarks of A* (default: A's).
     #[arg(long)]
     pub after_landmarks: Option<PathBuf>,
-    /// Landmarks of B.
+    /// Landmarks of B (default: detected).
     #[arg(long)]
-    pub target_landmarks: PathBuf,
+    pub target_landmarks: Option<PathBuf>,
     /// Output image (.exr, .png, .tif, .jpg).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -429,15 +438,14 @@ pub fn provenance(params: &Params, sources: &[(&str, &Path)]) -> Vec<(String, At
 pub fn run(args: &TransferArgs) -> Result<()> {
     let params = args.look.params()?;
     // Refuse to overwrite inputs before any work.
-    let after_lm = args.after_landmarks.clone().unwrap_or_else(|| args.before_landmarks.clone());
-    let inputs: Vec<&Path> = vec![
-        &args.before,
-        &args.after,
-        &args.target,
-        &args.before_landmarks,
-        &after_lm,
-        &args.target_landmarks,
-    ];
+    let after_lm = args.after_landmarks.clone().or_else(|| args.before_landmarks.clone());
+    let mut inputs: Vec<&Path> = vec![&args.before, &args.after, &args.target];
+    inputs.extend(
+        [&args.before_landmarks, &after_lm, &args.target_landmarks]
+            .into_iter()
+            .flatten()
+            .map(PathBuf::as_path),
+    );
     io::check_not_input(&args.output, &inputs)?;
     Format::from_path(&args.output)?;
     let a = args.io.read(&args.before, "before image (A)")?;
@@ -456,13 +464,17 @@ pub fn run(args: &TransferArgs) -> Result<()> {
             ),
         ));
     }
-    let la = args.io.read_landmarks(&args.before_landmarks, &a)?;
-    let las = args.io.read_landmarks(&after_lm, &a_star)?;
-    let lb = args.io.read_landmarks(&args.target_landmarks, &b)?;
-    // Check each mesh here so that an error names the landmark file.
-    crate::mesh::FaceMesh::new(&la, &args.before_landmarks)?;
-    crate::mesh::FaceMesh::new(&las, &after_lm)?;
-    crate::mesh::FaceMesh::new(&lb, &args.target_landmarks)?;
+    let la = resolve(&args.io, args.before_landmarks.as_deref(), &a, &args.before)?;
+    // A* without its own file shares A's points (the same photo), as with a file.
+    let las = match &args.after_landmarks {
+        Some(f) => resolve(&args.io, Some(f), &a_star, &args.after)?,
+        None => la.clone(),
+    };
+    let lb = resolve(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;
+    // Check each mesh here so that an error names the landmark file (or the image).
+    crate::mesh::FaceMesh::new(&la, args.before_landmarks.as_deref().unwrap_or(&args.before))?;
+    crate::mesh::FaceMesh::new(&las, after_lm.as_deref().unwrap_or(&args.after))?;
+    crate::mesh::FaceMesh::new(&lb, args.target_landmarks.as_deref().unwrap_or(&args.target))?;
     let trimaps = crate::prepare::Trimaps {
         before: read_trimap(args.before_trimap.as_deref(), &a, &params)?,
         after: read_trimap(args.after_trimap.as_deref(), &a_star, &params)?,

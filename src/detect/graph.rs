@@ -1,0 +1,306 @@
+//! Builds a parsed TFLite model ([`super::tflite`]) into a `tract-core` typed graph and
+//! optimises it for running.
+//!
+//! Why this route (issue 8): stock `tract-tflite` loads neither MediaPipe face model — it
+//! has no DEQUANTIZE and no PRELU, and its op registry is private — and rewriting the
+//! flatbuffer would mean re-serialising the whole model. The models use only ten ops,
+//! each of which is a `tract-core` op or a two-op composition, so the importer is short
+//! and runs on tract's maintained, optimised kernels:
+//!
+//! | TFLite | tract-core |
+//! | --- | --- |
+//! | DEQUANTIZE (fp16 weights) | folded at load: the f16 constant becomes an f32 constant |
+//! | CONV_2D (OHWI kernel) | `cnn::Conv`, NHWC, `KernelFormat::OHWI`, group 1 |
+//! | DEPTHWISE_CONV_2D (1HWC kernel) | `cnn::Conv`, NHWC, OHWI, group = C (multiplier 1) |
+//! | MAX_POOL_2D | `cnn::MaxPool`, NHWC |
+//! | PAD | `array::Pad`, constant 0 |
+//! | PRELU | `max(x, 0) + α · min(x, 0)` |
+//! | RELU / fused RELU, RELU6 | `max(x, 0)` (and `min(·, 6)`) |
+//! | ADD, CONCATENATION, RESHAPE, LOGISTIC | `math::add`, `TypedConcat`, `AxisOp::Reshape`, `nn::sigmoid` |
+//!
+//! TFLite's SAME padding puts the odd pixel after (TF `conv2d` docs), which is tract's
+//! `SameUpper`.
+
+use super::tflite::{Activation, DType, Model, Op, Padding, Tensor as TfTensor};
+use std::collections::HashMap;
+use tract_core::internal::*;
+use tract_core::ops::array::{Pad, PadMode, TypedConcat};
+use tract_core::ops::cnn::{Conv, KernelFormat, MaxPool, PaddingSpec, PoolSpec};
+use tract_core::ops::nn::DataFormat;
+
+/// A runnable optimised model with one f32 input of a fixed NHWC shape.
+pub struct Net {
+    plan: Arc<TypedRunnableModel>,
+    pub input_shape: Vec<usize>,
+}
+
+impl std::fmt::Debug for Net {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Net(input {:?})", self.input_shape)
+    }
+}
+
+impl Net {
+    /// Runs the net on an NHWC f32 input; returns each output flattened.
+    pub fn run(&self, input: Vec<f32>) -> TractResult<Vec<Vec<f32>>> {
+        let t = Tensor::from_shape(&self.input_shape, &input)?;
+        let out = self.plan.run(tvec!(t.into_tvalue()))?;
+        out.iter().map(|o| Ok(o.to_plain_array_view::<f32>()?.iter().copied().collect())).collect()
+    }
+}
+
+fn f32_data(t: &TfTensor) -> TractResult<Vec<f32>> {
+    let n: usize = t.shape.iter().product();
+    let vals: Vec<f32> = match t.dtype {
+        DType::F32 => t.data.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect(),
+        DType::F16 => {
+            t.data.chunks_exact(2).map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32()).collect()
+        }
+        d => bail!("tensor '{}' has type {d:?}, expected a float", t.name),
+    };
+    ensure!(vals.len() == n, "tensor '{}' holds {} values for shape {:?}", t.name, vals.len(), t.shape);
+    Ok(vals)
+}
+
+fn i32_data(t: &TfTensor) -> TractResult<Vec<i32>> {
+    ensure!(t.dtype == DType::I32, "tensor '{}' is {:?}, expected int32", t.name, t.dtype);
+    Ok(t.data.chunks_exact(4).map(|b| i32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
+}
+
+struct Builder<'m> {
+    src: &'m Model,
+    model: TypedModel,
+    /// Wired activations by TFLite tensor index.
+    wires: HashMap<usize, OutletId>,
+    /// Constant tensors (f32) by TFLite tensor index, including folded DEQUANTIZE outputs.
+    consts: HashMap<usize, Tensor>,
+}
+
+impl<'m> Builder<'m> {
+    fn constant(&mut self, i: usize) -> TractResult<Tensor> {
+        if let Some(t) = self.consts.get(&i) {
+            return Ok(t.clone());
+        }
+        let t = &self.src.tensors[i];
+        ensure!(!t.data.is_empty(), "tensor '{}' is not a constant", t.name);
+        let v = Tensor::from_shape(&t.shape, &f32_data(t)?)?;
+        self.consts.insert(i, v.clone());
+        Ok(v)
+    }
+
+    /// The outlet of tensor `i`: an activation already wired, or a constant node.
+    fn wire(&mut self, i: usize) -> TractResult<OutletId> {
+        if let Some(w) = self.wires.get(&i) {
+            return Ok(*w);
+        }
+        let c = self.constant(i)?;
+        let w = self.model.add_const(format!("const.{i}"), c)?;
+        self.wires.insert(i, w);
+        Ok(w)
+    }
+
+    fn scalar(&mut self, name: &str, v: f32) -> TractResult<OutletId> {
+        self.model.add_const(name, tensor0(v))
+    }
+
+    fn binary(
+        &mut self,
+        name: &str,
+        op: Box<dyn TypedOp>,
+        a: OutletId,
+        b: OutletId,
+    ) -> TractResult<OutletId> {
+        Ok(wire_with_rank_broadcast(name, &mut self.model, op, &[a, b])?[0])
+    }
+
+    fn activation(&mut self, name: &str, x: OutletId, act: Activation) -> TractResult<OutletId> {
+        match act {
+            Activation::None => Ok(x),
+            Activation::Relu | Activation::Relu6 => {
+                let zero = self.scalar(&format!("{name}.zero"), 0.0)?;
+                let y =
+                    self.binary(&format!("{name}.relu"), Box::new(tract_core::ops::math::max()), x, zero)?;
+                if act == Activation::Relu6 {
+                    let six = self.scalar(&format!("{name}.six"), 6.0)?;
+                    return self.binary(
+                        &format!("{name}.relu6"),
+                        Box::new(tract_core::ops::math::min()),
+                        y,
+                        six,
+                    );
+                }
+                Ok(y)
+            }
+            Activation::Other(a) => bail!("fused activation {a} is not supported"),
+        }
+    }
+
+    fn input(&self, op: usize, k: usize) -> TractResult<usize> {
+        self.src.operators[op]
+            .inputs
+            .get(k)
+            .copied()
+            .flatten()
+            .ok_or_else(|| format_err!("operator {op} has no input {k}"))
+    }
+
+    fn pool_spec(
+        padding: Padding,
+        kernel: [usize; 2],
+        stride: [usize; 2],
+        dilation: [usize; 2],
+        cin: usize,
+        cout: usize,
+    ) -> PoolSpec {
+        PoolSpec {
+            data_format: DataFormat::NHWC,
+            kernel_shape: tvec!(kernel[0], kernel[1]),
+            padding: match padding {
+                Padding::Same => PaddingSpec::SameUpper,
+                Padding::Valid => PaddingSpec::Valid,
+            },
+            dilations: Some(tvec!(dilation[0], dilation[1])),
+            strides: Some(tvec!(stride[0], stride[1])),
+            input_channels: cin,
+            output_channels: cout,
+        }
+    }
+
+    fn operator(&mut self, k: usize) -> TractResult<()> {
+        let op = self.src.operators[k].op.clone();
+        let out = self.src.operators[k].outputs[0];
+        let name = format!("op{k}.{}", self.src.tensors[out].name);
+        let y = match op {
+            Op::Dequantize => {
+                // Folded at load (module docs): fp16 weights become f32 constants.
+                let i = self.input(k, 0)?;
+                let c = self.constant(i)?;
+                self.consts.insert(out, c);
+                return Ok(());
+            }
+            Op::Conv2d { padding, stride, dilation, act }
+            | Op::DepthwiseConv2d { padding, stride, dilation, act, .. } => {
+                let depthwise = matches!(op, Op::DepthwiseConv2d { .. });
+                if let Op::DepthwiseConv2d { multiplier, .. } = op {
+                    ensure!(multiplier == 1, "depthwise multiplier {multiplier} is not supported");
+                }
+                let x = self.wire(self.input(k, 0)?)?;
+                let w = self.constant(self.input(k, 1)?)?;
+                ensure!(w.rank() == 4, "{name}: kernel of rank {}", w.rank());
+                let (o, kh, kw, i) = (w.shape()[0], w.shape()[1], w.shape()[2], w.shape()[3]);
+                // Depthwise 1HWC is OHWI with O = 1 per group and the groups on I.
+                let (cin, cout, group) = if depthwise { (i, i, i) } else { (i, o, 1) };
+                let bias = match self.src.operators[k].inputs.get(2).copied().flatten() {
+                    Some(b) => self.constant(b)?,
+                    None => Tensor::zero::<f32>(&[cout])?,
+                };
+                let wk = self.model.add_const(format!("{name}.kernel"), w)?;
+                let wb = self.model.add_const(format!("{name}.bias"), bias)?;
+                let conv = Conv {
+                    pool_spec: Self::pool_spec(padding, [kh, kw], stride, dilation, cin, cout),
+                    kernel_fmt: KernelFormat::OHWI,
+                    group,
+                    q_params: None,
+                };
+                let y = self.model.wire_node(&name, conv, &[x, wk, wb])?[0];
+                self.activation(&name, y, act)?
+            }
+            Op::MaxPool2d { padding, stride, filter, act } => {
+                let x = self.wire(self.input(k, 0)?)?;
+                let c = self.model.outlet_fact(x)?.shape.last().cloned().unwrap_or_default();
+                let c = c.to_usize()?;
+                let pool = MaxPool {
+                    pool_spec: Self::pool_spec(padding, filter, stride, [1, 1], c, c),
+                    with_index_outputs: None,
+                };
+                let y = self.model.wire_node(&name, pool, &[x])?[0];
+                self.activation(&name, y, act)?
+            }
+            Op::Add { act } => {
+                let a = self.wire(self.input(k, 0)?)?;
+                let b = self.wire(self.input(k, 1)?)?;
+                let y = self.binary(&name, Box::new(tract_core::ops::math::add()), a, b)?;
+                self.activation(&name, y, act)?
+            }
+            Op::Concatenation { axis, act } => {
+                let ins: Vec<usize> = self.src.operators[k].inputs.iter().flatten().copied().collect();
+                let wires = ins.iter().map(|i| self.wire(*i)).collect::<TractResult<Vec<_>>>()?;
+                let rank = self.model.outlet_fact(wires[0])?.rank() as i32;
+                let axis = if axis < 0 { axis + rank } else { axis };
+                ensure!((0..rank).contains(&axis), "{name}: concatenation axis {axis} of rank {rank}");
+                let y = self.model.wire_node(&name, TypedConcat { axis: axis as usize }, &wires)?[0];
+                self.activation(&name, y, act)?
+            }
+            Op::Reshape => {
+                let x = self.wire(self.input(k, 0)?)?;
+                let from: TVec<TDim> = self.model.outlet_fact(x)?.shape.iter().cloned().collect();
+                let to: TVec<TDim> = self.src.tensors[out].shape.iter().map(|d| d.to_dim()).collect();
+                self.model.wire_node(&name, AxisOp::Reshape(0, from, to), &[x])?[0]
+            }
+            Op::Pad => {
+                let x = self.wire(self.input(k, 0)?)?;
+                let p = i32_data(&self.src.tensors[self.input(k, 1)?])?;
+                let pads = p
+                    .chunks_exact(2)
+                    .map(|c| Ok((usize::try_from(c[0])?, usize::try_from(c[1])?)))
+                    .collect::<TractResult<Vec<_>>>()?;
+                let pad = Pad { pads, mode: PadMode::Constant(Arc::new(tensor0(0f32))) };
+                self.model.wire_node(&name, pad, &[x])?[0]
+            }
+            Op::Relu => {
+                let x = self.wire(self.input(k, 0)?)?;
+                self.activation(&name, x, Activation::Relu)?
+            }
+            Op::Prelu => {
+                // PRELU(x) = max(x, 0) + α · min(x, 0) (TFLite PRELU definition).
+                let x = self.wire(self.input(k, 0)?)?;
+                let alpha = self.wire(self.input(k, 1)?)?;
+                let zero = self.scalar(&format!("{name}.zero"), 0.0)?;
+                let pos =
+                    self.binary(&format!("{name}.pos"), Box::new(tract_core::ops::math::max()), x, zero)?;
+                let neg =
+                    self.binary(&format!("{name}.neg"), Box::new(tract_core::ops::math::min()), x, zero)?;
+                let scaled = self.binary(
+                    &format!("{name}.scaled"),
+                    Box::new(tract_core::ops::math::mul()),
+                    neg,
+                    alpha,
+                )?;
+                self.binary(&name, Box::new(tract_core::ops::math::add()), pos, scaled)?
+            }
+            Op::Logistic => {
+                let x = self.wire(self.input(k, 0)?)?;
+                self.model.wire_node(&name, tract_core::ops::nn::sigmoid(), &[x])?[0]
+            }
+            Op::Unsupported(what) => bail!("operator {k} ({what}) is not supported by the importer"),
+        };
+        self.wires.insert(out, y);
+        Ok(())
+    }
+}
+
+/// Builds and optimises `src` with its single input fixed to its declared shape.
+pub fn build(src: &Model) -> TractResult<Net> {
+    ensure!(src.inputs.len() == 1, "model has {} inputs, expected 1", src.inputs.len());
+    let input = &src.tensors[src.inputs[0]];
+    ensure!(input.dtype == DType::F32, "model input is {:?}, expected f32", input.dtype);
+    let mut b = Builder { src, model: TypedModel::default(), wires: HashMap::new(), consts: HashMap::new() };
+    let x = b.model.add_source("input", f32::fact(&input.shape))?;
+    b.wires.insert(src.inputs[0], x);
+    for k in 0..src.operators.len() {
+        b.operator(k)?;
+    }
+    let outs = src
+        .outputs
+        .iter()
+        .map(|o| {
+            b.wires
+                .get(o)
+                .copied()
+                .ok_or_else(|| format_err!("output '{}' is not computed", src.tensors[*o].name))
+        })
+        .collect::<TractResult<Vec<_>>>()?;
+    b.model.select_output_outlets(&outs)?;
+    let plan = b.model.into_optimized()?.into_runnable()?;
+    Ok(Net { plan, input_shape: input.shape.clone() })
+}

@@ -1,0 +1,260 @@
+//! Automatic faces and landmarks (issue 8): MediaPipe's BlazeFace detector and Face Mesh
+//! (Apache-2.0, models/README.md), read from their TFLite files by our own flatbuffer
+//! reader ([`tflite`]) and run on `tract-core` ([`graph`], which explains the choice).
+//!
+//! Pipeline ([`Detector::faces`]): the image letterboxed to 128² in [−1, 1] → BlazeFace
+//! boxes ([`blazeface`]); a crop 1.5 × the box's long side, turned level with the eyes,
+//! at 192² in [0, 1] → 468 mesh points mapped back ([`facemesh`]); a second pass from
+//! the first pass's mesh; 68 iBUG points by our table ([`mesh68`]). When the whole image
+//! gives no face (the short-range detector misses faces under ~12 px of its 128 input)
+//! it runs on overlapping tiles. [`Detector::track`] runs only the mesh, from the last
+//! frame's points, for sequences.
+
+pub mod blazeface;
+pub mod crop;
+pub mod facemesh;
+pub mod graph;
+pub mod mesh68;
+pub mod models;
+pub mod tflite;
+pub mod track;
+
+use crate::error::{Error, Result};
+use crate::image::Image;
+use crate::landmarks::Landmarks;
+use crop::Crop;
+use facemesh::FaceBox;
+use glam::Vec2;
+use graph::Net;
+use std::path::Path;
+
+/// Smallest face box side, in image pixels, that landmarks are computed for.
+pub const MIN_FACE_PX: f32 = 40.0;
+/// A second face at least this fraction of the largest one's size makes the default
+/// choice ambiguous (`--face N` then says which).
+pub const AMBIGUOUS_RATIO: f32 = 0.8;
+
+/// One face: its detector box (if it came from the detector), the crop of its last mesh
+/// pass, the 468 mesh points and the mesh model's presence score.
+#[derive(Clone, Debug)]
+pub struct FaceFit {
+    pub face_box: Option<FaceBox>,
+    pub roi: Crop,
+    pub mesh: Vec<Vec2>,
+    pub presence: f32,
+}
+
+impl FaceFit {
+    /// The 68 iBUG points ([`mesh68::MESH_TO_68`]).
+    pub fn landmarks(&self) -> Landmarks {
+        Landmarks::new(mesh68::MESH_TO_68.iter().map(|&i| self.mesh[i]).collect()).expect("68 finite points")
+    }
+
+    /// Size of the face: the long side of its detector box, or of its mesh crop / 1.5.
+    pub fn size(&self) -> f32 {
+        match &self.face_box {
+            Some(b) => b.size.x.max(b.size.y),
+            None => self.roi.side / facemesh::ROI_SCALE,
+        }
+    }
+}
+
+/// The two nets, loaded once.
+pub struct Detector {
+    detector: Net,
+    mesh: Net,
+    anchors: Vec<Vec2>,
+}
+
+impl std::fmt::Debug for Detector {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Detector").finish_non_exhaustive()
+    }
+}
+
+fn run_err(what: &str) -> impl Fn(tract_core::internal::TractError) -> Error + '_ {
+    move |e| Error::unsupported(Path::new(what), format!("running the network: {e:#}"))
+}
+
+impl Detector {
+    /// Loads and checks both models from `dir` (see [`models::models_dir`]).
+    pub fn load(dir: &Path) -> Result<Self> {
+        let detector = models::load_net(dir, &models::DETECTOR)?;
+        let mesh = models::load_net(dir, &models::MESH)?;
+        for (net, n, file) in
+            [(&detector, blazeface::INPUT, &models::DETECTOR), (&mesh, facemesh::INPUT, &models::MESH)]
+        {
+            if net.input_shape != [1, n, n, 3] {
+                return Err(Error::unsupported(
+                    dir.join(file.name),
+                    format!("model input is {:?}, expected [1, {n}, {n}, 3]", net.input_shape),
+                ));
+            }
+        }
+        Ok(Detector { detector, mesh, anchors: blazeface::anchors() })
+    }
+
+    /// BlazeFace on one square crop; boxes in image pixels.
+    fn detect_in(&self, image: &Image, crop: &Crop) -> Result<Vec<blazeface::Detection>> {
+        let input = crop.sample(image, blazeface::INPUT, -1.0, 1.0);
+        let out = self.detector.run(input).map_err(run_err(models::DETECTOR.name))?;
+        let (reg, scores) = match (out.first(), out.get(1)) {
+            (Some(a), Some(b))
+                if a.len() == blazeface::N_ANCHORS * blazeface::N_REG && b.len() == blazeface::N_ANCHORS =>
+            {
+                (a, b)
+            }
+            (Some(b), Some(a))
+                if a.len() == blazeface::N_ANCHORS * blazeface::N_REG && b.len() == blazeface::N_ANCHORS =>
+            {
+                (a, b)
+            }
+            _ => {
+                return Err(Error::unsupported(
+                    Path::new(models::DETECTOR.name),
+                    "detector outputs are not 896×16 boxes and 896 scores",
+                ))
+            }
+        };
+        Ok(blazeface::decode(reg, scores, &self.anchors)
+            .into_iter()
+            .map(|d| blazeface::Detection {
+                centre: crop.to_image(d.centre),
+                size: d.size * crop.side,
+                keypoints: d.keypoints.map(|k| crop.to_image(k)),
+                score: d.score,
+            })
+            .collect())
+    }
+
+    /// Face boxes in `image`, largest first: the whole image letterboxed, and, when that
+    /// finds nothing, overlapping square tiles of half and then a quarter of the short side.
+    pub fn detect(&self, image: &Image) -> Result<Vec<FaceBox>> {
+        let (w, h) = image.dimensions();
+        let mut dets = self.detect_in(image, &Crop::whole(w, h))?;
+        let mut tile = w.min(h) as f32 / 2.0;
+        for _level in 0..2 {
+            if !dets.is_empty() || tile < blazeface::INPUT as f32 {
+                break;
+            }
+            let step = tile / 2.0;
+            let nx = ((w as f32 - tile) / step).ceil().max(0.0) as usize + 1;
+            let ny = ((h as f32 - tile) / step).ceil().max(0.0) as usize + 1;
+            let mut all = Vec::new();
+            for ty in 0..ny {
+                for tx in 0..nx {
+                    let x0 = (tx as f32 * step).min((w as f32 - tile).max(0.0));
+                    let y0 = (ty as f32 * step).min((h as f32 - tile).max(0.0));
+                    let c = Crop {
+                        centre: Vec2::new(x0 + tile / 2.0 - 0.5, y0 + tile / 2.0 - 0.5),
+                        side: tile,
+                        angle: 0.0,
+                    };
+                    all.extend(self.detect_in(image, &c)?);
+                }
+            }
+            dets = blazeface::weighted_nms(all);
+            tile /= 2.0;
+        }
+        let mut boxes: Vec<FaceBox> = dets
+            .into_iter()
+            .map(|d| FaceBox {
+                centre: d.centre,
+                size: d.size,
+                eyes: facemesh::eyes_of(&d.keypoints),
+                score: d.score,
+            })
+            .collect();
+        boxes.sort_by(|a, b| (b.size.x * b.size.y).total_cmp(&(a.size.x * a.size.y)));
+        Ok(boxes)
+    }
+
+    /// One mesh pass on `roi`.
+    pub fn mesh_in(&self, image: &Image, roi: Crop) -> Result<FaceFit> {
+        let input = roi.sample(image, facemesh::INPUT, 0.0, 1.0);
+        let out = self.mesh.run(input).map_err(run_err(models::MESH.name))?;
+        let pts = out.iter().find(|o| o.len() == facemesh::N_MESH * 3);
+        let flag = out.iter().find(|o| o.len() == 1);
+        let (Some(pts), Some(flag)) = (pts, flag) else {
+            return Err(Error::unsupported(
+                Path::new(models::MESH.name),
+                "mesh outputs are not 468×3 points and a score",
+            ));
+        };
+        let (mesh, presence) = facemesh::decode(pts, flag[0], &roi);
+        Ok(FaceFit { face_box: None, roi, mesh, presence })
+    }
+
+    /// Mesh from a detector box: one pass on the box's crop, a second from its points.
+    pub fn fit_box(&self, image: &Image, b: &FaceBox) -> Result<FaceFit> {
+        let first = self.mesh_in(image, facemesh::roi_from_box(b))?;
+        let mut second = self.mesh_in(image, facemesh::roi_from_mesh(&first.mesh))?;
+        if second.presence < first.presence.min(facemesh::PRESENCE_THRESHOLD) {
+            second = first;
+        }
+        second.face_box = Some(b.clone());
+        Ok(second)
+    }
+
+    /// Every face in `image`, largest first.
+    pub fn faces(&self, image: &Image) -> Result<Vec<FaceFit>> {
+        self.detect(image)?.iter().map(|b| self.fit_box(image, b)).collect()
+    }
+
+    /// Tracking: the mesh from the previous frame's points, without the detector; `None`
+    /// when the mesh model says the face is lost (presence under the threshold).
+    pub fn track(&self, image: &Image, previous: &[Vec2]) -> Result<Option<FaceFit>> {
+        let fit = self.mesh_in(image, facemesh::roi_from_mesh(previous))?;
+        Ok((fit.presence >= facemesh::PRESENCE_THRESHOLD).then_some(fit))
+    }
+}
+
+/// Which face to use: `Some(n)` is the n-th largest (0-based); `None` the largest, refused
+/// when another is nearly as large ([`AMBIGUOUS_RATIO`]). Also refuses no face and faces
+/// too small for landmarks ([`MIN_FACE_PX`]). `path` names the image in errors.
+pub fn choose(mut faces: Vec<FaceFit>, choice: Option<usize>, path: &Path) -> Result<FaceFit> {
+    if faces.is_empty() {
+        return Err(Error::landmarks(
+            path,
+            "no face found (the detector needs a roughly frontal face at least 40 px wide): give a landmark file",
+        ));
+    }
+    let n = faces.len();
+    let i = match choice {
+        Some(i) if i >= n => {
+            return Err(Error::parameter(format!(
+                "--face {i}: {} has {n} face{} (0 = largest)",
+                path.display(),
+                if n == 1 { "" } else { "s" }
+            )))
+        }
+        Some(i) => i,
+        None => {
+            if n > 1 && faces[1].size() >= AMBIGUOUS_RATIO * faces[0].size() {
+                return Err(Error::landmarks(
+                    path,
+                    format!(
+                        "{n} faces of similar size found ({:.0} px and {:.0} px): choose one with --face N (0 = \
+                         largest; `cosmetic landmarks {}` lists them) or give a landmark file",
+                        faces[0].size(),
+                        faces[1].size(),
+                        path.display()
+                    ),
+                ));
+            }
+            0
+        }
+    };
+    let f = faces.swap_remove(i);
+    if f.size() < MIN_FACE_PX {
+        return Err(Error::landmarks(
+            path,
+            format!(
+                "face {i} is too small for landmarks ({:.0} px; needs at least {MIN_FACE_PX:.0} px): use a larger \
+                 image or give a landmark file",
+                f.size()
+            ),
+        ));
+    }
+    Ok(f)
+}

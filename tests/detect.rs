@@ -1,0 +1,167 @@
+//! Automatic landmarks (issue 8) against the dlib points of `shared/data/faces/`, and the
+//! detector's bad-input errors. Tests needing the models skip, with a printed reason,
+//! when `scripts/fetch-models.sh` has not been run.
+#![cfg(feature = "detect")]
+
+use cosmetic::detect::{choose, models, Detector};
+use cosmetic::io::{read_image, ReadOptions};
+use cosmetic::landmarks::{groups, read_landmarks, Origin};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+fn detector() -> Option<&'static Detector> {
+    static D: OnceLock<Option<Detector>> = OnceLock::new();
+    D.get_or_init(|| {
+        let dir = models::models_dir(None);
+        match Detector::load(&dir) {
+            Ok(d) => Some(d),
+            Err(e) => {
+                eprintln!("skipped: face models not loaded ({e}); run bash scripts/fetch-models.sh");
+                None
+            }
+        }
+    })
+    .as_ref()
+}
+
+fn shared_faces() -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/faces");
+    if p.is_dir() {
+        Some(p)
+    } else {
+        eprintln!("skipped: {} is absent", p.display());
+        None
+    }
+}
+
+/// Mean distance over `idx` between two point sets, in units of the reference's IOD.
+fn mean_err(a: &[glam::Vec2], b: &[glam::Vec2], idx: impl Iterator<Item = usize>, iod: f32) -> f32 {
+    let v: Vec<f32> = idx.map(|i| a[i].distance(b[i]) / iod).collect();
+    v.iter().sum::<f32>() / v.len() as f32
+}
+
+/// Issue 8 acceptance: mean error of the 51 inner points ≤ 4 % of the IOD on every face
+/// of `shared/data/faces/` (dlib's landmarks, an independent detector); jaw reported.
+#[test]
+fn inner_points_within_4_percent_iod_of_dlib_on_every_shared_face() {
+    let (Some(det), Some(dir)) = (detector(), shared_faces()) else { return };
+    let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "png"))
+        .collect();
+    names.sort();
+    assert!(!names.is_empty());
+    let mut worst: f32 = 0.0;
+    for png in &names {
+        let img = read_image(png, &ReadOptions::default()).unwrap();
+        let truth = read_landmarks(&png.with_extension("pts"), Origin::ZeroBased, None).unwrap();
+        let f = choose(det.faces(&img).unwrap(), None, png).unwrap();
+        let got = f.landmarks();
+        let iod = truth.iod();
+        let inner = mean_err(got.points(), truth.points(), 17..68, iod);
+        let jaw = mean_err(got.points(), truth.points(), groups::JAW, iod);
+        eprintln!(
+            "{}: inner {:.2} % IOD, jaw {:.2} % IOD (IOD {iod:.0} px)",
+            png.file_name().unwrap().to_string_lossy(),
+            100.0 * inner,
+            100.0 * jaw
+        );
+        worst = worst.max(inner);
+    }
+    assert!(worst <= 0.04, "worst inner error {:.2} % IOD > 4 %", 100.0 * worst);
+}
+
+#[test]
+fn a_blank_image_has_no_face_and_says_so() {
+    let Some(det) = detector() else { return };
+    let img = cosmetic::Image::from_fn(320, 240, cosmetic::colour::ColourSpace::Srgb, |x, y| {
+        [0.3 + 0.001 * x as f32, 0.4, 0.2 + 0.001 * y as f32]
+    });
+    let faces = det.faces(&img).unwrap();
+    assert!(faces.is_empty(), "{} faces in a gradient", faces.len());
+    let e = choose(faces, None, Path::new("blank.png")).unwrap_err().to_string();
+    assert!(e.contains("blank.png") && e.contains("no face found"), "{e}");
+}
+
+#[test]
+fn corrupt_or_missing_model_files_are_refused_with_the_fix() {
+    let dir = tempfile::tempdir().unwrap();
+    let e = Detector::load(dir.path()).unwrap_err().to_string();
+    assert!(e.contains(models::DETECTOR.name) && e.contains("fetch-models.sh"), "{e}");
+    std::fs::write(dir.path().join(models::DETECTOR.name), b"not a model").unwrap();
+    let e = Detector::load(dir.path()).unwrap_err().to_string();
+    assert!(e.contains("sha256") && e.contains("corrupt"), "{e}");
+}
+
+fn cosmetic(args: &[&str], models: Option<&Path>) -> (i32, String) {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_cosmetic"));
+    c.args(args);
+    if let Some(m) = models {
+        c.env("COSMETIC_MODELS", m);
+    }
+    let out = c.output().expect("run cosmetic");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+fn data(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name).display().to_string()
+}
+
+/// `cosmetic landmarks` writes a .pts that the readers take back, close to dlib's file.
+#[test]
+fn landmarks_command_writes_a_readable_pts_and_an_overlay() {
+    if detector().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let pts = dir.path().join("out.pts");
+    let png = dir.path().join("overlay.png");
+    let img = data("obama_official_2012.png");
+    let (code, err) =
+        cosmetic(&["landmarks", &img, "-o", pts.to_str().unwrap(), "--overlay", png.to_str().unwrap()], None);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("face 0"), "{err}");
+    let got = read_landmarks(&pts, Origin::ZeroBased, None).unwrap();
+    let truth = read_landmarks(Path::new(&data("obama_official_2012.pts")), Origin::ZeroBased, None).unwrap();
+    let e = mean_err(got.points(), truth.points(), 17..68, truth.iod());
+    assert!(e < 0.04, "{e}");
+    assert!(read_image(&png, &ReadOptions::default()).is_ok());
+}
+
+/// `transfer` without landmark files detects them (and names the image when it cannot).
+#[test]
+fn transfer_without_landmark_files_detects_them() {
+    if detector().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("b.png");
+    let (code, err) = cosmetic(
+        &[
+            "transfer",
+            "--before",
+            &data("obama_official_2012.png"),
+            "--after",
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("examples/data/obama_after.png")
+                .display()
+                .to_string(),
+            "--target",
+            &data("eileen_collins_nasa.png"),
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(out.is_file());
+}
+
+#[test]
+fn missing_models_give_the_fetch_command_and_exit_code_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, err) = cosmetic(&["landmarks", &data("eileen_collins_nasa.png")], Some(dir.path()));
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("fetch-models.sh") && err.contains(models::DETECTOR.name), "{err}");
+}
