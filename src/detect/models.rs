@@ -65,7 +65,11 @@ pub fn read_verified(dir: &Path, file: &ModelFile) -> Result<Vec<u8>> {
         };
         Error::io(&path, std::io::Error::new(e.kind(), hint))
     })?;
-    let got: String = Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect();
+    let got = Sha256::digest(&bytes).iter().fold(String::new(), |mut s, b| {
+        use std::fmt::Write;
+        let _ = write!(s, "{b:02x}");
+        s
+    });
     if got != file.sha256 {
         return Err(Error::decoding(
             &path,
