@@ -99,6 +99,7 @@ pub(crate) fn detector(dir: Option<&Path>) -> Result<std::sync::Arc<crate::detec
     Ok(det)
 }
 
+#[cfg(feature = "detect")]
 /// Writes 68 (or any number of) points as iBUG .pts, or JSON when the name ends in .json.
 pub fn write_points(path: &Path, points: &[glam::Vec2]) -> Result<()> {
     let is_json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
@@ -115,6 +116,7 @@ pub fn write_points(path: &Path, points: &[glam::Vec2]) -> Result<()> {
     std::fs::write(path, text).map_err(|e| Error::io(path, e))
 }
 
+#[cfg(feature = "detect")]
 /// Draws square dots of side `2r + 1` at `points` in `colour` (values in the image's space).
 pub fn draw_points(image: &mut Image, points: &[glam::Vec2], r: i64, colour: [f32; 3]) {
     let (w, h) = (image.width() as i64, image.height() as i64);
