@@ -43,7 +43,7 @@ fn mean_err(a: &[glam::Vec2], b: &[glam::Vec2], idx: impl Iterator<Item = usize>
 /// Issue 8 acceptance: mean error of the 51 inner points ≤ 4 % of the IOD on every face
 /// of `shared/data/faces/` (dlib's landmarks, an independent detector); jaw reported.
 #[test]
-#[ignore = "needs the models; not yet run to completion here (see /work/notes/landmarks.md): cargo test --test detect -- --ignored"]
+#[ignore = "fails today: the 468→68 table is not tuned yet (inner 4.2–7.9 % IOD, see /work/notes/landmarks.md); cargo test --test detect -- --ignored"]
 fn inner_points_within_4_percent_iod_of_dlib_on_every_shared_face() {
     let (Some(det), Some(dir)) = (detector(), shared_faces()) else { return };
     let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
@@ -74,7 +74,6 @@ fn inner_points_within_4_percent_iod_of_dlib_on_every_shared_face() {
 }
 
 #[test]
-#[ignore = "needs the models; not yet run to completion here (see /work/notes/landmarks.md): cargo test --test detect -- --ignored"]
 fn a_blank_image_has_no_face_and_says_so() {
     let Some(det) = detector() else { return };
     let img = cosmetic::Image::from_fn(320, 240, cosmetic::colour::ColourSpace::Srgb, |x, y| {
@@ -112,7 +111,7 @@ fn data(name: &str) -> String {
 
 /// `cosmetic landmarks` writes a .pts that the readers take back, close to dlib's file.
 #[test]
-#[ignore = "needs the models; not yet run to completion here (see /work/notes/landmarks.md): cargo test --test detect -- --ignored"]
+#[ignore = "fails today: the 468→68 table is not tuned yet (inner 4.2–7.9 % IOD, see /work/notes/landmarks.md); cargo test --test detect -- --ignored"]
 fn landmarks_command_writes_a_readable_pts_and_an_overlay() {
     if detector().is_none() {
         return;
@@ -134,7 +133,6 @@ fn landmarks_command_writes_a_readable_pts_and_an_overlay() {
 
 /// `transfer` without landmark files detects them (and names the image when it cannot).
 #[test]
-#[ignore = "needs the models; not yet run to completion here (see /work/notes/landmarks.md): cargo test --test detect -- --ignored"]
 fn transfer_without_landmark_files_detects_them() {
     if detector().is_none() {
         return;
