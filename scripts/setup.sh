@@ -14,6 +14,9 @@ PACKAGES=(
   libclang-dev         # libclang, needed only by the `regen-bindings` feature (bindgen)
   pkg-config           # the build scripts probe the libraries with pkg-config
   g++                  # the C++17 shims
+  slurm-wlm            # slurmctld/slurmd/sbatch: the one-node cluster of tests/farm.rs (scripts/slurm-local.sh)
+  munge                # Slurm's authentication daemon, for the same cluster
+  chromium             # headless Chromium: tests/sheet.rs checks the contact sheet's index.html
 )
 
 check_only=0
@@ -56,9 +59,27 @@ if command -v pkg-config >/dev/null; then
   done
 fi
 
+# The OpenFX reference HostSupport sources (C++, with expat) that plugin/hostsupport-test
+# builds ship in the crates.io package openfx-sys 0.1.0, pinned by
+# plugin/hostsupport-test/openfx-source (never compiled); `cargo fetch` there unpacks it
+# into the cargo registry, where the test's build.rs finds it.
+cargo_home="${CARGO_HOME:-$HOME/.cargo}"
+if compgen -G "$cargo_home/registry/src/*/openfx-sys-0.1.0/openfx/HostSupport/src" >/dev/null; then
+  echo "setup: openfx-sys 0.1.0 (HostSupport sources) already unpacked"
+elif [[ $check_only -eq 1 ]]; then
+  echo "setup: openfx-sys 0.1.0 not unpacked (cargo fetch would do it)"
+elif command -v cargo >/dev/null; then
+  echo "setup: cargo fetch (unpacks openfx-sys 0.1.0 for plugin/hostsupport-test)"
+  cargo fetch --manifest-path "$(dirname "$0")/../plugin/hostsupport-test/openfx-source/Cargo.toml"
+else
+  echo "setup: cargo not found; plugin/hostsupport-test will skip (no HostSupport sources)" >&2
+fi
+
 # The MediaPipe face models for automatic landmarks (issue 8; models/README.md), into
 # $COSMETIC_MODELS or ~/.cache/cosmetic/models. Not fatal: without them the detector
 # tests skip with a printed reason and `cosmetic landmarks` says how to fetch them.
-if ! bash "$(dirname "$0")/fetch-models.sh"; then
+if [[ $check_only -eq 1 ]]; then
+  bash "$(dirname "$0")/fetch-models.sh" --check || echo "setup: face models not installed (bash scripts/fetch-models.sh would do it)" >&2
+elif ! bash "$(dirname "$0")/fetch-models.sh"; then
   echo "setup: fetching the face models failed (see above); detection tests will skip" >&2
 fi

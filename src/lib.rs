@@ -11,7 +11,7 @@
 // over four zipped slices read worse than the index.
 #![allow(clippy::needless_range_loop)]
 
-pub mod blur;
+pub mod budget;
 pub mod cli;
 pub mod colour;
 pub mod compare;
@@ -19,11 +19,13 @@ pub mod compare;
 pub mod detect;
 pub mod error;
 pub mod exposure;
+pub mod face_box;
 pub mod filter;
 pub mod image;
 pub mod inpaint;
 pub mod io;
 pub mod landmarks;
+pub mod limits;
 pub mod masks;
 pub mod matting;
 pub mod mesh;
@@ -33,6 +35,7 @@ pub mod prepare;
 pub mod preset;
 pub mod sequence;
 pub mod sheet;
+pub mod sheet_index;
 pub mod skin;
 pub mod specular;
 pub mod style;

@@ -28,8 +28,10 @@
 
 use crate::colour::{converted, Chromaticities, ColourSpace};
 use crate::error::{Error, Result};
+use crate::face_box::FaceBox;
 use crate::image::{Image, Plane};
 use crate::landmarks::Landmarks;
+use crate::limits::Limits;
 use crate::masks::{region_masks, Region, RegionMasks};
 use crate::mesh::{canonical_extended, FaceMesh, N_EXTENDED};
 use crate::pipeline::{check_pixels, Detailed, Example, Face, Params, TargetFrame};
@@ -38,6 +40,7 @@ use crate::warp::{Interpolation, Warp};
 use exr::meta::attribute::{AttributeValue, Text};
 use exr::prelude::{self as x, ReadChannels, ReadLayers, WritableImage};
 use glam::Vec2;
+use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 /// The format name written in `cosmetic/format`.
@@ -181,11 +184,9 @@ impl Style {
         let masks = region_masks(&points, &warp_a.coverage(), lm.iod());
         // DESIGN.md "Cosmetic map": C = (a* + ε)/(a + ε), for inspection only.
         let mut map = cosmetic_map(&before_c, &after_c, &masks.face, &options.map);
-        // DESIGN.md "Specular masking": inside A/A*'s highlights the map is filled
+        // DESIGN.md "Specular masking": inside A/A*'s highlights (and A's features) the map is filled
         // smoothly; stored as the A* that gives the filled map, a* = (a + ε)·C − ε.
-        if let (Some(sa), Some(sas)) = (&pair.before.specular, &pair.after.specular) {
-            let holes =
-                crate::pipeline::max_plane(&warp_a.apply_plane(&sa.mask), &warp_as.apply_plane(&sas.mask));
+        if let Some(holes) = pair.holes(&warp_a, &warp_as) {
             if holes.data().iter().any(|v| *v > 0.01) {
                 map = crate::specular::membrane_fill(&map, &holes);
                 let eps = options.map.epsilon
@@ -296,7 +297,19 @@ impl Style {
     /// Reads a `*.style.exr`; a foreign EXR, a newer version or missing layers are
     /// errors naming the file and what to do.
     pub fn read(path: &Path) -> Result<Style> {
-        let meta = x::MetaData::read_from_file(path, false).map_err(|e| decode_error(path, e))?;
+        Style::read_limited(path, &Limits::default())
+    }
+
+    /// [`Style::read`] held to `limits` (the CLI's `--max-pixels`, `--max-memory`).
+    pub fn read_limited(path: &Path, limits: &Limits) -> Result<Style> {
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        Style::read_from(std::io::BufReader::new(file), path, limits)
+    }
+
+    /// [`Style::read`] from any seekable byte source (the fuzz target feeds bytes);
+    /// `path` names the source in errors.
+    pub fn read_from(mut source: impl Read + Seek, path: &Path, limits: &Limits) -> Result<Style> {
+        let meta = x::MetaData::read_from_buffered(&mut source, false).map_err(|e| decode_error(path, e))?;
         let header =
             meta.headers.iter().find(|h| h.own_attributes.other.contains_key(&Text::from("cosmetic/format")));
         let Some(header) = header else {
@@ -349,6 +362,21 @@ impl Style {
             )));
         }
         check_resolution(resolution).map_err(|e| damaged(e.to_string()))?;
+        // Every part as the crate holds it, then the layers made from it.
+        let mut file_bytes = 0u64;
+        for h in &meta.headers {
+            let n = limits.check_pixels(path, h.layer_size.width(), h.layer_size.height())? as u64;
+            let per: u64 = h.channels.list.iter().map(|c| c.sample_type.bytes_per_sample() as u64).sum();
+            file_bytes = file_bytes.saturating_add(n.saturating_mul(per));
+        }
+        // Made from it: before, after, map (RGB f32) and six mask planes.
+        let made = (resolution * resolution) as u64 * (3 * 12 + 6 * 4);
+        limits.check_memory(path, "reading this style", file_bytes.saturating_add(made))?;
+        for c in &header.channels.list {
+            if c.sampling.x() != 1 || c.sampling.y() != 1 {
+                return Err(damaged(format!("channel {} is subsampled", c.name)));
+            }
+        }
         let working_space = text_attr("cosmetic/workingSpace")
             .ok_or_else(|| damaged("no cosmetic/workingSpace attribute".into()))
             .and_then(|s| ColourSpace::from_name(&s).map_err(|e| damaged(e.to_string())))?;
@@ -362,13 +390,14 @@ impl Style {
             )));
         }
         let points: Vec<Vec2> = points.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+        source.seek(SeekFrom::Start(0)).map_err(|e| Error::io(path, e))?;
         let image = x::read()
             .no_deep_data()
             .largest_resolution_level()
             .all_channels()
             .all_layers()
             .all_attributes()
-            .from_file(path)
+            .from_buffered(source)
             .map_err(|e| decode_error(path, e))?;
         let layer = image
             .layer_data
@@ -381,8 +410,15 @@ impl Style {
                 .list
                 .iter()
                 .find(|c| c.name == *name)
-                .map(|c| c.sample_data.values_as_f32().collect())
+                .map(|c| c.sample_data.values_as_f32().collect::<Vec<f32>>())
                 .ok_or_else(|| damaged(format!("channel {name} is missing")))
+                .and_then(|v| {
+                    if v.len() == resolution * resolution {
+                        Ok(v)
+                    } else {
+                        Err(damaged(format!("channel {name} holds {} samples, not {resolution}²", v.len())))
+                    }
+                })
         };
         let rgb = |layer: &str| -> Result<Image> {
             let [r, g, b] = ["R", "G", "B"].map(|c| channel(&format!("{layer}.{c}")));
@@ -429,6 +465,11 @@ fn decode_error(path: &Path, e: x::Error) -> Error {
         ),
         x::Error::Io(io) => Error::io(path, io),
         x::Error::NotSupported(m) => Error::unsupported(path, format!("EXR feature not supported: {m}")),
+        // The crate's word for a file that ends early (bad-input table: truncated EXR).
+        x::Error::Invalid(m) if m.contains("missing bytes") => Error::decoding(
+            path,
+            "truncated EXR file (ends before its pixel data); re-copy it or re-extract the style",
+        ),
         x::Error::Invalid(m) => Error::decoding(path, format!("damaged or not an EXR file: {m}")),
         x::Error::Aborted => Error::decoding(path, "reading was aborted"),
     }
@@ -463,6 +504,27 @@ impl<'a> RegionStyles<'a> {
 /// [`Style::apply`].
 pub fn apply_mixed(styles: &RegionStyles, target: &Face, params: &Params) -> Result<Detailed> {
     let frame = TargetFrame::new(target, params)?;
+    apply_mixed_in(&frame, styles, params)
+}
+
+/// [`apply_mixed`] on the face's box of the plate ([`FaceBox`]: the extended mesh plus
+/// the filters' reach), pasted back into the plate: the same B* (to rounding, near the
+/// box's border) at the cost of the box, not of the plate. `style apply` and `batch`
+/// use it; a face filling the frame is exactly [`apply_mixed`].
+pub fn apply_mixed_boxed(styles: &RegionStyles, target: &Face, params: &Params) -> Result<Image> {
+    let face_box = FaceBox::around(target, params)?;
+    if face_box.is_whole(target.image.dimensions()) {
+        return Ok(apply_mixed(styles, target, params)?.image);
+    }
+    let part = face_box.crop(target)?;
+    let out = apply_mixed(styles, &part, params)?.image;
+    Ok(face_box.paste(&target.image, &out))
+}
+
+/// [`apply_mixed`] on a target already prepared by [`TargetFrame::new`] with the same
+/// `params`: B's checks, masks and pre-processing depend on B alone, so a contact
+/// sheet prepares B once for all its styles (same result as [`apply_mixed`]).
+pub fn apply_mixed_in(frame: &TargetFrame, styles: &RegionStyles, params: &Params) -> Result<Detailed> {
     let (w, h) = frame.b.dimensions();
     // Distinct styles, in region order (skin, eyes, lips), with the regions they serve.
     let mut distinct: Vec<(&Style, Vec<usize>)> = Vec::new();
@@ -481,7 +543,7 @@ pub fn apply_mixed(styles: &RegionStyles, target: &Face, params: &Params) -> Res
             let (a, a_star) = style.examples_in(params.working_space);
             let a_w = warp.apply(&a, params.interpolation);
             let as_w = warp.apply(&a_star, params.interpolation);
-            Example::in_target(&frame, &a_w, &as_w, params)
+            Example::in_target(frame, &a_w, &as_w, params)
         })
         .collect();
     if examples.len() == 1 {

@@ -2,12 +2,14 @@
 //! wrappers of [`crate::host`]; the only host-pointer work here is storing the
 //! instance's `Box` in `kOfxPropInstanceData`.
 
+use crate::cache::{Digest, Key, StageCache, StyleCache, StyleId};
 use crate::ffi::*;
 use crate::host::{Clip, Effect, Failure, HostImage, HostResult, Param, Props};
 use crate::params::{frame_path, Kind, Values, PARAMS};
 use crate::pixels::{self, PixelSource};
 use crate::process::{self, Example, Face, Inputs};
 use cosmetic::landmarks::{read_landmarks, Landmarks, Origin};
+use cosmetic::pipeline::Staged;
 use std::ffi::{c_void, CStr, CString};
 use std::path::Path;
 
@@ -141,8 +143,10 @@ pub fn describe_in_context(effect: Effect, in_args: Option<Props>) -> ActionResu
 // Instances.
 // ---------------------------------------------------------------------------
 
-/// Per-instance data: the clip and parameter handles, looked up once. Immutable
-/// after creation, so concurrent renders share it freely.
+/// Per-instance data: the clip and parameter handles, looked up once, and the caches
+/// of staged transfers and of the style file. The handles never change after
+/// creation; the caches are internally locked ([`crate::cache`]), so concurrent
+/// renders share an instance freely.
 pub struct Instance {
     pub general: bool,
     source: Clip,
@@ -151,10 +155,13 @@ pub struct Instance {
     after: Option<Clip>,
     mask: Option<Clip>,
     params: Vec<Param>,
+    pub cache: StageCache,
+    styles: StyleCache,
 }
 
-// Safety: `Instance` holds only host handles, which OFX allows any render thread of
-// a FullySafe effect to use, and is never mutated after `create`.
+// Safety: besides the caches (which are `Sync` themselves) `Instance` holds only host
+// handles, which OFX allows any render thread of a FullySafe effect to use, and which
+// are never changed after `create`.
 unsafe impl Send for Instance {}
 // Safety: as for `Send`: shared, read-only use from several render threads.
 unsafe impl Sync for Instance {}
@@ -174,6 +181,8 @@ impl Instance {
             after: if general { opt(CLIP_AFTER) } else { None },
             mask: opt(CLIP_MASK),
             params,
+            cache: StageCache::default(),
+            styles: StyleCache::default(),
         })
     }
 
@@ -345,15 +354,27 @@ pub fn render(effect: Effect, inst: &Instance, in_args: Option<Props>) -> Action
     }
 
     let grid = source.bounds;
-    let b = pixels::read_image(&source, grid, &abort).ok_or_else(aborted)?;
     let frame = time.round() as i64;
-    let example = gather_example(inst, &values, time, frame, scale, &source, &abort)?;
+    let example = gather_example(inst, &values, time, frame, scale, &source)?;
     if abort() {
         return Err(aborted());
     }
-    let inputs = Inputs { source: b, example, params: values };
-    let result = process::process(&inputs).map_err(|e| Failure::user(format!("frame {frame}: {e}")))?;
-    if result.dimensions() != inputs.source.dimensions() {
+    // The staging is cached on a digest of the pixels as the host gave them (no
+    // conversion needed to find it), the landmarks and the mode.
+    let params = process::core_params(&values);
+    let mut digest = Digest::default();
+    pixels::digest_image(&mut digest, &source, grid);
+    example.digest(&mut digest, grid);
+    let staged = inst.cache.get_or_stage(Key::new(digest.finish(), &params), || -> HostResult<Staged> {
+        let b = pixels::read_image(&source, grid, &abort).ok_or_else(aborted)?;
+        let inputs = Inputs { source: b, example: example.read(grid, &abort)?, params: values.clone() };
+        process::stage(&inputs, &params).map_err(|e| Failure::user(format!("frame {frame}: {e}")))
+    })?;
+    if abort() {
+        return Err(aborted());
+    }
+    let result = staged.finish(&params).map_err(|e| Failure::user(format!("frame {frame}: {e}")))?;
+    if result.dimensions() != pixels::rect_size(grid) {
         return Err(Failure::user("internal error: the transfer returned an image of the wrong size"));
     }
     let (w, h) = result.dimensions();
@@ -375,8 +396,75 @@ pub fn render(effect: Effect, inst: &Instance, in_args: Option<Props>) -> Action
     }
 }
 
-/// The Before/After images (and landmarks) for one frame, or a message naming what
-/// to fix.
+/// The example of one frame as the host gave it: Before/After images not yet read
+/// (reading them is only needed when the staging is not cached), landmarks already
+/// mapped into the render's pixel grids.
+enum HostExample {
+    /// Before/After read on the Source's grid.
+    Aligned {
+        before: HostImage,
+        after: HostImage,
+        source_landmarks: Option<Landmarks>,
+    },
+    Warped {
+        before: (HostImage, Landmarks),
+        after: (HostImage, Landmarks),
+        source_landmarks: Landmarks,
+    },
+    Styled {
+        style: std::sync::Arc<cosmetic::style::Style>,
+        id: u64,
+        source_landmarks: Landmarks,
+    },
+}
+
+impl HostExample {
+    /// Adds what the staging reads (pixels, landmarks, mode) to `d`.
+    fn digest(&self, d: &mut Digest, grid: OfxRectI) {
+        match self {
+            HostExample::Aligned { before, after, source_landmarks } => {
+                d.u64(1);
+                pixels::digest_image(d, before, grid);
+                pixels::digest_image(d, after, grid);
+                d.landmarks(source_landmarks.as_ref());
+            }
+            HostExample::Warped { before, after, source_landmarks } => {
+                d.u64(2);
+                for (img, lm) in [before, after] {
+                    pixels::digest_image(d, img, img.bounds);
+                    d.landmarks(Some(lm));
+                }
+                d.landmarks(Some(source_landmarks));
+            }
+            HostExample::Styled { id, source_landmarks, .. } => {
+                d.u64(3).u64(*id).landmarks(Some(source_landmarks));
+            }
+        }
+    }
+
+    /// The core's example: Before/After read into core images.
+    fn read(&self, grid: OfxRectI, abort: &dyn Fn() -> bool) -> HostResult<Example> {
+        let read = |img: &HostImage, grid: OfxRectI| pixels::read_image(img, grid, abort).ok_or_else(aborted);
+        Ok(match self {
+            HostExample::Aligned { before, after, source_landmarks } => Example::Aligned {
+                before: read(before, grid)?,
+                after: read(after, grid)?,
+                source_landmarks: source_landmarks.clone(),
+            },
+            HostExample::Warped { before, after, source_landmarks } => Example::Warped {
+                before: Face { image: read(&before.0, before.0.bounds)?, landmarks: before.1.clone() },
+                after: Face { image: read(&after.0, after.0.bounds)?, landmarks: after.1.clone() },
+                source_landmarks: source_landmarks.clone(),
+            },
+            HostExample::Styled { style, id, source_landmarks } => {
+                Example::Styled { style: style.clone(), id: *id, source_landmarks: source_landmarks.clone() }
+            }
+        })
+    }
+}
+
+/// The example (Before/After images and landmarks, or the style) for one frame, or a
+/// message naming what to fix.
 fn gather_example(
     inst: &Instance,
     values: &Values,
@@ -384,26 +472,7 @@ fn gather_example(
     frame: i64,
     scale: (f64, f64),
     source: &HostImage,
-    abort: &dyn Fn() -> bool,
-) -> HostResult<Example> {
-    if !values.style_file.is_empty() || !inst.general {
-        return Err(Failure::user(if values.style_file.is_empty() {
-            "the filter context needs a Style File (styleFile); none is set".to_string()
-        } else {
-            format!(
-                "style files are not supported by this build of CosmeticTransfer yet ({}); \
-                 clear Style File and connect Before/After",
-                values.style_file
-            )
-        }));
-    }
-    let fetch = |clip: Option<&Clip>, what: &str| -> HostResult<HostImage> {
-        let missing = || Failure::user(format!("connect the {what} clip"));
-        let c = clip.filter(|c| c.connected()).ok_or_else(missing)?;
-        c.image(time)?.ok_or_else(|| Failure::user(format!("the {what} clip has no image at frame {frame}")))
-    };
-    let before = fetch(inst.before.as_ref(), "Before (A, the example without make-up)")?;
-    let after = fetch(inst.after.as_ref(), "After (A*, the example with make-up)")?;
+) -> HostResult<HostExample> {
     let source_rod = inst.source.rod(time)?;
     let source_lm = |required: bool| -> HostResult<Option<Landmarks>> {
         let lm = load_landmarks(
@@ -416,23 +485,46 @@ fn gather_example(
         )?;
         Ok(lm.map(|l| pixels::map_landmarks(&l, source_rod, scale, source.bounds)))
     };
-    if values.pre_aligned {
-        // Read Before/After on the Source's pixel grid.
-        let a = pixels::read_image(&before, source.bounds, abort).ok_or_else(aborted)?;
-        let a_star = pixels::read_image(&after, source.bounds, abort).ok_or_else(aborted)?;
-        return Ok(Example::Aligned { before: a, after: a_star, source_landmarks: source_lm(false)? });
+    if !values.style_file.is_empty() {
+        // A style replaces Before/After (and is the filter context's only example).
+        let path = frame_path(&values.style_file, frame);
+        let id = StyleId::of(Path::new(&path)).map_err(|e| {
+            Failure::user(format!(
+                "style file for frame {frame} cannot be read: {path}: {e} (Style File, styleFile)"
+            ))
+        })?;
+        let style = inst
+            .styles
+            .get_or_read(&id, || cosmetic::style::Style::read(Path::new(&path)))
+            .map_err(|e| Failure::user(format!("style file {path} for frame {frame}: {e}")))?;
+        let source_landmarks = source_lm(true)?.expect("required");
+        return Ok(HostExample::Styled { style, id: id.digest(), source_landmarks });
     }
-    let face =
-        |img: &HostImage, clip: Option<&Clip>, template: &str, what: &str, id: &str| -> HostResult<Face> {
-            let rod = clip.map(|c| c.rod(time)).transpose()?.unwrap_or(source_rod);
-            let lm = load_landmarks(template, what, id, frame, rod, true)?.expect("required");
-            let image = pixels::read_image(img, img.bounds, abort).ok_or_else(aborted)?;
-            Ok(Face { image, landmarks: pixels::map_landmarks(&lm, rod, scale, img.bounds) })
-        };
+    if !inst.general {
+        return Err(Failure::user(
+            "the filter context needs a Style File (styleFile, made with `cosmetic style extract`); none is set",
+        ));
+    }
+    let fetch = |clip: Option<&Clip>, what: &str| -> HostResult<HostImage> {
+        let missing = || Failure::user(format!("connect the {what} clip"));
+        let c = clip.filter(|c| c.connected()).ok_or_else(missing)?;
+        c.image(time)?.ok_or_else(|| Failure::user(format!("the {what} clip has no image at frame {frame}")))
+    };
+    let before = fetch(inst.before.as_ref(), "Before (A, the example without make-up)")?;
+    let after = fetch(inst.after.as_ref(), "After (A*, the example with make-up)")?;
+    if values.pre_aligned {
+        return Ok(HostExample::Aligned { before, after, source_landmarks: source_lm(false)? });
+    }
+    let face = |img: HostImage, clip: Option<&Clip>, template: &str, what: &str, id: &str| {
+        let rod = clip.map(|c| c.rod(time)).transpose()?.unwrap_or(source_rod);
+        let lm = load_landmarks(template, what, id, frame, rod, true)?.expect("required");
+        let lm = pixels::map_landmarks(&lm, rod, scale, img.bounds);
+        HostResult::Ok((img, lm))
+    };
     let source_landmarks = source_lm(true)?.expect("required");
-    Ok(Example::Warped {
-        before: face(&before, inst.before.as_ref(), &values.before_landmarks, "Before", "beforeLandmarks")?,
-        after: face(&after, inst.after.as_ref(), &values.after_landmarks, "After", "afterLandmarks")?,
+    Ok(HostExample::Warped {
+        before: face(before, inst.before.as_ref(), &values.before_landmarks, "Before", "beforeLandmarks")?,
+        after: face(after, inst.after.as_ref(), &values.after_landmarks, "After", "afterLandmarks")?,
         source_landmarks,
     })
 }

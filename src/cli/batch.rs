@@ -2,15 +2,18 @@
 //! "Scale-out").
 //!
 //! A frame's output is a pure function of (inputs, parameters, frame): frames run in
-//! parallel on a rayon pool of `--jobs` threads, each of the `jobs` workers taking the
-//! next frame when it is done with one (so at most `jobs` frames are in memory), and
+//! parallel on a rayon pool of `--jobs` threads, each of the workers taking the next
+//! frame when it is done with one (so at most `jobs` frames are in memory, fewer when
+//! `--memory-budget` divided by a frame's estimated footprint is smaller), and
 //! the result does not depend on the thread count or on `--chunk` (landmark smoothing
 //! reads neighbours outside the chunk). One bad frame is reported and the batch goes
 //! on; the exit code is non-zero when any frame failed. Outputs are written atomically,
-//! so `--skip-existing` can resume an interrupted batch.
+//! so `--skip-existing` can resume an interrupted batch; `--verify` (src/cli/verify.rs)
+//! checks a finished one.
 
 use super::style::{Resolved, StyleSelect};
 use super::transfer::{provenance, IoArgs, LookArgs};
+use crate::budget;
 use crate::error::{Error, Result};
 use crate::image::{AttrValue, Image};
 use crate::io::{self, Format};
@@ -18,7 +21,7 @@ use crate::landmarks::{read_landmarks, Landmarks};
 use crate::mesh::FaceMesh;
 use crate::pipeline::{self, Face, Params};
 use crate::sequence::{parse_frames, smooth_landmarks, Chunk, FramePattern};
-use crate::style::apply_mixed;
+use crate::style::apply_mixed_boxed;
 use clap::Args;
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -66,6 +69,11 @@ pub struct BatchArgs {
     /// Frames processed at once (threads; default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Memory for the frames in flight, MiB (default: half of the memory the system has
+    /// available): at most this divided by a frame's estimated footprint run at once,
+    /// never more than --jobs (README "Batches").
+    #[arg(long, value_name = "MIB")]
+    pub memory_budget: Option<u64>,
     /// Leave frames whose output already exists (resume an interrupted batch).
     #[arg(long)]
     pub skip_existing: bool,
@@ -74,6 +82,11 @@ pub struct BatchArgs {
     /// make-up crawl; 0 = off.
     #[arg(long, default_value_t = 0)]
     pub smooth_landmarks: usize,
+    /// Render nothing: check that every frame of --frames (or of the --chunk) has its
+    /// output, that it reads, and that it carries this batch's provenance (version,
+    /// parameters, styles); exit ≠ 0 listing the missing and bad frames.
+    #[arg(long)]
+    pub verify: bool,
     #[command(flatten)]
     pub look: LookArgs,
     #[command(flatten)]
@@ -130,24 +143,28 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         return Ok(());
     }
     // DESIGN.md "Interfaces": an input is never overwritten; say so before any work.
-    let first_inputs: Vec<PathBuf> =
-        [Some(target.path(frames[0])), target_lm.as_ref().map(|t| t.path(frames[0]))]
-            .into_iter()
-            .flatten()
-            .collect();
-    io::check_not_input(
-        &output.path(frames[0]),
-        &first_inputs.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
-    )?;
+    for f in frames {
+        let (b, lm) = (target.path(*f), target_lm.as_ref().map(|t| t.path(*f)));
+        let mut inputs: Vec<&Path> = vec![&b];
+        inputs.extend(lm.as_deref());
+        io::check_not_input(&output.path(*f), &inputs)?;
+    }
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if jobs == 0 {
         return Err(Error::parameter("--jobs must be at least 1"));
     }
+    let workers = frames_at_once(args, &target, frames, jobs);
     let source = load_source(args)?;
     let params = match &source {
         Source::Styles(r) => r.params.clone(),
         Source::Pair(_) => args.look.params()?,
     };
+    if args.verify {
+        let expected = |f: i64| frame_provenance(args, &source, &params, &target.path(f), f);
+        return super::verify::run(frames, &output, jobs, expected);
+    }
+    // Issue 7: SIGINT/SIGTERM stop the batch cleanly.
+    let interrupt = super::interrupt::Interrupt::install()?;
 
     // Landmarks smoothed over the whole frame list (not just this chunk), so a chunked
     // run writes the same bytes as a whole one (DESIGN.md "Scale-out": pure function of
@@ -188,9 +205,13 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, Result<Outcome>)>> = Mutex::new(Vec::new());
     pool.install(|| {
-        // `jobs` workers, each one frame at a time: a bounded number of frames in flight
-        // even when a worker steals inner (per-pixel) work while it waits.
-        (0..jobs.min(frames.len())).into_par_iter().for_each(|_| loop {
+        // `workers` (≤ jobs, by the memory budget) each one frame at a time: a bounded
+        // number of frames in flight even when a worker steals inner (per-pixel) work
+        // while it waits; all `jobs` threads still run the per-pixel loops.
+        (0..workers.min(frames.len())).into_par_iter().for_each(|_| loop {
+            if interrupt.requested() {
+                break;
+            }
             let k = next.fetch_add(1, Ordering::Relaxed);
             if k >= frames.len() {
                 break;
@@ -209,6 +230,7 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     results.sort_by_key(|(k, _)| *k);
     let (mut written, mut skipped) = (0usize, 0usize);
     let mut failed: Vec<(i64, Error)> = Vec::new();
+    let done: Vec<i64> = results.iter().filter(|(_, r)| r.is_ok()).map(|(k, _)| frames[*k]).collect();
     for (k, r) in results {
         match r {
             Ok(Outcome::Written) => written += 1,
@@ -224,10 +246,33 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     for (f, e) in &failed {
         eprintln!("  failed frame {f}: {e}");
     }
+    if interrupt.requested() {
+        return Err(super::interrupt::interrupted(frames, &done));
+    }
     match failed.into_iter().next() {
         Some((_, e)) => Err(e),
         None => Ok(()),
     }
+}
+
+/// Frames in flight: `jobs`, fewer when the memory budget says so (src/budget.rs; the
+/// footprint is estimated from the first plate whose header reads).
+fn frames_at_once(args: &BatchArgs, target: &FramePattern, frames: &[i64], jobs: usize) -> usize {
+    let limit = args.memory_budget.map_or_else(budget::default_budget, |mib| mib.saturating_mul(1 << 20));
+    let Some((w, h)) = frames.iter().find_map(|f| budget::image_dimensions(&target.path(*f))) else {
+        return jobs;
+    };
+    let frame = budget::frame_bytes(w, h);
+    let n = budget::frames_in_flight(jobs, frame, limit);
+    if n < jobs {
+        eprintln!(
+            "cosmetic batch: {n} frame(s) at once, not {jobs}: a {w}x{h} frame needs about {} MiB and the \
+             memory budget is {} MiB (--memory-budget)",
+            frame >> 20,
+            limit >> 20
+        );
+    }
+    n
 }
 
 fn load_source(args: &BatchArgs) -> Result<Source> {
@@ -302,24 +347,47 @@ fn process(
     };
     FaceMesh::new(&lb, &lm_path)?;
     let face = Face { image: b, landmarks: lb };
-    let (image, mut prov): (Image, _) = match source {
+    let image: Image = match source {
+        Source::Styles(r) => apply_mixed_boxed(&r.region_styles(), &face, params)?,
+        Source::Pair(p) => pipeline::transfer(&p.before, &p.after, &face, params)?,
+    };
+    // A writer killed mid-write (a farm task cancelled or preempted) left its temporary
+    // file; this run owns the frame now.
+    for t in io::stale_temporaries(&out) {
+        if std::fs::remove_file(&t).is_ok() {
+            eprintln!("cosmetic batch: frame {frame}: removed {} left by an interrupted write", t.display());
+        }
+    }
+    let prov = frame_provenance(args, source, params, &b_path, frame);
+    args.io.write(&out, &image, &inputs, prov)?;
+    Ok(Outcome::Written)
+}
+
+/// The provenance attributes written on `frame` (README "Batches"); `--verify` expects
+/// exactly these.
+fn frame_provenance(
+    args: &BatchArgs,
+    source: &Source,
+    params: &Params,
+    b_path: &Path,
+    frame: i64,
+) -> Vec<(String, AttrValue)> {
+    let mut prov = match source {
         Source::Styles(r) => {
-            let d = apply_mixed(&r.region_styles(), &face, params)?;
-            let mut p = provenance(params, &[("target", &b_path)]);
+            let mut p = provenance(params, &[("target", b_path)]);
             p.extend(r.provenance());
-            (d.image, p)
+            p
         }
-        Source::Pair(p) => {
-            let img = pipeline::transfer(&p.before, &p.after, &face, params)?;
-            (img, provenance(params, &[("before", &p.paths[0]), ("after", &p.paths[1]), ("target", &b_path)]))
-        }
+        Source::Pair(p) => provenance(
+            params,
+            &[("before", p.paths[0].as_path()), ("after", p.paths[1].as_path()), ("target", b_path)],
+        ),
     };
     prov.push(("cosmetic/frame".to_string(), AttrValue::Int(frame)));
     if args.smooth_landmarks > 0 {
         prov.push(("cosmetic/smoothLandmarks".to_string(), AttrValue::Int(args.smooth_landmarks as i64)));
     }
-    args.io.write(&out, &image, &inputs, prov)?;
-    Ok(Outcome::Written)
+    prov
 }
 
 /// A progress bar (frames/s, ETA) on a terminal, plain lines otherwise.

@@ -8,6 +8,7 @@
 //! renamed into place, so a reader never sees a partial file and a failed write leaves
 //! nothing behind.
 
+pub mod auto;
 pub mod exr_file;
 #[cfg(feature = "oiio")]
 pub mod oiio;
@@ -16,6 +17,7 @@ pub mod raster;
 use crate::colour::ColourSpace;
 use crate::error::{Error, Result};
 use crate::image::Image;
+use crate::limits::Limits;
 use std::path::{Path, PathBuf};
 
 /// File formats the pure-Rust path reads and writes, plus [`Format::Other`].
@@ -40,7 +42,8 @@ pub const OIIO_EXTENSIONS: [&str; 14] =
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Backend {
     /// The native path for the formats it handles (EXR, PNG, JPEG, TIFF) when no layer
-    /// is asked for; OpenImageIO for everything else (when built with `oiio`).
+    /// is asked for; OpenImageIO for everything else (when built with `oiio`), and for
+    /// the EXR cases where it is faster ([`auto`]).
     #[default]
     Auto,
     /// Only the pure-Rust `exr` / `image` crates.
@@ -122,8 +125,11 @@ impl Format {
 pub struct ReadOptions {
     /// Override the colour space the file is taken to be in.
     pub space: Option<ColourSpace>,
-    /// Largest number of pixels accepted (a guard against plates too large for memory).
+    /// Largest number of pixels accepted (a guard against plates too large for memory;
+    /// `None`: [`crate::limits::DEFAULT_MAX_PIXELS`]).
     pub max_pixels: Option<usize>,
+    /// Largest estimated memory of the read, bytes (`None`: the machine's memory).
+    pub max_memory: Option<u64>,
     /// Which library reads the file.
     pub backend: Backend,
     /// The EXR part or channel layer to read (`diffuse` for `diffuse.R/G/B`); needs
@@ -208,6 +214,13 @@ pub struct WriteOptions {
     pub backend: Backend,
 }
 
+impl ReadOptions {
+    /// The limits this read is held to.
+    pub fn limits(&self) -> Limits {
+        Limits::with(self.max_pixels, self.max_memory)
+    }
+}
+
 /// Reads an image file, tagging it with its colour space (file metadata, then the
 /// format default, unless `options.space` overrides).
 pub fn read_image(path: &Path, options: &ReadOptions) -> Result<Image> {
@@ -217,7 +230,8 @@ pub fn read_image(path: &Path, options: &ReadOptions) -> Result<Image> {
         Err(_) if options.backend == Backend::Oiio && cfg!(feature = "oiio") => Format::Other,
         r => r?,
     };
-    let oiio = options.backend.use_oiio(path, format, layer)?;
+    let oiio = options.backend.use_oiio(path, format, layer)?
+        || (options.backend == Backend::Auto && format == Format::Exr && auto_reads_with_oiio(path));
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.is_dir() {
         return Err(Error::io(
@@ -225,18 +239,44 @@ pub fn read_image(path: &Path, options: &ReadOptions) -> Result<Image> {
             std::io::Error::new(std::io::ErrorKind::InvalidInput, "is a directory, not an image file"),
         ));
     }
+    let limits = options.limits();
     let mut image = match format {
         #[cfg(feature = "oiio")]
-        _ if oiio => oiio::read(path, layer, options.max_pixels, options.space.is_some())?,
+        _ if oiio => oiio::read(path, layer, &limits, options.space.is_some())?,
         _ if oiio => unreachable!("use_oiio refuses OpenImageIO without the oiio feature"),
-        Format::Exr => exr_file::read(path, options.max_pixels)?,
+        Format::Exr => exr_file::read(path, &limits)?,
         Format::Other => unreachable!("Format::Other always goes to OpenImageIO"),
-        _ => raster::read(path, format, options.max_pixels)?,
+        _ => raster::read(path, format, &limits)?,
     };
     if let Some(space) = options.space {
         image.space = space;
     }
     Ok(image)
+}
+
+/// The size (width, height) of the image `read_image` would read, from the file's
+/// headers only (no pixels decoded): the largest part of an EXR. Lets a caller check
+/// what it will allocate for the image before it is read (src/limits.rs).
+pub fn probe_size(path: &Path, options: &ReadOptions) -> Result<(usize, usize)> {
+    let format = match Format::from_path(path) {
+        Err(_) if options.backend == Backend::Oiio && cfg!(feature = "oiio") => Format::Other,
+        r => r?,
+    };
+    let oiio = options.backend.use_oiio(path, format, options.layer.as_deref())?;
+    if std::fs::metadata(path).map_err(|e| Error::io(path, e))?.is_dir() {
+        return Err(Error::io(
+            path,
+            std::io::Error::new(std::io::ErrorKind::InvalidInput, "is a directory, not an image file"),
+        ));
+    }
+    match format {
+        #[cfg(feature = "oiio")]
+        _ if oiio => oiio::probe_size(path),
+        _ if oiio => unreachable!("use_oiio refuses OpenImageIO without the oiio feature"),
+        Format::Other => unreachable!("Format::Other always goes to OpenImageIO"),
+        Format::Exr => exr_file::probe_size(path),
+        _ => raster::probe_size(path, format),
+    }
 }
 
 /// Writes `image` atomically (temporary file + rename). Refuses to overwrite `inputs`.
@@ -247,6 +287,7 @@ pub fn write_image(path: &Path, image: &Image, options: &WriteOptions) -> Result
         Backend::Auto if format == Format::Exr && !options.compression.native() => {
             Backend::Oiio.use_oiio(path, format, None)?
         }
+        Backend::Auto if format == Format::Exr && auto_writes_with_oiio(image, options) => true,
         b => b.use_oiio(path, format, None)?,
     };
     let tmp = temporary_path(path)?;
@@ -266,6 +307,31 @@ pub fn write_image(path: &Path, image: &Image, options: &WriteOptions) -> Result
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, e)
     })
+}
+
+/// `--io auto` on an EXR both backends read: OpenImageIO where it measured faster
+/// ([`auto`]), judged from the header.
+#[cfg(feature = "oiio")]
+fn auto_reads_with_oiio(path: &Path) -> bool {
+    exr_file::summary(path)
+        .is_some_and(|(half, c, pixels)| auto::prefers_oiio(auto::Op::Read, half, c, pixels, oiio::loaded()))
+}
+
+#[cfg(not(feature = "oiio"))]
+fn auto_reads_with_oiio(_: &Path) -> bool {
+    false
+}
+
+/// `--io auto` on an EXR both backends write: OpenImageIO where it measured faster.
+#[cfg(feature = "oiio")]
+fn auto_writes_with_oiio(image: &Image, options: &WriteOptions) -> bool {
+    let (half, c) = (options.half, options.compression);
+    c.native() && auto::prefers_oiio(auto::Op::Write, half, c, image.len(), oiio::loaded())
+}
+
+#[cfg(not(feature = "oiio"))]
+fn auto_writes_with_oiio(_: &Image, _: &WriteOptions) -> bool {
+    false
 }
 
 /// Checks that `output` is not one of `inputs` (same file, by canonical path).
@@ -309,6 +375,41 @@ fn temporary_path(path: &Path) -> Result<PathBuf> {
     Ok(dir.join(format!(".{}.{}-{}.tmp.{ext}", name.to_string_lossy(), std::process::id(), n)))
 }
 
+/// Temporary files that [`write_atomic`] left beside `path` when its process was killed
+/// mid-write (the names [`temporary_path`] makes: `.NAME.PID-N.tmp.EXT`), sorted by
+/// name. Nothing else matches: a file is only listed when the part between `.NAME.` and
+/// `.tmp.EXT` is `PID-N` in digits.
+pub fn stale_temporaries(path: &Path) -> Vec<PathBuf> {
+    let Some(name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+        return Vec::new();
+    };
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("tmp");
+    let (head, tail) = (format!(".{name}."), format!(".tmp.{ext}"));
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return Vec::new();
+    };
+    let mut found: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            let mid = n.strip_prefix(&head).and_then(|m| m.strip_suffix(&tail));
+            mid.and_then(|m| m.split_once('-')).is_some_and(|(pid, k)| {
+                !pid.is_empty()
+                    && !k.is_empty()
+                    && pid.bytes().all(|b| b.is_ascii_digit())
+                    && k.bytes().all(|b| b.is_ascii_digit())
+            })
+        })
+        .map(|e| e.path())
+        .collect();
+    found.sort();
+    found
+}
+
 /// Errors from writing the temporary file name the real destination.
 fn relabel(e: Error, tmp: &Path, path: &Path) -> Error {
     let fix = |p: PathBuf| if p == tmp { path.to_path_buf() } else { p };
@@ -324,22 +425,16 @@ fn relabel(e: Error, tmp: &Path, path: &Path) -> Error {
     }
 }
 
-/// Checks a pixel count against a limit before allocating.
-pub(crate) fn check_size(path: &Path, width: usize, height: usize, max_pixels: Option<usize>) -> Result<()> {
-    if width == 0 || height == 0 {
-        return Err(Error::decoding(path, format!("image is empty ({width}x{height})")));
-    }
-    let n = width.checked_mul(height).ok_or_else(|| Error::limits("image size overflows"))?;
-    if let Some(max) = max_pixels {
-        if n > max {
-            return Err(Error::limits(format!(
-                "{}: {width}x{height} = {n} pixels exceeds the limit of {max} (raise --max-pixels if the \
-                 machine has the memory)",
-                path.display()
-            )));
-        }
-    }
-    Ok(())
+/// Checks an image size against `limits` before allocating: the pixel count, and the
+/// memory of the read at `bytes_per_pixel`.
+pub(crate) fn check_size(
+    path: &Path,
+    width: usize,
+    height: usize,
+    limits: &Limits,
+    bytes_per_pixel: u64,
+) -> Result<()> {
+    limits.check_image(path, width, height, bytes_per_pixel, "reading this image")
 }
 
 /// Writes a file through `write` (given a temporary path beside `path`) and renames it
@@ -355,4 +450,24 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Res
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, e)
     })
+}
+
+#[cfg(test)]
+mod stale_tests {
+    use super::*;
+
+    #[test]
+    fn stale_temporaries_finds_the_names_write_atomic_makes_and_nothing_else() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("b.1003.exr");
+        let tmp = temporary_path(&out).unwrap();
+        std::fs::write(&tmp, b"half a file").unwrap();
+        for other in
+            [".b.1003.exr.notes.tmp.exr", ".b.1004.exr.1-2.tmp.exr", "b.1003.exr", ".b.1003.exr.1-.tmp.exr"]
+        {
+            std::fs::write(dir.path().join(other), b"x").unwrap();
+        }
+        assert_eq!(stale_temporaries(&out), vec![tmp]);
+        assert!(stale_temporaries(&dir.path().join("absent/b.1003.exr")).is_empty());
+    }
 }

@@ -17,7 +17,19 @@
 //!
 //! # Method
 //!
-//! [`Solver::Multigrid`]: conjugate gradients preconditioned by one geometric-multigrid
+//! **Whole image** (every pixel masked, λ > 0, [`Solver::Multigrid`] asked for): the
+//! system is `(λ + L) x = λ b + L g` on the rectangle with Neumann border, which the
+//! DCT-II diagonalises, so it is solved exactly by one forward and one inverse 2-D DCT
+//! per channel (`dct` module: Makhoul's FFT form on `rustfft`, two rows per complex FFT,
+//! rows in parallel, tiled transposes). [`solve_screened`] and [`solve_screened_rgb`]
+//! take this route by themselves; the answer is the one multigrid converges to (tested
+//! against multigrid, an independent f64 CG and a known discrete solution). The
+//! transforms run in f64 (`DctReal`), so the result differs from the peers' exact f64
+//! solve only by its final rounding to f32 (measured at 1024²: max 6.0e-8, rms 1.8e-9;
+//! relative residual 1.2e-6, which is the f32 rounding floor of any f32 answer, see
+//! Precision). f32 transforms were not measured.
+//!
+//! **Masked** — [`Solver::Multigrid`]: conjugate gradients preconditioned by one geometric-multigrid
 //! V-cycle per iteration, on the mask's bounding box grown by one pixel (work scales
 //! with the box, not the image). All fields are f32; every norm and dot product is
 //! accumulated in f64.
@@ -69,6 +81,12 @@
 //!
 //! # Measured
 //!
+//! DCT path, 2026-12-13 13:19 UTC, load average 15–23 on 2 cores
+//! (`benches/poisson_side_by_side.sh`, peers' 1024² inputs): 3 channels 0.70 s wall
+//! (best of 3), 0.25 s CPU (0.27 s CPU on one thread) against scipy's 0.62 s in the
+//! same minute: 0.9×, not the 3× asked. The table below is the multigrid solver before
+//! this path existed (whole-image rows now go to the DCT).
+//!
 //! Run on 2026-12-13 on this project's 2-core Xeon VM (default x86-64 target, SSE2).
 //! Other sessions' builds ran the whole time (1-minute load average 5.3–9 on 2 cores),
 //! so absolute times are noisy; the Rust runs got 0.5–1 core on average. Ratios are
@@ -103,7 +121,11 @@
 //! domain allows"; it needs an FFT with radix 2, 3, 5, as 2160 = 2⁴·3³·5), solving the
 //! three channels in one interleaved sweep (they share the stencil), and AVX2 builds.
 
+mod dct;
 mod multigrid;
+
+/// Working precision of the whole-image DCT solve (see "Whole image" in the module header).
+type DctReal = f64;
 
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
@@ -280,6 +302,12 @@ pub fn relative_residual(x: &Plane, b: &Plane, g: &Plane, mask: &Plane, lambda: 
         .collect::<Vec<(f64, f64)>>()
         .iter()
         .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    relative_norm(num, den)
+}
+
+/// `sqrt(num / den)`, the relative residual ‖r‖/‖rhs‖ from squared sums (peers/README.md
+/// "Discretisation"); 0 for an exact zero system, ∞ for a residual against a zero rhs.
+pub(crate) fn relative_norm(num: f64, den: f64) -> f64 {
     if den == 0.0 {
         if num == 0.0 {
             0.0
@@ -351,6 +379,9 @@ enum Prepared {
     /// screened solution (summing `(λ + L) x = λ b + L g` over the image gives
     /// mean x = mean b, because L's columns sum to 0).
     Singular,
+    /// λ > 0 and every pixel masked, multigrid asked for: the exact DCT solve
+    /// ([`dct`]), whose answer is the one multigrid converges to.
+    Dct(dct::Plan<DctReal>),
     Grid {
         crop: Crop,
         hierarchy: Option<Hierarchy>,
@@ -359,10 +390,20 @@ enum Prepared {
 }
 
 fn prepare(mask: &Plane, lambda: f32, solver: Solver) -> Prepared {
-    let Some(crop) = crop_of(mask) else { return Prepared::Empty };
-    if lambda == 0.0 && crop.w == mask.width() && crop.h == mask.height() && crop.active.iter().all(|&a| a) {
+    prepare_with(mask, lambda, solver, true)
+}
+
+/// [`prepare`]; `dct` = false keeps multigrid on a whole-image mask (the tests'
+/// cross-check of the two solvers).
+fn prepare_with(mask: &Plane, lambda: f32, solver: Solver, dct: bool) -> Prepared {
+    let whole = !mask.data().is_empty() && mask.data().iter().all(|&v| is_masked(v));
+    if whole && lambda == 0.0 {
         return Prepared::Singular;
     }
+    if whole && dct && matches!(solver, Solver::Multigrid { .. }) {
+        return Prepared::Dct(dct::Plan::new(mask.width(), mask.height()));
+    }
+    let Some(crop) = crop_of(mask) else { return Prepared::Empty };
     let (fine, leak) = multigrid::fine_level(crop.w, crop.h, &crop.active, &crop.count, lambda);
     match solver {
         Solver::Multigrid { .. } => {
@@ -395,6 +436,11 @@ fn solve_prepared(
             let rr = relative_residual(&out, b, g, mask, lambda);
             return (out, SolveStats { iterations: 0, relative_residual: rr });
         }
+        Prepared::Dct(plan) => {
+            plan.solve(b.data(), g.data(), lambda, out.data_mut());
+            let rr = dct::whole_residual(b.data(), g.data(), out.data(), lambda, b.width(), b.height());
+            return (out, SolveStats { iterations: 0, relative_residual: rr });
+        }
         Prepared::Grid { crop, hierarchy, fine } => (crop, hierarchy, fine),
     };
     let (cw, ch) = (crop.w, crop.h);
@@ -408,8 +454,14 @@ fn solve_prepared(
             }
         }
     });
-    // Start: `init` (paper: the Eq. 1 image) or b, on the unknowns.
-    let start = init.unwrap_or(b);
+    // Start on the unknowns: `init` if given (paper: the Eq. 1 image); else b for
+    // Gauss–Seidel (the paper's start) and g for multigrid, whose answer does not
+    // depend on it: x − g is smooth (the residual of g is λ(b − g) plus the boundary
+    // terms, that of b is L(g − b) everywhere), so fewer cycles reach the tolerance.
+    let start = init.unwrap_or(match solver {
+        Solver::Multigrid { .. } => g,
+        Solver::GaussSeidel { .. } => b,
+    });
     let mut x = vec![0.0f32; cw * ch];
     let w = b.width();
     for (y, row) in x.chunks_mut(cw).enumerate() {
@@ -450,7 +502,7 @@ fn solve_prepared(
 /// channel. `b` = the Eq. 1 image (Dirichlet values and screening target), `g` = the
 /// guidance whose gradients are wanted (DESIGN.md: `β b + (1 − β) a*_w`), `mask` > 0.5
 /// = unknowns. `init` is the start for Gauss–Seidel (default `b`); multigrid also starts
-/// there but converges to the same answer within its tolerance. Pixels outside the
+/// there (default `g`) but converges to the same answer within its tolerance. Pixels outside the
 /// mask are `b` bit for bit.
 pub fn solve_screened(
     b: &Plane,

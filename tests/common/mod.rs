@@ -2,6 +2,8 @@
 //! `tests/data/`, the project's procedural looks, and `../shared` when present.
 #![allow(dead_code)]
 
+pub mod cli;
+
 use cosmetic::colour::{converted, ColourSpace};
 use cosmetic::io::{read_image, ReadOptions};
 use cosmetic::landmarks::{read_landmarks, Landmarks, Origin};
@@ -52,4 +54,35 @@ pub fn max_rel_diff(a: &Image, b: &Image, floor: f32) -> f32 {
         .zip(b.pixels())
         .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs() / q[k].abs().max(floor)))
         .fold(0.0, f32::max)
+}
+
+/// Exit code and stderr of one `cosmetic` run.
+pub struct Run {
+    pub code: i32,
+    pub stderr: String,
+}
+
+/// Runs the `cosmetic` binary with `args`.
+pub fn cosmetic(args: &[&str]) -> Run {
+    let out =
+        std::process::Command::new(env!("CARGO_BIN_EXE_cosmetic")).args(args).output().expect("run cosmetic");
+    Run { code: out.status.code().unwrap_or(-1), stderr: String::from_utf8_lossy(&out.stderr).into_owned() }
+}
+
+/// A 4×4 one-channel EXR with a `cosmetic/format` attribute (and a
+/// `cosmetic/resolution`), to stand for foreign, newer or damaged style files.
+pub fn write_exr_with_format(path: &Path, format: Option<&str>, resolution: Option<i32>) {
+    use exr::meta::attribute::{AttributeValue, Text};
+    use exr::prelude::*;
+    let mut attrs = LayerAttributes::default();
+    if let Some(f) = format {
+        attrs.other.insert(Text::from("cosmetic/format"), AttributeValue::Text(Text::from(f)));
+    }
+    if let Some(r) = resolution {
+        attrs.other.insert(Text::from("cosmetic/resolution"), AttributeValue::I32(r));
+    }
+    let channels =
+        AnyChannels::sort(smallvec::smallvec![AnyChannel::new("R", FlatSamples::F32(vec![0.5; 16]))]);
+    let layer = Layer::new((4, 4), attrs, Encoding::UNCOMPRESSED, channels);
+    exr::prelude::Image::from_layer(layer).write().to_file(path).unwrap();
 }
