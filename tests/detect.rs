@@ -42,8 +42,10 @@ fn mean_err(a: &[glam::Vec2], b: &[glam::Vec2], idx: impl Iterator<Item = usize>
 
 /// Issue 8 acceptance: mean error of the 51 inner points ≤ 4 % of the IOD on every face
 /// of `shared/data/faces/` (dlib's landmarks, an independent detector); jaw reported.
+/// The table was fitted to these faces, so this is in-sample (2.2–4.9 %); the honest
+/// leave-one-out numbers (2.6–5.9 %) come from `scripts/fit-mesh68.py`.
 #[test]
-#[ignore = "fails today: the 468→68 table is not tuned yet (inner 4.2–7.9 % IOD, see /work/notes/landmarks.md); cargo test --test detect -- --ignored"]
+#[ignore = "fails: vfa_sample1_a is 4.9 % in-sample (5.9 % leave-one-out), see /work/notes/landmarks.md; cargo test --features detect --test detect -- --ignored"]
 fn inner_points_within_4_percent_iod_of_dlib_on_every_shared_face() {
     let (Some(det), Some(dir)) = (detector(), shared_faces()) else { return };
     let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
@@ -111,7 +113,6 @@ fn data(name: &str) -> String {
 
 /// `cosmetic landmarks` writes a .pts that the readers take back, close to dlib's file.
 #[test]
-#[ignore = "fails today: the 468→68 table is not tuned yet (inner 4.2–7.9 % IOD, see /work/notes/landmarks.md); cargo test --test detect -- --ignored"]
 fn landmarks_command_writes_a_readable_pts_and_an_overlay() {
     if detector().is_none() {
         return;

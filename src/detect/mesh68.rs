@@ -1,8 +1,14 @@
-//! The project's 468 → 68 table: which Face Mesh vertex stands for each point of the
-//! iBUG 300-W layout ([`crate::landmarks::groups`]).
+//! The project's 468 → 68 table: how the Face Mesh vertices give each point of the iBUG
+//! 300-W layout ([`crate::landmarks::groups`]).
 //!
-//! How each was chosen (by the mesh's topology, then checked against the dlib points of
-//! `shared/data/faces/`, numbers in the note of issue 8):
+//! [`MESH_TO_68`] (generated into `mesh68/table.rs` by `scripts/fit-mesh68.py`) gives each
+//! iBUG point as an affine combination (weights summing to 1) of 4 (inner points) or 8
+//! (jaw) nearby mesh vertices, fitted by ridge least squares to dlib's points on
+//! `shared/data/faces/` and checked leave-one-face-out (the script's docstring gives the
+//! model and how K and the ridge were chosen). Mean inner-51 error, leave-one-out, 3.7 %
+//! of the IOD (worst face 5.9 %); jaw 10.2 %; the seed below: 5.3 % and 23.8 %. The seed
+//! also sat 1.7 px too high on average, which the fit removes. [`SEED_68`] is the
+//! single-vertex table it replaced, chosen from the mesh's topology:
 //! - Eyes (36–47): the mesh's eye contours. Corners are the contour's ends (33, 133 for
 //!   the subject's right eye; 362, 263 for the left); the two upper and two lower lid
 //!   points are the contour vertices at about ⅓ and ⅔ of the way between the corners
@@ -21,8 +27,14 @@
 //!   17 iBUG jaw points are. The mesh is a 3-D surface: on a turned face its oval
 //!   vertices are not the silhouette dlib follows, so the jaw is reported separately.
 
-/// Face Mesh vertex of each iBUG 300-W point, in iBUG order.
-pub const MESH_TO_68: [usize; 68] = [
+mod table;
+use glam::Vec2;
+pub use table::MESH_TO_68;
+
+/// The topology seed: one Face Mesh vertex per iBUG 300-W point, in iBUG order, chosen as
+/// described above. [`MESH_TO_68`] replaces it with fitted weights; `scripts/fit-mesh68.py`
+/// reports both against dlib's points.
+pub const SEED_68: [usize; 68] = [
     // Jaw 0–16 (subject's right → chin → left).
     127, 234, 93, 132, 58, 172, 136, 150, 152, 379, 365, 397, 288, 361, 323, 454, 356,
     // Right brow 17–21 (outer → inner), left brow 22–26 (inner → outer).
@@ -33,29 +45,51 @@ pub const MESH_TO_68: [usize; 68] = [
     78, 81, 13, 311, 308, 402, 14, 178,
 ];
 
+/// The 68 points of a 468-point mesh: each the weighted sum of its table row.
+pub fn points_68(mesh: &[Vec2]) -> Vec<Vec2> {
+    MESH_TO_68.iter().map(|row| row.iter().map(|&(j, w)| mesh[usize::from(j)] * w).sum()).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::detect::facemesh::N_MESH;
     use crate::landmarks::mirror_index;
 
     #[test]
-    fn table_is_68_distinct_mesh_vertices() {
-        let mut v = MESH_TO_68.to_vec();
-        assert!(v.iter().all(|&i| i < super::super::facemesh::N_MESH));
+    fn table_rows_are_affine_combinations_of_mesh_vertices() {
+        for (i, row) in MESH_TO_68.iter().enumerate() {
+            assert!(!row.is_empty(), "{i}");
+            assert!(row.iter().all(|&(j, w)| usize::from(j) < N_MESH && w.is_finite()), "{i}: {row:?}");
+            let sum: f32 = row.iter().map(|r| r.1).sum();
+            assert!((sum - 1.0).abs() < 1e-4, "{i}: weights sum to {sum}");
+        }
+        // So the 68 points follow any move and scale of the mesh.
+        let mesh: Vec<Vec2> = (0..N_MESH).map(|j| Vec2::new(j as f32, (j * j % 97) as f32)).collect();
+        let moved: Vec<Vec2> = mesh.iter().map(|p| *p * 2.0 + Vec2::new(5.0, -3.0)).collect();
+        for (a, b) in points_68(&mesh).iter().zip(points_68(&moved)) {
+            assert!((*a * 2.0 + Vec2::new(5.0, -3.0) - b).length() < 1e-2, "{a} {b}");
+        }
+    }
+
+    #[test]
+    fn seed_is_68_distinct_mesh_vertices() {
+        let mut v = SEED_68.to_vec();
+        assert!(v.iter().all(|&i| i < N_MESH));
         v.sort_unstable();
         v.dedup();
         assert_eq!(v.len(), 68);
     }
 
     #[test]
-    fn midline_points_map_to_midline_vertices() {
+    fn seed_midline_points_map_to_midline_vertices() {
         // iBUG points that are their own mirror lie on the face's midline; the mesh's
         // midline vertices are the ones that are their own mirror there too (0, 2, 4, 5,
         // 13, 14, 17, 152, 168, 197).
         const MIDLINE: [usize; 10] = [0, 2, 4, 5, 13, 14, 17, 152, 168, 197];
         for i in 0..68 {
             if mirror_index(i) == i {
-                assert!(MIDLINE.contains(&MESH_TO_68[i]), "iBUG {i} → mesh {}", MESH_TO_68[i]);
+                assert!(MIDLINE.contains(&SEED_68[i]), "iBUG {i} → mesh {}", SEED_68[i]);
             }
         }
     }

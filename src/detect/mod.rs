@@ -47,7 +47,7 @@ pub struct FaceFit {
 impl FaceFit {
     /// The 68 iBUG points ([`mesh68::MESH_TO_68`]).
     pub fn landmarks(&self) -> Landmarks {
-        Landmarks::new(mesh68::MESH_TO_68.iter().map(|&i| self.mesh[i]).collect()).expect("68 finite points")
+        Landmarks::new(mesh68::points_68(&self.mesh)).expect("68 finite points")
     }
 
     /// Size of the face: the long side of its detector box, or of its mesh crop / 1.5.
