@@ -3,7 +3,7 @@
 //! and the texture target g of the appearance correction (Eq. 2).
 
 use crate::error::{Error, Result};
-use crate::filter::masked_gaussian_plane;
+use crate::filter::gaussian_plane;
 use crate::image::{Image, Plane};
 use rayon::prelude::*;
 
@@ -110,13 +110,29 @@ pub fn cosmetic_map(a: &Image, a_star: &Image, face: &Plane, params: &MapParams)
 /// The scalar illumination ratio S = low-pass lum(b) / low-pass lum(a) over the face
 /// (DESIGN.md "Cover"): lights A*'s paint as B is lit; exposure invariant.
 pub fn illumination_ratio(b: &Image, a: &Image, face: &Plane, sigma: f32) -> Plane {
-    let (lb, _) = masked_gaussian_plane(&b.luminance(), face, sigma);
-    let (la, _) = masked_gaussian_plane(&a.luminance(), face, sigma);
-    let data = lb
+    // Two normalised blurs over one weight (Knutsson & Westin 1993, as
+    // `masked_gaussian_plane`): blur(w·lum)/blur(w), blur(w) made once.
+    let weighted = |img: &Image| {
+        let lum = img.luminance();
+        let data = lum.data().par_iter().zip(face.data().par_iter()).map(|(l, w)| l * w).collect();
+        gaussian_plane(&Plane::from_vec(img.width(), img.height(), data).expect("size"), sigma)
+    };
+    let ((nb, na), den) =
+        rayon::join(|| rayon::join(|| weighted(b), || weighted(a)), || gaussian_plane(face, sigma));
+    let low = |n: f32, d: f32| if d > 1e-6 { n / d } else { 0.0 };
+    let data = nb
         .data()
-        .iter()
-        .zip(la.data())
-        .map(|(x, y)| if *y > 0.0 && *x > 0.0 { x / y } else { 1.0 })
+        .par_iter()
+        .zip(na.data().par_iter())
+        .zip(den.data().par_iter())
+        .map(|((nb, na), d)| {
+            let (x, y) = (low(*nb, *d), low(*na, *d));
+            if y > 0.0 && x > 0.0 {
+                x / y
+            } else {
+                1.0
+            }
+        })
         .collect();
     Plane::from_vec(b.width(), b.height(), data).expect("size")
 }
@@ -136,16 +152,18 @@ impl Fields {
         let (w, h) = (weights[0].width(), weights[0].height());
         let n = w * h;
         let (mut g, mut t, mut c) = (vec![0.0; n], vec![1.0; n], vec![0.0; n]);
-        for i in 0..n {
-            let ws = [weights[0].data()[i], weights[1].data()[i], weights[2].data()[i]];
-            let sum: f32 = ws.iter().sum();
-            if sum <= 0.0 {
-                continue;
-            }
-            g[i] = (0..3).map(|r| ws[r] * params[r].amount).sum::<f32>();
-            t[i] = (0..3).map(|r| ws[r] * params[r].texture).sum::<f32>() / sum;
-            c[i] = (0..3).map(|r| ws[r] * params[r].cover).sum::<f32>() / sum;
-        }
+        g.par_iter_mut().zip(t.par_iter_mut()).zip(c.par_iter_mut()).enumerate().for_each(
+            |(i, ((g, t), c))| {
+                let ws = [weights[0].data()[i], weights[1].data()[i], weights[2].data()[i]];
+                let sum: f32 = ws.iter().sum();
+                if sum <= 0.0 {
+                    return;
+                }
+                *g = (0..3).map(|r| ws[r] * params[r].amount).sum::<f32>();
+                *t = (0..3).map(|r| ws[r] * params[r].texture).sum::<f32>() / sum;
+                *c = (0..3).map(|r| ws[r] * params[r].cover).sum::<f32>() / sum;
+            },
+        );
         let p = |d| Plane::from_vec(w, h, d).expect("size");
         Fields { amount: p(g), texture: p(t), cover: p(c) }
     }
@@ -155,8 +173,9 @@ impl Fields {
 pub struct Transferred {
     /// b*₁: Eq. 1 with the corrected Eq. 3 folded in.
     pub colour: Image,
-    /// g: the image whose Laplacian the appearance correction matches (Eq. 2).
-    pub texture: Image,
+    /// g: the image whose Laplacian the appearance correction matches (Eq. 2); made
+    /// only when asked for (a solve needs it).
+    pub texture: Option<Image>,
 }
 
 /// Applies amount, cover and forms the texture target, per pixel:
@@ -164,27 +183,51 @@ pub struct Transferred {
 /// γ = 1) and `g = b*₁ + γ (1 − β)(a*·S − b)` (Eq. 2, see DESIGN departures in the
 /// README: the texture of B is traded for A*'s by (1 − β) on top of the transferred
 /// colour, so β = 1 is exactly Eq. 1 and the make-up's own edges survive; a*·S so that g
-/// scales with B's exposure; γ = 0 leaves B's texture).
-pub fn apply(b: &Image, c: &Image, a_star: &Image, s: &Plane, fields: &Fields) -> Transferred {
+/// scales with B's exposure; γ = 0 leaves B's texture). g is made when `with_texture`.
+pub fn apply(
+    b: &Image,
+    c: &Image,
+    a_star: &Image,
+    s: &Plane,
+    fields: &Fields,
+    with_texture: bool,
+) -> Transferred {
+    // b*₁ and g at pixel i, or None where γ = 0 (B's own value stays).
+    let pixel = |i: usize| -> Option<([f32; 3], [f32; 3])> {
+        let gamma = fields.amount.data()[i];
+        if gamma <= 0.0 {
+            return None;
+        }
+        let zeta = fields.cover.data()[i];
+        let swap = gamma * (1.0 - fields.texture.data()[i]);
+        let (bp, cp, ap, sp) = (b.pixels()[i], c.pixels()[i], a_star.pixels()[i], s.data()[i]);
+        let (mut out, mut tex) = ([0.0f32; 3], [0.0f32; 3]);
+        for k in 0..3 {
+            let paint = ap[k] * sp;
+            // Paper Eq. 1 (ζ = 0) and DESIGN.md corrected Eq. 3 (γ = 1).
+            out[k] = bp[k] + gamma * ((1.0 - zeta) * bp[k] * (cp[k] - 1.0) + zeta * (paint - bp[k]));
+            // Paper Eq. 2 target Δ(β b + (1 − β) a*), taken relative to b*₁.
+            tex[k] = out[k] + swap * (paint - bp[k]);
+        }
+        Some((out, tex))
+    };
     let mut colour = b.clone();
-    let mut texture = b.clone();
-    colour.pixels_mut().par_iter_mut().zip(texture.pixels_mut().par_iter_mut()).enumerate().for_each(
-        |(i, (out, tex))| {
-            let gamma = fields.amount.data()[i];
-            if gamma <= 0.0 {
-                return;
+    let mut texture = with_texture.then(|| b.clone());
+    match texture.as_mut() {
+        Some(texture) => {
+            colour.pixels_mut().par_iter_mut().zip(texture.pixels_mut().par_iter_mut()).enumerate().for_each(
+                |(i, (out, tex))| {
+                    if let Some((o, t)) = pixel(i) {
+                        (*out, *tex) = (o, t);
+                    }
+                },
+            )
+        }
+        None => colour.pixels_mut().par_iter_mut().enumerate().for_each(|(i, out)| {
+            if let Some((o, _)) = pixel(i) {
+                *out = o;
             }
-            let zeta = fields.cover.data()[i];
-            let swap = gamma * (1.0 - fields.texture.data()[i]);
-            let (bp, cp, ap, sp) = (b.pixels()[i], c.pixels()[i], a_star.pixels()[i], s.data()[i]);
-            for k in 0..3 {
-                let paint = ap[k] * sp;
-                // Paper Eq. 1 (ζ = 0) and DESIGN.md corrected Eq. 3 (γ = 1).
-                out[k] = bp[k] + gamma * ((1.0 - zeta) * bp[k] * (cp[k] - 1.0) + zeta * (paint - bp[k]));
-                // Paper Eq. 2 target Δ(β b + (1 − β) a*), taken relative to b*₁.
-                tex[k] = out[k] + swap * (paint - bp[k]);
-            }
-        },
-    );
+        }),
+    }
     Transferred { colour, texture }
 }

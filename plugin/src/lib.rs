@@ -22,6 +22,7 @@
 #[cfg(panic = "abort")]
 compile_error!("cosmetic-ofx must be built with panic = \"unwind\" (see STYLE.md, plugin entry points)");
 
+pub mod background;
 pub mod cache;
 pub mod effect;
 pub mod ffi;
@@ -124,6 +125,8 @@ fn dispatch(
         return finish(std::ptr::null_mut(), host::load().map(|_| kOfxStatOK));
     }
     if action == kOfxActionUnload {
+        // No background job of a destroyed instance may outlive the binary.
+        background::join_retired();
         return kOfxStatOK;
     }
     let suites = match host::suites() {

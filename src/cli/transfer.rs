@@ -71,7 +71,7 @@ pub struct LookArgs {
     #[arg(long, value_parser = parse_finite, default_value_t = pipeline::DEFAULT_TEXTURE_SCALE)]
     pub texture_scale: f32,
     /// Relative residual the multigrid solver stops at.
-    #[arg(long, value_parser = parse_finite, default_value_t = 1e-5)]
+    #[arg(long, value_parser = parse_finite, default_value_t = crate::poisson::DEFAULT_TOLERANCE)]
     pub tolerance: f32,
     /// ε of the cosmetic map, as a fraction of the face's median luminance.
     #[arg(long, value_parser = parse_finite, default_value_t = MapParams::default().epsilon)]
@@ -99,7 +99,8 @@ pub struct LookArgs {
     /// §3.1): located in A and the map filled over them, so they never reach B.
     #[arg(long, value_enum, default_value = "auto")]
     pub features: Switch,
-    /// Strength of B's own features in B* (1 keeps all of B's, 0 removes them).
+    /// Strength of B's own features (moles, freckles, located as A's) in B* (1 keeps all
+    /// of B's, 0 removes them); the rest of B's skin texture is always kept.
     #[arg(long, value_parser = parse_finite, default_value_t = 1.0)]
     pub keep_features: f32,
     /// A* brought to A's exposure and white balance before mapping.
@@ -286,6 +287,10 @@ impl IoArgs {
     }
 
     pub fn read(&self, path: &Path, what: &str) -> Result<Image> {
+        crate::timings::stage("read image", || self.read_untimed(path, what))
+    }
+
+    fn read_untimed(&self, path: &Path, what: &str) -> Result<Image> {
         check_exists(path, what)?;
         #[cfg(feature = "ocio")]
         let config = self.colour_config()?;
@@ -360,6 +365,16 @@ impl IoArgs {
         inputs: &[&Path],
         provenance: Vec<(String, AttrValue)>,
     ) -> Result<()> {
+        crate::timings::stage("write image", || self.write_untimed(path, image, inputs, provenance))
+    }
+
+    fn write_untimed(
+        &self,
+        path: &Path,
+        image: &Image,
+        inputs: &[&Path],
+        provenance: Vec<(String, AttrValue)>,
+    ) -> Result<()> {
         io::check_not_input(path, inputs)?;
         let format = Format::from_path(path)?;
         let options = WriteOptions {
@@ -394,7 +409,8 @@ impl IoArgs {
                 _ => ColourSpace::Srgb,
             },
         };
-        let out = crate::colour::converted(image, space);
+        // Already in the output space (the usual linear EXR): written as it is, no copy.
+        let out = crate::colour::in_space(image, space);
         io::write_image(path, &out, &options)
     }
 }
