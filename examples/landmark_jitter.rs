@@ -48,7 +48,7 @@ fn jitter(seq: &[Landmarks], c: Vec2, iod: f32) -> f32 {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let path = Path::new(args.get(1).expect("usage: landmark_jitter FACE.png [RADIUS]"));
-    let radius: usize = args.get(2).map_or(2, |r| r.parse().expect("radius"));
+    let radius: usize = args.get(2).map_or(6, |r| r.parse().expect("radius"));
     let det = Detector::load(&models::models_dir(None)).expect("models (run scripts/fetch-models.sh)");
     let src = converted(&read_image(path, &ReadOptions::default()).expect("image"), ColourSpace::LinRec709);
     let (w, h) = src.dimensions();

@@ -212,28 +212,139 @@ impl Chunk {
     }
 }
 
-/// Centred moving average of landmark sets over a sequence: frame `i` becomes the
-/// mean of the available frames in `[i − radius, i + radius]`, the window clipped at
-/// the sequence ends (never padded) and missing frames (`None`) left out. A frame
-/// without its own landmarks stays `None`.
+/// Smooths landmark sets over a sequence without lagging behind the face's motion
+/// (issue 8, "tracking + smoothing"). Each set is split into a *pose*, the
+/// least-squares similarity (scale, rotation, shift) that maps a reference shape onto
+/// it, and a *shape*, the set mapped back through its pose. Over the window
+/// `[i − radius, i + radius]` (clipped at the sequence ends, never padded; missing frames
+/// `None` left out) the shape is the mean of the window's shapes, motion removed, so the
+/// mean does not drag frame `i` towards where the face was or will be; the pose is the
+/// local quadratic least-squares fit over the window's frames evaluated at frame `i`
+/// (Savitzky–Golay), which follows constant velocity and acceleration exactly. A plain
+/// mean of positions lags: on a face moving 24 px over 48 frames it lost 1.7 % (radius
+/// 2) to 5.6 % (radius 4) of the motion, and made frame-to-frame jitter worse, not
+/// better. A frame without its own landmarks stays `None`.
 pub fn smooth_landmarks(frames: &[Option<Landmarks>], radius: usize) -> Vec<Option<Landmarks>> {
     (0..frames.len())
         .map(|i| {
-            // Issue 5: centred moving average, clipped (not padded) at the ends.
-            frames[i].as_ref()?;
+            // The reference shape is frame i's own, centred: the answer depends on the
+            // window's frames only (a chunked batch smooths its frames as a whole run).
+            let own = frames[i].as_ref()?.points();
+            let c = own.iter().copied().sum::<Vec2>() / own.len() as f32;
+            let reference: Vec<Vec2> = own.iter().map(|p| *p - c).collect();
             let lo = i.saturating_sub(radius);
             let hi = (i + radius).min(frames.len() - 1);
-            let mut sum = vec![Vec2::ZERO; crate::landmarks::N_POINTS];
-            let mut n = 0usize;
-            for lm in frames[lo..=hi].iter().flatten() {
-                for (s, p) in sum.iter_mut().zip(lm.points()) {
-                    *s += *p;
+            let window: Vec<(usize, &Landmarks)> =
+                (lo..=hi).filter_map(|s| frames[s].as_ref().map(|l| (s, l))).collect();
+            let mut shape = vec![Vec2::ZERO; crate::landmarks::N_POINTS];
+            let times: Vec<f32> = window.iter().map(|(s, _)| *s as f32 - i as f32).collect();
+            let weights = savitzky_golay_at_zero(&times);
+            let mut pose = [0.0f32; 4];
+            for ((_, l), w) in window.iter().zip(&weights) {
+                let p = Similarity::fit(&reference, l.points());
+                // Shape: the mean over the window, motion removed.
+                for (m, q) in shape.iter_mut().zip(l.points()) {
+                    *m += p.inverse(*q);
                 }
-                n += 1;
+                // Pose: the local quadratic fit at frame i.
+                for (acc, q) in pose.iter_mut().zip(p.params()) {
+                    *acc += w * q;
+                }
             }
-            Landmarks::new(sum.into_iter().map(|s| s / n as f32).collect())
+            let n = window.len() as f32;
+            let pose = Similarity::from_params(pose);
+            Landmarks::new(shape.into_iter().map(|m| pose.apply(m / n)).collect())
         })
         .collect()
+}
+
+/// `p ↦ a·p + b` with `a` a complex number (scale and rotation) and `b` a shift.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Similarity {
+    a: Vec2,
+    b: Vec2,
+}
+
+impl Similarity {
+    /// The least-squares similarity taking the centred `reference` onto `points`
+    /// (Umeyama 1991 without reflection; in complex form `a = Σ conj(z) w / Σ |z|²` over
+    /// the centred points, `b` = the centroid of `points`).
+    fn fit(reference: &[Vec2], points: &[Vec2]) -> Self {
+        let b = points.iter().copied().sum::<Vec2>() / points.len() as f32;
+        let (mut num, mut den) = (Vec2::ZERO, 0.0f32);
+        for (z, w) in reference.iter().zip(points) {
+            let w = *w - b;
+            // conj(z)·w
+            num += Vec2::new(z.x * w.x + z.y * w.y, z.x * w.y - z.y * w.x);
+            den += z.length_squared();
+        }
+        let a = if den > 0.0 { num / den } else { Vec2::X };
+        Similarity { a, b }
+    }
+
+    fn apply(&self, p: Vec2) -> Vec2 {
+        Vec2::new(self.a.x * p.x - self.a.y * p.y, self.a.x * p.y + self.a.y * p.x) + self.b
+    }
+
+    /// The inverse map (`a` is never 0 for a face: scale > 0).
+    fn inverse(&self, q: Vec2) -> Vec2 {
+        let d = q - self.b;
+        let n = self.a.length_squared().max(f32::MIN_POSITIVE);
+        Vec2::new(self.a.x * d.x + self.a.y * d.y, self.a.x * d.y - self.a.y * d.x) / n
+    }
+
+    fn params(&self) -> [f32; 4] {
+        [self.a.x, self.a.y, self.b.x, self.b.y]
+    }
+
+    fn from_params(p: [f32; 4]) -> Self {
+        Similarity { a: Vec2::new(p[0], p[1]), b: Vec2::new(p[2], p[3]) }
+    }
+}
+
+/// Weights `w` with `Σ wₛ yₛ` = the least-squares polynomial through `(tₛ, yₛ)`
+/// evaluated at t = 0: degree 2 (Savitzky & Golay 1964) when there are at least three
+/// samples, else as high as they allow (1: the line through two, 0: the sample).
+fn savitzky_golay_at_zero(t: &[f32]) -> Vec<f32> {
+    let degree = t.len().saturating_sub(1).min(2);
+    let m = degree + 1;
+    // Normal equations (VᵀV) c = Vᵀy with V[s][k] = tₛ^k; w = row 0 of (VᵀV)⁻¹ Vᵀ.
+    let mut a = vec![vec![0.0f64; m]; m];
+    for &ts in t {
+        for r in 0..m {
+            for q in 0..m {
+                a[r][q] += f64::from(ts).powi((r + q) as i32);
+            }
+        }
+    }
+    // e₀ᵀ (VᵀV)⁻¹ by Gauss–Jordan on [A | e₀] (A is symmetric).
+    let mut e = vec![0.0f64; m];
+    e[0] = 1.0;
+    for col in 0..m {
+        let piv = (col..m).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs())).unwrap_or(col);
+        a.swap(col, piv);
+        e.swap(col, piv);
+        let d = a[col][col];
+        if d.abs() < 1e-12 {
+            // Repeated times cannot happen (one sample per frame); a degenerate
+            // system falls back to the mean.
+            return vec![1.0 / t.len() as f32; t.len()];
+        }
+        for q in 0..m {
+            a[col][q] /= d;
+        }
+        e[col] /= d;
+        for r in 0..m {
+            if r != col {
+                let f = a[r][col];
+                for q in 0..m {
+                    a[r][q] -= f * a[col][q];
+                }
+                e[r] -= f * e[col];
+            }
+        }
+    }
+    t.iter().map(|&ts| (0..m).map(|k| e[k] * f64::from(ts).powi(k as i32)).sum::<f64>() as f32).collect()
 }
 
 /// Writes a frame list in the `--frames` syntax, runs of consecutive frames as `A-B`
@@ -321,16 +432,117 @@ mod tests {
         }
     }
 
+    /// A face shape (68 points on an ellipse-ish curve, not symmetric, so rotation shows).
+    fn shape() -> Vec<Vec2> {
+        (0..68)
+            .map(|k| {
+                let t = k as f32 * 0.37;
+                Vec2::new(60.0 * t.cos() + 7.0 * (3.0 * t).sin(), 80.0 * t.sin() + 5.0 * (2.0 * t).cos())
+            })
+            .collect()
+    }
+
+    fn moved(s: &[Vec2], angle: f32, scale: f32, shift: Vec2) -> Landmarks {
+        let (sn, c) = angle.sin_cos();
+        Landmarks::new(
+            s.iter().map(|p| scale * Vec2::new(c * p.x - sn * p.y, sn * p.x + c * p.y) + shift).collect(),
+        )
+        .unwrap()
+    }
+
+    fn worst(a: &Landmarks, b: &Landmarks) -> f32 {
+        a.points().iter().zip(b.points()).map(|(p, q)| p.distance(*q)).fold(0.0, f32::max)
+    }
+
     #[test]
-    fn smoothing_is_a_clipped_centred_mean() {
-        let lm = |v: f32| Some(Landmarks::new(vec![Vec2::splat(v); 68]).unwrap());
-        let s = smooth_landmarks(&[lm(0.0), lm(3.0), lm(6.0), None, lm(12.0)], 1);
-        let x = |i: usize| s[i].as_ref().map(|l| l.points()[0].x);
-        assert_eq!(x(0), Some(1.5)); // clipped: (0 + 3) / 2
-        assert_eq!(x(1), Some(3.0));
-        assert_eq!(x(2), Some(4.5)); // the missing neighbour is left out
-        assert_eq!(x(3), None);
-        assert_eq!(x(4), Some(12.0));
+    fn smoothing_follows_accelerating_motion_without_lag() {
+        // Pose parameters quadratic in time: the fit reproduces them; a plain mean would
+        // lag by the acceleration term (here 0.5·0.4·r(r+1)/3 px at radius r).
+        let s = shape();
+        let frames: Vec<Option<Landmarks>> = (0..12)
+            .map(|t| {
+                let t = t as f32;
+                Some(moved(
+                    &s,
+                    0.002 * t * t,
+                    1.0 + 0.001 * t,
+                    Vec2::new(100.0 + 3.0 * t + 0.2 * t * t, 50.0 - t),
+                ))
+            })
+            .collect();
+        for r in [1, 2, 4] {
+            let out = smooth_landmarks(&frames, r);
+            for (i, (o, f)) in out.iter().zip(&frames).enumerate() {
+                let d = worst(o.as_ref().unwrap(), f.as_ref().unwrap());
+                assert!(d < 0.05, "radius {r} frame {i}: {d} px");
+            }
+        }
+    }
+
+    #[test]
+    fn smoothing_averages_shape_noise_and_keeps_gaps() {
+        // A static face with independent per-point noise (a detector's jitter).
+        let s = shape();
+        let mut seed = 12345u32;
+        let mut noise = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as f32 / (1u32 << 24) as f32 - 0.5
+        };
+        let truth = moved(&s, 0.1, 1.2, Vec2::new(200.0, 150.0));
+        let frames: Vec<Option<Landmarks>> = (0..30)
+            .map(|t| {
+                (t != 7).then(|| {
+                    Landmarks::new(
+                        truth.points().iter().map(|p| *p + 2.0 * Vec2::new(noise(), noise())).collect(),
+                    )
+                    .unwrap()
+                })
+            })
+            .collect();
+        let out = smooth_landmarks(&frames, 4);
+        assert!(out[7].is_none());
+        let err = |seq: &[Option<Landmarks>]| {
+            let all: Vec<f32> = seq[5..25]
+                .iter()
+                .flatten()
+                .flat_map(|l| {
+                    l.points().iter().zip(truth.points()).map(|(p, q)| p.distance(*q)).collect::<Vec<_>>()
+                })
+                .collect();
+            all.iter().sum::<f32>() / all.len() as f32
+        };
+        let (before, after) = (err(&frames), err(&out));
+        // Nine frames (eight next to the gap): the mean error drops by about 3.
+        assert!(after < 0.45 * before, "{after} vs {before}");
+        // Constant input is a fixed point.
+        let still = vec![Some(truth.clone()); 5];
+        for o in smooth_landmarks(&still, 2) {
+            assert!(worst(o.as_ref().unwrap(), &truth) < 1e-3);
+        }
+        assert_eq!(smooth_landmarks(&[None, None], 2), vec![None, None]);
+    }
+
+    #[test]
+    fn savitzky_golay_weights_reproduce_quadratics() {
+        for t in [vec![-2.0, -1.0, 0.0, 1.0, 2.0], vec![0.0, 1.0, 2.0, 3.0], vec![-1.0, 0.0], vec![0.0]] {
+            let w = savitzky_golay_at_zero(&t);
+            let f = |x: f32| {
+                if t.len() >= 3 {
+                    1.5 - 2.0 * x + 0.7 * x * x
+                } else if t.len() == 2 {
+                    1.5 - 2.0 * x
+                } else {
+                    1.5
+                }
+            };
+            let v: f32 = t.iter().zip(&w).map(|(x, w)| w * f(*x)).sum();
+            assert!((v - 1.5).abs() < 1e-4, "{t:?}: {v}");
+        }
+        // The centred five-point quadratic: (−3, 12, 17, 12, −3) / 35.
+        let w = savitzky_golay_at_zero(&[-2.0, -1.0, 0.0, 1.0, 2.0]);
+        for (a, b) in w.iter().zip([-3.0, 12.0, 17.0, 12.0, -3.0]) {
+            assert!((a - b / 35.0).abs() < 1e-5, "{w:?}");
+        }
     }
 
     #[test]

@@ -77,9 +77,10 @@ pub struct BatchArgs {
     /// Leave frames whose output already exists (resume an interrupted batch).
     #[arg(long)]
     pub skip_existing: bool,
-    /// Average each frame's landmarks with up to N frames on each side (centred moving
-    /// average, clipped at the sequence ends) so that landmark jitter does not make the
-    /// make-up crawl; 0 = off.
+    /// Smooth each frame's landmarks over up to N frames on each side (window clipped at
+    /// the sequence ends): the shape averaged with the face's motion removed, the motion
+    /// itself fitted by a local quadratic, so nothing lags a moving face; landmark
+    /// jitter then does not make the make-up crawl. 0 = off.
     #[arg(long, default_value_t = 0)]
     pub smooth_landmarks: usize,
     /// Render nothing: check that every frame of --frames (or of the --chunk) has its

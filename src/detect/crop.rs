@@ -52,7 +52,7 @@ impl Crop {
     /// k ≈ side / (n f): the same average over the same footprint, in a few taps.
     pub fn sample(&self, image: &Image, n: usize, lo: f32, hi: f32) -> Vec<f32> {
         let ratio = self.side / n as f32;
-        let f = if ratio >= 2.0 { 1usize << (ratio.log2().floor() as u32).min(8) } else { 1 };
+        let f = if ratio >= 4.0 { 1usize << (ratio.log2().floor() as u32 - 1).min(8) } else { 1 };
         let reduced = (f > 1).then(|| Reduced::new(image, self, f));
         let k = ((ratio / f as f32).round() as usize).clamp(1, 6);
         let (s, c) = self.angle.sin_cos();
