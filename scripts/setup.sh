@@ -74,3 +74,12 @@ elif command -v cargo >/dev/null; then
 else
   echo "setup: cargo not found; plugin/hostsupport-test will skip (no HostSupport sources)" >&2
 fi
+
+# The MediaPipe face models for automatic landmarks (issue 8; models/README.md), into
+# $COSMETIC_MODELS or ~/.cache/cosmetic/models. Not fatal: without them the detector
+# tests skip with a printed reason and `cosmetic landmarks` says how to fetch them.
+if [[ $check_only -eq 1 ]]; then
+  bash "$(dirname "$0")/fetch-models.sh" --check || echo "setup: face models not installed (bash scripts/fetch-models.sh would do it)" >&2
+elif ! bash "$(dirname "$0")/fetch-models.sh"; then
+  echo "setup: fetching the face models failed (see above); detection tests will skip" >&2
+fi

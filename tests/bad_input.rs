@@ -414,6 +414,30 @@ fn landmarks_missing_file() {
     refused(&s, &run, 3, &["gone.pts", "landmark file not found"], &[]);
 }
 
+/// Without the `detect` feature a landmark file left out is refused, naming the image and
+/// the two fixes (with the feature, tests/detect.rs covers detection instead).
+#[cfg(not(feature = "detect"))]
+#[test]
+fn landmarks_absent_without_detection() {
+    let s = Scratch::new();
+    let (a, astar, b, a_pts, out) =
+        (s.p("a.exr"), s.p("astar.exr"), s.p("b.png"), s.p("a.pts"), s.p("out.exr"));
+    let run = cosmetic(&[
+        "transfer",
+        "--before",
+        &a,
+        "--after",
+        &astar,
+        "--target",
+        &b,
+        "--before-landmarks",
+        &a_pts,
+        "-o",
+        &out,
+    ]);
+    refused(&s, &run, 5, &["b.png", "landmark file", "--features detect"], &[]);
+}
+
 // ---------------------------------------------------------------------------
 // Parameters
 // ---------------------------------------------------------------------------

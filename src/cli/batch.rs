@@ -52,8 +52,10 @@ pub struct BatchArgs {
     #[arg(long)]
     pub target: String,
     /// Landmarks of each target frame (pattern; a plain path is the same file every frame).
+    /// Default: detected and tracked (the detector runs on the first frame and whenever
+    /// the face is lost; every other frame's crop comes from the last frame's points).
     #[arg(long)]
-    pub target_landmarks: String,
+    pub target_landmarks: Option<String>,
     /// Frames: FIRST-LAST[xSTEP], a frame, or a comma-separated list (e.g. 1001-1100x2).
     #[arg(long)]
     pub frames: String,
@@ -75,9 +77,10 @@ pub struct BatchArgs {
     /// Leave frames whose output already exists (resume an interrupted batch).
     #[arg(long)]
     pub skip_existing: bool,
-    /// Average each frame's landmarks with up to N frames on each side (centred moving
-    /// average, clipped at the sequence ends) so that landmark jitter does not make the
-    /// make-up crawl; 0 = off.
+    /// Smooth each frame's landmarks over up to N frames on each side (window clipped at
+    /// the sequence ends): the shape averaged with the face's motion removed, the motion
+    /// itself fitted by a local quadratic, so nothing lags a moving face; landmark
+    /// jitter then does not make the make-up crawl. 0 = off.
     #[arg(long, default_value_t = 0)]
     pub smooth_landmarks: usize,
     /// Render nothing: check that every frame of --frames (or of the --chunk) has its
@@ -111,7 +114,7 @@ enum Outcome {
 
 pub fn run(args: &BatchArgs) -> Result<()> {
     let target = FramePattern::parse(&args.target)?;
-    let target_lm = FramePattern::parse(&args.target_landmarks)?;
+    let target_lm = args.target_landmarks.as_deref().map(FramePattern::parse).transpose()?;
     let output = FramePattern::parse(&args.output)?;
     if !target.has_token() {
         return Err(Error::parameter(format!(
@@ -142,7 +145,10 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     }
     // DESIGN.md "Interfaces": an input is never overwritten; say so before any work.
     for f in frames {
-        io::check_not_input(&output.path(*f), &[&target.path(*f), &target_lm.path(*f)])?;
+        let (b, lm) = (target.path(*f), target_lm.as_ref().map(|t| t.path(*f)));
+        let mut inputs: Vec<&Path> = vec![&b];
+        inputs.extend(lm.as_deref());
+        io::check_not_input(&output.path(*f), &inputs)?;
     }
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if jobs == 0 {
@@ -165,16 +171,32 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     // run writes the same bytes as a whole one (DESIGN.md "Scale-out": pure function of
     // the frame).
     let r = args.smooth_landmarks;
+    let lo = range.start.saturating_sub(r);
+    let hi = (range.end + r).min(all_frames.len());
+    // Without landmark files: tracked over the chunk and its smoothing margin, in order
+    // (a chunk starts its own track, so frames next to a chunk border may differ slightly
+    // from an unchunked run).
+    let tracked: Option<Vec<std::result::Result<Landmarks, String>>> = match &target_lm {
+        Some(_) => None,
+        None => {
+            let paths: Vec<PathBuf> = all_frames[lo..hi].iter().map(|f| target.path(*f)).collect();
+            Some(super::landmarks::track_sequence(&args.io, &paths)?)
+        }
+    };
     let smoothed: Option<Vec<Option<Landmarks>>> = (r > 0).then(|| {
-        let lo = range.start.saturating_sub(r);
-        let hi = (range.end + r).min(all_frames.len());
-        let raw: Vec<Option<Landmarks>> = all_frames[lo..hi]
-            .iter()
-            .map(|f| read_landmarks(&target_lm.path(*f), args.io.landmark_origin, None).ok())
-            .collect();
+        let raw: Vec<Option<Landmarks>> = match (&target_lm, &tracked) {
+            (Some(t), _) => all_frames[lo..hi]
+                .iter()
+                .map(|f| read_landmarks(&t.path(*f), args.io.landmark_origin, None).ok())
+                .collect(),
+            (None, Some(tr)) => tr.iter().map(|l| l.as_ref().ok().cloned()).collect(),
+            (None, None) => Vec::new(),
+        };
         let s = smooth_landmarks(&raw, r);
         s[range.start - lo..range.end - lo].to_vec()
     });
+    let tracked: Option<Vec<std::result::Result<Landmarks, String>>> =
+        tracked.map(|t| t[range.start - lo..range.end - lo].to_vec());
 
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
@@ -197,7 +219,9 @@ pub fn run(args: &BatchArgs) -> Result<()> {
             }
             let frame = frames[k];
             let smooth = smoothed.as_ref().map(|s| s[k].clone());
-            let result = process(args, &source, &params, &target, &target_lm, &output, frame, smooth);
+            let own = tracked.as_ref().map(|t| t[k].clone());
+            let lm = target_lm.as_ref().map_or(FrameLandmarks::Detected(own), FrameLandmarks::File);
+            let result = process(args, &source, &params, &target, lm, &output, frame, smooth);
             progress.done(frame, &result);
             results.lock().expect("results").push((k, result));
         });
@@ -278,13 +302,19 @@ fn load_source(args: &BatchArgs) -> Result<Source> {
     })))
 }
 
+/// Where a frame's own landmarks come from: a file pattern, or the tracked detection.
+enum FrameLandmarks<'a> {
+    File(&'a FramePattern),
+    Detected(Option<std::result::Result<Landmarks, String>>),
+}
+
 #[allow(clippy::too_many_arguments)]
 fn process(
     args: &BatchArgs,
     source: &Source,
     params: &Params,
     target: &FramePattern,
-    target_lm: &FramePattern,
+    target_lm: FrameLandmarks,
     output: &FramePattern,
     frame: i64,
     smoothed: Option<Option<Landmarks>>,
@@ -294,7 +324,10 @@ fn process(
         return Ok(Outcome::Skipped);
     }
     let b_path = target.path(frame);
-    let lm_path = target_lm.path(frame);
+    let lm_path = match &target_lm {
+        FrameLandmarks::File(t) => t.path(frame),
+        FrameLandmarks::Detected(_) => b_path.clone(),
+    };
     let mut inputs: Vec<&Path> = vec![&b_path, &lm_path];
     match source {
         Source::Styles(r) => inputs.extend(r.inputs()),
@@ -303,7 +336,12 @@ fn process(
     io::check_not_input(&out, &inputs)?;
     let b = args.io.read(&b_path, "target frame")?;
     // The frame's own file is always read with the bounds check, smoothed or not.
-    let own = args.io.read_landmarks(&lm_path, &b)?;
+    let own = match target_lm {
+        FrameLandmarks::File(_) => args.io.read_landmarks(&lm_path, &b)?,
+        FrameLandmarks::Detected(Some(Ok(l))) => l,
+        FrameLandmarks::Detected(Some(Err(e))) => return Err(Error::landmarks(&b_path, e)),
+        FrameLandmarks::Detected(None) => return Err(Error::landmarks(&b_path, "no tracked landmarks")),
+    };
     let lb = match smoothed {
         Some(Some(s)) => s,
         _ => own,

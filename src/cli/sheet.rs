@@ -30,9 +30,9 @@ pub struct SheetArgs {
     /// B: the face to show in every style.
     #[arg(long)]
     pub target: PathBuf,
-    /// Landmarks of B.
+    /// Landmarks of B (default: detected).
     #[arg(long)]
-    pub target_landmarks: PathBuf,
+    pub target_landmarks: Option<PathBuf>,
     /// A style to show (repeat: one tile each, labelled with the file name).
     #[arg(long = "style")]
     pub styles: Vec<PathBuf>,
@@ -170,7 +170,8 @@ pub fn run(args: &SheetArgs) -> Result<()> {
             format!("{stem}.{k:0width$}-{}.png", slug(l))
         })
         .collect();
-    let mut inputs: Vec<&Path> = vec![&args.target, &args.target_landmarks];
+    let mut inputs: Vec<&Path> = vec![&args.target];
+    inputs.extend(args.target_landmarks.as_deref());
     inputs.extend(files.iter().map(PathBuf::as_path));
     let mut outputs: Vec<String> = images.clone();
     outputs.push("index.html".to_string());
@@ -180,8 +181,10 @@ pub fn run(args: &SheetArgs) -> Result<()> {
     }
 
     let b = args.io.read(&args.target, "target image (B)")?;
-    let lb = args.io.read_landmarks(&args.target_landmarks, &b)?;
-    FaceMesh::new(&lb, &args.target_landmarks)?;
+    let lb = super::landmarks::resolve(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;
+    FaceMesh::new(&lb, args.target_landmarks.as_deref().unwrap_or(&args.target))?;
+    let landmarks_label =
+        args.target_landmarks.as_ref().map_or_else(|| "detected".to_string(), |p| p.display().to_string());
     let face = Face { image: b, landmarks: lb };
     let frame = TargetFrame::new(&face, &params)?;
     let (w, h) = face.image.dimensions();
@@ -202,7 +205,7 @@ pub fn run(args: &SheetArgs) -> Result<()> {
             web.write(&staging.path(&images[0]), &face.image, &[], Vec::new())?;
             let details = vec![
                 ("file".to_string(), args.target.display().to_string()),
-                ("landmarks".to_string(), args.target_landmarks.display().to_string()),
+                ("landmarks".to_string(), landmarks_label.clone()),
                 ("size".to_string(), format!("{w}x{h}")),
             ];
             return Ok((tile(&face.image, crop, options.cell), entry(k, details)));
@@ -263,7 +266,7 @@ pub fn run(args: &SheetArgs) -> Result<()> {
     let target_name = args.target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let mut summary = vec![
         ("target (B)".to_string(), args.target.display().to_string()),
-        ("landmarks".to_string(), args.target_landmarks.display().to_string()),
+        ("landmarks".to_string(), landmarks_label),
         ("styles".to_string(), files.len().to_string()),
         ("made by".to_string(), format!("cosmetic {}", env!("CARGO_PKG_VERSION"))),
     ];

@@ -220,9 +220,9 @@ pub struct ApplyArgs {
     /// B: the face to put the make-up on.
     #[arg(long)]
     pub target: PathBuf,
-    /// Landmarks of B.
+    /// Landmarks of B (default: detected).
     #[arg(long)]
-    pub target_landmarks: PathBuf,
+    pub target_landmarks: Option<PathBuf>,
     /// Output image (.exr, .png, .tif, .jpg).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -270,13 +270,14 @@ fn extract(args: &ExtractArgs) -> Result<()> {
 
 fn apply(args: &ApplyArgs) -> Result<()> {
     let resolved = args.styles.resolve(&args.look)?;
-    let mut inputs: Vec<&Path> = vec![&args.target, &args.target_landmarks];
+    let mut inputs: Vec<&Path> = vec![&args.target];
+    inputs.extend(args.target_landmarks.as_deref());
     inputs.extend(resolved.inputs());
     io::check_not_input(&args.output, &inputs)?;
     Format::from_path(&args.output)?;
     let b = args.io.read(&args.target, "target image (B)")?;
-    let lb = args.io.read_landmarks(&args.target_landmarks, &b)?;
-    FaceMesh::new(&lb, &args.target_landmarks)?;
+    let lb = super::landmarks::resolve(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;
+    FaceMesh::new(&lb, args.target_landmarks.as_deref().unwrap_or(&args.target))?;
     // γ = 0 everywhere leaves B unchanged bit for bit (DESIGN.md "Tests": γ = 0 ⇒ B
     // unchanged): only read and write, as the I/O side of the benchmark measures.
     let image = if resolved.params.is_identity() {
