@@ -157,7 +157,7 @@ fn report(name: &str, case: &Case, mask: &Plane, lambda: f32, solver: Solver, re
     let mut line = format!(
         "ACCURACY {name}: {secs:.3} s (untimed run), iterations {:?}, rel. residual {:?}",
         st.map(|s| s.iterations),
-        st.map(|s| format!("{:.2e}", s.relative_residual))
+        st.map(|s| s.relative_residual.map_or("direct".to_string(), |r| format!("{r:.2e}")))
     );
     for r in refs {
         if let Some((shape, d)) = read_npy(&case.dir.join(format!("x_{r}.npy"))) {

@@ -4,7 +4,8 @@
 //! usage: poisson_npy --g G.npy --b B.npy [--mask M.npy | --full] [--lam L]
 //!                    [--gs N] [--tol T] [--cycles C] [--repeat R] [--ref X.npy] [--out X.npy]
 //! `--full` = mask over the whole image (the peers' `screened`). `seconds` = the fastest
-//! of R runs of `solve_screened_rgb` (no I/O).
+//! of R runs of `solve_screened_rgb` (no I/O; the residual is measured afterwards,
+//! untimed, as `poisson.py` does).
 
 use cosmetic::colour::ColourSpace;
 use cosmetic::poisson::{relative_residual, solve_screened_rgb, Solver};
@@ -94,6 +95,7 @@ fn main() {
         if matches!(solver, Solver::GaussSeidel { .. }) { "gs" } else if full { "screened" } else { "mg" },
         rayon::current_num_threads(),
         stats.map(|s| s.iterations),
-        stats.map(|s| format!("{:.3e}", s.relative_residual)).join(", "),
+        // null: a direct (DCT) solve, which reports none; see rel_residual_formula.
+        stats.map(|s| s.relative_residual.map_or("null".to_string(), |r| format!("{r:.3e}"))).join(", "),
     );
 }

@@ -408,7 +408,8 @@ pub(crate) trait Pixel: Copy + Send + Sync {
     const C: usize;
     fn get(&self, c: usize) -> f32;
     fn set(&mut self, c: usize, v: f32);
-    /// The pixels as one f32 slice, channels interleaved.
+    /// The pixels as one f32 slice, channels interleaved (for `whole_residual`).
+    #[cfg(test)]
     fn flat(s: &[Self]) -> &[f32];
 }
 
@@ -422,6 +423,7 @@ impl Pixel for f32 {
     fn set(&mut self, _: usize, v: f32) {
         *self = v;
     }
+    #[cfg(test)]
     fn flat(s: &[Self]) -> &[f32] {
         s
     }
@@ -437,6 +439,7 @@ impl Pixel for [f32; 3] {
     fn set(&mut self, c: usize, v: f32) {
         self[c] = v;
     }
+    #[cfg(test)]
     fn flat(s: &[Self]) -> &[f32] {
         s.as_flattened()
     }
@@ -448,6 +451,7 @@ impl Pixel for [f32; 3] {
 /// missing (out-of-image) neighbour replaced by the pixel itself, `L u` is
 /// `Σ_{4 neighbours} (u_p − u_q)`, which is `n_p u_p − Σ_{q~p} u_q`; and
 /// `rhs − A x = λ (b − x) + L (g − x)`, with `g − x` exact in f64.
+#[cfg(test)]
 pub(crate) fn whole_residual<P: Pixel>(
     b: &[P],
     g: &[P],

@@ -71,7 +71,8 @@
 //!   `‖A δ‖ ≈ 1.2e-6 ‖rhs‖` on the peers' data (λ b + L g ≈ 0.05 per pixel, A x ≈ 2).
 //!   So the solver stops at `max(tolerance, that floor)`. The floor is estimated from
 //!   x in the same pass. The stop also fires when refinement no longer halves the
-//!   residual. [`SolveStats::relative_residual`] reports the true value either way.
+//!   residual. [`SolveStats::relative_residual`] reports the true value either way
+//!   (the direct whole-image solves report none: [`relative_residual`] measures it).
 //! - **λ = 0 with every pixel masked** is singular (pure Neumann). The answer returned
 //!   is `g + mean(b − g)`, the λ → 0⁺ limit.
 //! - **Determinism.** Reductions add per-chunk partial sums in a fixed order, and the
@@ -174,9 +175,13 @@ impl Default for Solver {
 pub struct SolveStats {
     /// Multigrid: preconditioned CG iterations (one V-cycle each); Gauss–Seidel: sweeps.
     pub iterations: usize,
-    /// `‖rhs − A x‖/‖rhs‖` of the returned (f32) `x`, recomputed in f64 by
-    /// [`relative_residual`]; 0 when there is nothing to solve.
-    pub relative_residual: f64,
+    /// `‖rhs − A x‖/‖rhs‖` of the returned (f32) `x`, in f64 as [`relative_residual`]
+    /// computes it: the iterative solvers' own stopping test (`Some(0.0)` when there is
+    /// nothing to solve). `None` for the direct whole-image solves (the DCT and the
+    /// λ = 0 mean offset), exact up to the f32 rounding of `x`: there the residual is a
+    /// diagnostic the answer does not need, so it is not paid for on every solve; call
+    /// [`relative_residual`] to measure it.
+    pub relative_residual: Option<f64>,
 }
 
 /// The masked crop of the image the solver works on: the mask's bounding box grown by
@@ -444,7 +449,7 @@ fn solve_prepared(
 ) -> (Plane, SolveStats) {
     let mut out = b.clone();
     let (crop, hierarchy, fine) = match prep {
-        Prepared::Empty => return (out, SolveStats { iterations: 0, relative_residual: 0.0 }),
+        Prepared::Empty => return (out, SolveStats { iterations: 0, relative_residual: Some(0.0) }),
         Prepared::Singular => {
             let n = b.data().len() as f64;
             let c =
@@ -453,13 +458,11 @@ fn solve_prepared(
             for (o, &gv) in out.data_mut().iter_mut().zip(g.data()) {
                 *o = (f64::from(gv) + c) as f32;
             }
-            let rr = relative_residual(&out, b, g, mask, lambda);
-            return (out, SolveStats { iterations: 0, relative_residual: rr });
+            return (out, SolveStats { iterations: 0, relative_residual: None });
         }
         Prepared::Dct(plan) => {
             plan.solve(b.data(), g.data(), lambda, out.data_mut());
-            let rr = dct::whole_residual(b.data(), g.data(), out.data(), lambda, b.width(), b.height())[0];
-            return (out, SolveStats { iterations: 0, relative_residual: rr });
+            return (out, SolveStats { iterations: 0, relative_residual: None });
         }
         Prepared::Grid { crop, hierarchy, fine } => (crop, hierarchy, fine),
     };
@@ -543,7 +546,7 @@ fn solve_prepared(
             }
         }
     }
-    (out, SolveStats { iterations, relative_residual: rr })
+    (out, SolveStats { iterations, relative_residual: Some(rr) })
 }
 
 /// Solves paper Eq. 2 (as the screened Poisson problem of the module header) for one
@@ -607,9 +610,7 @@ pub fn solve_screened_rgb(
         // The three channels in one batched solve on the interleaved pixels (`dct`).
         let mut out = b.clone();
         plan.solve(b.pixels(), g.pixels(), lambda, out.pixels_mut());
-        let rr = dct::whole_residual(b.pixels(), g.pixels(), out.pixels(), lambda, b.width(), b.height());
-        let stats = [0, 1, 2].map(|c| SolveStats { iterations: 0, relative_residual: rr[c] });
-        return Ok((out, stats));
+        return Ok((out, [SolveStats { iterations: 0, relative_residual: None }; 3]));
     }
     let bc: Vec<Plane> = (0..3).map(|c| b.channel(c)).collect();
     let gc: Vec<Plane> = (0..3).map(|c| g.channel(c)).collect();
@@ -619,7 +620,7 @@ pub fn solve_screened_rgb(
         .map(|c| solve_prepared(&prep, &bc[c], &gc[c], mask, lambda, solver, ic.as_ref().map(|v| &v[c])))
         .collect();
     let mut out = b.clone();
-    let mut stats = [SolveStats { iterations: 0, relative_residual: 0.0 }; 3];
+    let mut stats = [SolveStats { iterations: 0, relative_residual: Some(0.0) }; 3];
     for (c, (p, s)) in results.into_iter().enumerate() {
         out.set_channel(c, &p);
         stats[c] = s;

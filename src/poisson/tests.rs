@@ -207,11 +207,14 @@ fn matches_independent_f64_reference_on_irregular_masks() {
                 let r = reference(&b, &g, mask, lambda);
                 let e = max_diff(&x, &r);
                 assert!(e < 1e-5, "{name} {w}x{h} λ={lambda}: max err {e}, {st:?}");
-                assert!(st.relative_residual < 5e-6, "{name} {w}x{h} λ={lambda}: {st:?}");
+                assert!(st.relative_residual.unwrap() < 5e-6, "{name} {w}x{h} λ={lambda}: {st:?}");
                 // The solver's own f64 residual is that of the formula (up to the f32
                 // rounding of its rhs, ~6e-8 relative).
                 let indep = relative_residual(&x, &b, &g, mask, lambda);
-                assert!((indep - st.relative_residual).abs() <= 1e-7 + 0.02 * indep, "{indep} vs {st:?}");
+                assert!(
+                    (indep - st.relative_residual.unwrap()).abs() <= 1e-7 + 0.02 * indep,
+                    "{indep} vs {st:?}"
+                );
                 assert!(st.iterations <= 30, "{name} {w}x{h} λ={lambda}: {st:?}");
                 assert_outside_is_b(&x, &b, mask);
             }
@@ -302,7 +305,8 @@ fn gauss_seidel_starts_from_init() {
         solve_screened(&b, &g, &mask, 0.0, Solver::GaussSeidel { iterations: 5 }, Some(&init)).unwrap();
     let (_, s50) =
         solve_screened(&b, &g, &mask, 0.0, Solver::GaussSeidel { iterations: 50 }, Some(&init)).unwrap();
-    assert!(s50.relative_residual < s5.relative_residual && s5.relative_residual < st.relative_residual);
+    let rr = |s: SolveStats| s.relative_residual.unwrap();
+    assert!(rr(s50) < rr(s5) && rr(s5) < rr(st));
 }
 
 #[test]
@@ -336,7 +340,7 @@ fn empty_mask_is_b_bit_for_bit() {
     for solver in [MG, Solver::GaussSeidel { iterations: 10 }] {
         let (x, st) = solve_screened(&b, &g, &Plane::zeros(w, h), 0.3, solver, None).unwrap();
         assert_eq!(x, b);
-        assert_eq!(st, SolveStats { iterations: 0, relative_residual: 0.0 });
+        assert_eq!(st, SolveStats { iterations: 0, relative_residual: Some(0.0) });
     }
 }
 
@@ -352,7 +356,10 @@ fn one_by_one_and_thin_images() {
             if lambda > 0.0 {
                 assert!(max_diff(&x, &r) < 1e-5, "{w}x{h} {st:?}");
             }
-            assert!(st.relative_residual < 1e-5, "{w}x{h} λ={lambda} {st:?}");
+            // Whole image: a direct solve, which reports no residual; measure it.
+            assert_eq!(st.relative_residual, None);
+            let rr = relative_residual(&x, &b, &g, &mask, lambda);
+            assert!(rr < 1e-5, "{w}x{h} λ={lambda} {rr} {st:?}");
         }
     }
 }
@@ -364,7 +371,8 @@ fn whole_image_lambda_zero_is_g_plus_mean_offset() {
     let g = noise(w, h, 9);
     let mask = Plane::filled(w, h, 1.0);
     let (x, st) = solve_screened(&b, &g, &mask, 0.0, MG, None).unwrap();
-    assert!(st.relative_residual < 1e-5);
+    assert_eq!(st.relative_residual, None);
+    assert!(relative_residual(&x, &b, &g, &mask, 0.0) < 1e-5);
     let mean = |p: &Plane| p.data().iter().map(|&v| f64::from(v)).sum::<f64>() / p.data().len() as f64;
     assert!((mean(&x) - mean(&b)).abs() < 1e-6);
     // ... and it is the λ → 0⁺ limit of the screened solution.
@@ -461,7 +469,7 @@ proptest! {
     fn residual_below_tolerance((b, g, mask, lambda) in arb_problem()) {
         let solver = Solver::Multigrid { tolerance: 1e-5, max_cycles: 200 };
         let (x, st) = solve_screened(&b, &g, &mask, lambda, solver, None).unwrap();
-        prop_assert!(st.relative_residual <= 2e-5, "{:?} λ={}", st, lambda);
+        prop_assert!(st.relative_residual.unwrap() <= 2e-5, "{:?} λ={}", st, lambda);
         prop_assert!(st.iterations <= 60, "{:?}", st);
         assert_outside_is_b(&x, &b, &mask);
     }
@@ -488,9 +496,9 @@ fn whole_image_takes_the_dct_and_matches_multigrid_and_reference() {
             let r = reference(&b, &g, &mask, lambda);
             // f64 transforms: only the final rounding to f32 is left.
             assert!(max_diff(&x, &r) < 1e-6, "{w}x{h} λ={lambda}: {}", max_diff(&x, &r));
-            assert!(st.relative_residual < 2e-6, "{w}x{h} λ={lambda}: {st:?}");
+            assert_eq!(st.relative_residual, None, "a direct solve reports no residual");
             let indep = relative_residual(&x, &b, &g, &mask, lambda);
-            assert!((indep - st.relative_residual).abs() <= 1e-9 + 1e-6 * indep, "{indep} vs {st:?}");
+            assert!(indep < 2e-6, "{w}x{h} λ={lambda}: {indep}");
             let (xm, sm) = solve_multigrid(&b, &g, &mask, lambda, 1e-7);
             assert!(max_diff_planes(&x, &xm) < 1e-5, "{w}x{h} λ={lambda}: {sm:?}");
         }
@@ -531,7 +539,9 @@ proptest! {
         let g = noise(w, h, seed ^ 0x5555);
         let mask = Plane::filled(w, h, 1.0);
         let (x, st) = solve_screened(&b, &g, &mask, lambda, MG, None).unwrap();
-        prop_assert!(st.relative_residual < 2e-6, "{:?}", st);
+        prop_assert!(st.relative_residual.is_none());
+        let rr = relative_residual(&x, &b, &g, &mask, lambda);
+        prop_assert!(rr < 2e-6, "{} {:?}", rr, st);
         let (xm, _) = solve_multigrid(&b, &g, &mask, lambda, 1e-7);
         // The error of a 1e-7 residual is at most κ·1e-7 (κ ≤ 1 + 8/λ).
         prop_assert!(max_diff_planes(&x, &xm) < 2e-5 * (1.0 + 1.0 / lambda), "{}", max_diff_planes(&x, &xm));
