@@ -7,6 +7,11 @@
 //! of R runs of `solve_screened_rgb` (no I/O; the residual is measured afterwards,
 //! untimed, as `poisson.py` does).
 
+// The allocator of the `cosmetic` binary (src/main.rs).
+#[cfg(feature = "mimalloc")]
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use cosmetic::colour::ColourSpace;
 use cosmetic::poisson::{relative_residual, solve_screened_rgb, Solver};
 use cosmetic::{Image, Plane};
