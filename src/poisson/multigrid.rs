@@ -76,27 +76,6 @@ fn row_coefs(lv: &Level, y: usize) -> Coefs<'_> {
     Coefs { we: &lv.we[base..base + w], ws: &lv.ws[base..base + w], wn }
 }
 
-/// Sum of the west and east neighbours, `Σ w x` along the row, for the interior
-/// cells 1..w−1, written into `t` (length w − 2), with unit weights (level 0) or `c`.
-#[inline(always)]
-fn horizontal(c: Option<&Coefs>, cur: &[f32], t: &mut [f32]) {
-    let m = cur.len() - 2;
-    let (xw, xe, t) = (&cur[..m], &cur[2..], &mut t[..m]);
-    match c {
-        None => {
-            for k in 0..m {
-                t[k] = xw[k] + xe[k];
-            }
-        }
-        Some(c) => {
-            let (ww, we) = (&c.we[..m], &c.we[1..m + 1]);
-            for k in 0..m {
-                t[k] = ww[k] * xw[k] + we[k] * xe[k];
-            }
-        }
-    }
-}
-
 /// Per-dimension cell-centred linear interpolation from a coarse grid of `nc` cells to
 /// a fine grid of `nf` cells: fine i lies in coarse i/2 (weight 3/4) next to coarse
 /// i/2 ± 1 (weight 1/4); at the ends the whole weight goes to i/2 (standard
@@ -392,18 +371,23 @@ fn smooth_row(
     tmp[0] = (f[0] + vert(0) + we(0) * cur[1]) * inv[0];
     tmp[l] = (f[l] + vert(l) + we(l - 1) * cur[l - 1]) * inv[l];
     if w > 2 {
-        horizontal(general.as_ref(), cur, &mut tmp[1..l]);
+        // Interior cells 1..w−1 in one pass: the west + east sum is formed inside the
+        // update, in the order a separate pass had, so the bits are unchanged.
+        let m = l - 1;
         let (t, fi, u, d, iv) = (&mut tmp[1..l], &f[1..l], &up[1..l], &down[1..l], &inv[1..l]);
+        let (xw, xe) = (&cur[..m], &cur[2..m + 2]);
         match &general {
             None => {
-                for k in 0..l - 1 {
-                    t[k] = (fi[k] + u[k] + d[k] + t[k]) * iv[k];
+                for k in 0..m {
+                    t[k] = (fi[k] + u[k] + d[k] + (xw[k] + xe[k])) * iv[k];
                 }
             }
             Some(c) => {
                 let (wn, ws) = (&c.wn[1..l], &c.ws[1..l]);
-                for k in 0..l - 1 {
-                    t[k] = (fi[k] + wn[k] * u[k] + ws[k] * d[k] + t[k]) * iv[k];
+                let (ww, we) = (&c.we[..m], &c.we[1..m + 1]);
+                for k in 0..m {
+                    let hz = ww[k] * xw[k] + we[k] * xe[k];
+                    t[k] = (fi[k] + wn[k] * u[k] + ws[k] * d[k] + hz) * iv[k];
                 }
             }
         }
