@@ -469,7 +469,9 @@ proptest! {
     fn residual_below_tolerance((b, g, mask, lambda) in arb_problem()) {
         let solver = Solver::Multigrid { tolerance: 1e-5, max_cycles: 200 };
         let (x, st) = solve_screened(&b, &g, &mask, lambda, solver, None).unwrap();
-        prop_assert!(st.relative_residual.unwrap() <= 2e-5, "{:?} λ={}", st, lambda);
+        // Whole-image masks take the direct solve, which reports no residual: measure it.
+        let rr = st.relative_residual.unwrap_or_else(|| relative_residual(&x, &b, &g, &mask, lambda));
+        prop_assert!(rr <= 2e-5, "{} {:?} λ={}", rr, st, lambda);
         prop_assert!(st.iterations <= 60, "{:?}", st);
         assert_outside_is_b(&x, &b, &mask);
     }
