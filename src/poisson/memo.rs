@@ -114,7 +114,7 @@ impl State {
     /// would be near singular; then the oldest goes beyond [`MAX_DIRECTIONS`].
     fn keep(&mut self, dg: Image, d: Image) {
         let kept: Vec<&Image> = self.directions.iter().map(|(old, _)| old).collect();
-        let (with_new, new_new, _) = projections(&dg, None, &kept);
+        let (with_new, new_new) = inner_products(&dg, &kept);
         let mut stay: Vec<bool> =
             (0..kept.len()).map(|i| with_new[i] * with_new[i] <= 0.98 * self.gram[i][i] * new_new).collect();
         if stay.iter().filter(|s| **s).count() == MAX_DIRECTIONS {
@@ -187,6 +187,12 @@ pub fn solve_correction(b: &Image, g: &Image, mask: &Plane, lambda: f32, solver:
 
 fn zeros_like(b: &Image) -> Image {
     Image::from_fn(b.width(), b.height(), b.space, |_, _| [0.0; 3])
+}
+
+/// `⟨u, vᵢ⟩` for every `vᵢ` and `⟨u, u⟩`, over all channels, f64, in one pass.
+fn inner_products(u: &Image, vs: &[&Image]) -> (Vec<f64>, f64) {
+    let (with, uu, _) = projections(u, None, vs);
+    (with, uu)
 }
 
 /// With `u = g − b` (not formed; `u = g` without `b`): `⟨u, Δgᵢ⟩`, `⟨u, u⟩` and
