@@ -609,7 +609,7 @@ impl Staged {
         else {
             return Ok(0);
         };
-        let lambda = 1.0 / (scale * self.iod).powi(2);
+        let lambda = screened_lambda(scale, self.iod);
         let (w, h) = self.b.dimensions();
         let mut solved = 0;
         for r in 0..3 {
@@ -625,9 +625,7 @@ impl Staged {
             for (k, region) in regions.iter_mut().enumerate() {
                 region.texture = if k == r { 0.0 } else { 1.0 };
             }
-            let fields = Fields::blend(&self.weights, &q.regions());
-            let e = &self.example;
-            let t = apply(&self.b, &e.map, &e.after, &e.illumination, &fields, true);
+            let (fields, t) = fields_and_targets(&self.b, &self.example, &self.weights, &q, true);
             let g = t.texture.as_ref().expect("asked for");
             if memo.learn(&t.colour, g, &unknowns(&fields.amount, w, h), lambda, solver)?
                 == Route::NewDirection
@@ -782,7 +780,7 @@ fn finish_image(
     let mut result = match (t.texture, params.appearance) {
         (Some(texture), Appearance::Screened { scale, solver }) => {
             timings::stage("appearance solve (Eq. 2)", || {
-                let lambda = 1.0 / (scale * iod).powi(2);
+                let lambda = screened_lambda(scale, iod);
                 let unknown = unknowns(&fields.amount, w, h);
                 match memo {
                     Some(m) => m.solve(&t.colour, &texture, &unknown, lambda, solver).map(|(x, _)| x),
@@ -818,6 +816,26 @@ fn finish_image(
     out.attributes = original.attributes.clone();
     out.windows = original.windows;
     Ok((out, fields.amount))
+}
+
+/// λ of the screened Poisson correction (DESIGN.md "Mapping and appearance") for a detail
+/// scale S in inter-ocular distances: λ = 1/(S·IOD)² (README `--texture-scale`).
+fn screened_lambda(scale: f32, iod: f32) -> f32 {
+    1.0 / (scale * iod).powi(2)
+}
+
+/// The per-pixel fields of `params`' regions and Eq. 1 / corrected Eq. 3 with Eq. 2's
+/// target when `with_texture` ([`apply`]).
+fn fields_and_targets(
+    b: &Image,
+    example: &Example,
+    weights: &[Plane; 3],
+    params: &Params,
+    with_texture: bool,
+) -> (Fields, crate::transfer::Transferred) {
+    let fields = Fields::blend(weights, &params.regions());
+    let t = apply(b, &example.map, &example.after, &example.illumination, &fields, with_texture);
+    (fields, t)
 }
 
 /// The appearance correction's unknowns: every pixel with make-up (γ > 0).

@@ -208,6 +208,14 @@ impl Instance {
 pub fn create_instance(effect: Effect) -> ActionResult {
     let mut inst = Box::new(Instance::new(effect)?);
     inst.learn = crate::background::mode();
+    // A background (batch) host never drags a slider: no learning, decided once here
+    // (a missing property means an interactive host).
+    if matches!(inst.learn, Learn::Background) {
+        let host = crate::host::suites().ok().and_then(|s| Props::new(s.host_props, s));
+        if host.and_then(|p| p.get_int(kOfxImageEffectHostPropIsBackground, 0).ok()) == Some(1) {
+            inst.learn = Learn::Off;
+        }
+    }
     let raw = Box::into_raw(inst);
     if let Err(e) = effect.props().and_then(|p| p.set_pointer(kOfxPropInstanceData, 0, raw as *mut c_void)) {
         // Safety: `raw` came from `Box::into_raw` just above and was not stored.
@@ -387,11 +395,10 @@ pub fn render(effect: Effect, inst: &Instance, in_args: Option<Props>) -> Action
     match inst.learn {
         Learn::Off => {}
         Learn::Background => {
-            let flag = |p: Option<Props>, name: &CStr| p.and_then(|p| p.get_int(name, 0).ok()) == Some(1);
-            let host = crate::host::suites().ok().and_then(|s| Props::new(s.host_props, s));
-            let batch = flag(host, kOfxImageEffectHostPropIsBackground)
-                || flag(Some(args), kOfxImageEffectPropSequentialRenderStatus);
-            if !batch {
+            // A sequence render moves on to the next frame, which re-stages: nothing to
+            // learn for (a background host was turned to `Off` at create).
+            let sequence = args.get_int(kOfxImageEffectPropSequentialRenderStatus, 0).ok() == Some(1);
+            if !sequence {
                 inst.background.learn_texture_directions(staged.clone(), params.clone());
             }
         }
