@@ -580,6 +580,22 @@ fn stencil_row(lv: &Level, y: usize, x: &[f32], o: &mut [f32]) {
     let (diag, inv) = (&lv.diag[base..base + w], &lv.inv[base..base + w]);
     let o = &mut o[..w];
     let general = if lv.uniform { None } else { Some(row_coefs(lv, y)) };
+    if general.is_none() && w > 2 {
+        // Level 0 (unit weights) in one pass per cell: the sums below in the same order
+        // (vertical, then horizontal; 1·x = x), so the bits are the general path's.
+        let l = w - 1;
+        let masked = |i: usize, s: f32| if inv[i] != 0.0 { diag[i] * cur[i] - s } else { 0.0 };
+        o[0] = masked(0, (up[0] + down[0]) + cur[1]);
+        o[l] = masked(l, (up[l] + down[l]) + cur[l - 1]);
+        let (oi, u, d, xw, xc, xe) =
+            (&mut o[1..l], &up[1..l], &down[1..l], &cur[..l - 1], &cur[1..l], &cur[2..]);
+        let (dg, iv) = (&diag[1..l], &inv[1..l]);
+        for k in 0..l - 1 {
+            let v = dg[k] * xc[k] - ((u[k] + d[k]) + (xw[k] + xe[k]));
+            oi[k] = if iv[k] != 0.0 { v } else { 0.0 };
+        }
+        return;
+    }
     // Σ_q w_pq x_q over the vertical neighbours, then the horizontal ones.
     match &general {
         None => {
