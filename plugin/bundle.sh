@@ -5,6 +5,7 @@
 #   $TARGET/ofx/CosmeticTransfer.ofx.bundle/Contents/Resources/org.cosmetic.CosmeticTransfer.png
 # where $TARGET is $CARGO_TARGET_DIR or the workspace's target/. Install by copying
 # the bundle into an OFX plugin path (e.g. /usr/OFX/Plugins or $OFX_PLUGIN_PATH).
+# FEATURES=detect builds in face detection (landmarks for clips without a file).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -21,7 +22,7 @@ case "$(uname -s)-$(uname -m)" in
 esac
 
 cd "$root"
-cargo build --release -p cosmetic-ofx --lib
+cargo build --release -p cosmetic-ofx --lib ${FEATURES:+--features "$FEATURES"}
 cargo build --release -p cosmetic-ofx --example write_icon
 
 built="$target/release/$lib"

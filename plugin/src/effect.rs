@@ -4,6 +4,7 @@
 
 use crate::background::{Background, Learn};
 use crate::cache::{Digest, Key, StageCache, StyleCache, StyleId};
+use crate::detect::DetectCache;
 use crate::ffi::*;
 use crate::host::{Clip, Effect, Failure, HostImage, HostResult, Param, Props};
 use crate::params::{frame_path, Kind, Values, PARAMS};
@@ -158,6 +159,8 @@ pub struct Instance {
     params: Vec<Param>,
     pub cache: StageCache,
     styles: StyleCache,
+    /// Landmarks detected for clips without a landmark file ([`crate::detect`]).
+    pub detected: DetectCache,
     /// Texture directions solved ahead of a drag ([`crate::background`]); only for
     /// instances the host created (not the stand-in of [`with_instance`]).
     pub background: Background,
@@ -188,6 +191,7 @@ impl Instance {
             params,
             cache: StageCache::default(),
             styles: StyleCache::default(),
+            detected: DetectCache::default(),
             background: Background::default(),
             learn: Learn::Off,
         })
@@ -311,7 +315,7 @@ pub fn is_identity(inst: &Instance, in_args: Option<Props>, out_args: Option<Pro
 
 /// What a render returns when the host asked it to stop: nothing to report, and the
 /// host throws the frame away.
-fn aborted() -> Failure {
+pub(crate) fn aborted() -> Failure {
     Failure::status(kOfxStatOK)
 }
 
@@ -364,7 +368,7 @@ pub fn render(effect: Effect, inst: &Instance, in_args: Option<Props>) -> Action
 
     let grid = source.bounds;
     let frame = time.round() as i64;
-    let example = gather_example(inst, &values, time, frame, scale, &source)?;
+    let example = gather_example(inst, &values, time, frame, scale, &source, &abort)?;
     if abort() {
         return Err(aborted());
     }
@@ -513,18 +517,26 @@ fn gather_example(
     frame: i64,
     scale: (f64, f64),
     source: &HostImage,
+    abort: &dyn Fn() -> bool,
 ) -> HostResult<HostExample> {
     let source_rod = inst.source.rod(time)?;
-    let source_lm = |required: bool| -> HostResult<Option<Landmarks>> {
-        let lm = load_landmarks(
-            &values.source_landmarks,
-            "Source",
-            "sourceLandmarks",
-            frame,
-            source_rod,
-            required,
-        )?;
-        Ok(lm.map(|l| pixels::map_landmarks(&l, source_rod, scale, source.bounds)))
+    // A clip's landmarks: its file mapped into the image's grid; without a file,
+    // detected on the image (already in its grid) when `required`, else none.
+    let landmarks_of = |img: &HostImage,
+                        rod: OfxRectD,
+                        template: &str,
+                        what: &str,
+                        id: &str,
+                        required: bool|
+     -> HostResult<Option<Landmarks>> {
+        if template.is_empty() && required {
+            return inst.detected.landmarks(img, what, id, frame, abort).map(Some);
+        }
+        let lm = load_landmarks(template, what, id, frame, rod, required)?;
+        Ok(lm.map(|l| pixels::map_landmarks(&l, rod, scale, img.bounds)))
+    };
+    let source_lm = |required: bool| {
+        landmarks_of(source, source_rod, &values.source_landmarks, "Source", "sourceLandmarks", required)
     };
     if !values.style_file.is_empty() {
         // A style replaces Before/After (and is the filter context's only example).
@@ -556,18 +568,25 @@ fn gather_example(
     if values.pre_aligned {
         return Ok(HostExample::Aligned { before, after, source_landmarks: source_lm(false)? });
     }
-    let face = |img: HostImage, clip: Option<&Clip>, template: &str, what: &str, id: &str| {
-        let rod = clip.map(|c| c.rod(time)).transpose()?.unwrap_or(source_rod);
-        let lm = load_landmarks(template, what, id, frame, rod, true)?.expect("required");
-        let lm = pixels::map_landmarks(&lm, rod, scale, img.bounds);
-        HostResult::Ok((img, lm))
-    };
+    let rod_of =
+        |clip: Option<&Clip>| HostResult::Ok(clip.map(|c| c.rod(time)).transpose()?.unwrap_or(source_rod));
     let source_landmarks = source_lm(true)?.expect("required");
-    Ok(HostExample::Warped {
-        before: face(before, inst.before.as_ref(), &values.before_landmarks, "Before", "beforeLandmarks")?,
-        after: face(after, inst.after.as_ref(), &values.after_landmarks, "After", "afterLandmarks")?,
-        source_landmarks,
-    })
+    let before_rod = rod_of(inst.before.as_ref())?;
+    let before_lm =
+        landmarks_of(&before, before_rod, &values.before_landmarks, "Before", "beforeLandmarks", true)?
+            .expect("required");
+    // With detection, After without its own file shares Before's points when it is the
+    // same photo size (A and A* are one photo, as `cosmetic transfer` does); otherwise
+    // it is detected on its own.
+    let after_lm =
+        if cfg!(feature = "detect") && values.after_landmarks.is_empty() && after.bounds == before.bounds {
+            before_lm.clone()
+        } else {
+            let rod = rod_of(inst.after.as_ref())?;
+            landmarks_of(&after, rod, &values.after_landmarks, "After", "afterLandmarks", true)?
+                .expect("required")
+        };
+    Ok(HostExample::Warped { before: (before, before_lm), after: (after, after_lm), source_landmarks })
 }
 
 /// Reads one clip's landmark file for `frame`; `Ok(None)` when not set and not required.

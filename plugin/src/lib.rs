@@ -24,6 +24,7 @@ compile_error!("cosmetic-ofx must be built with panic = \"unwind\" (see STYLE.md
 
 pub mod background;
 pub mod cache;
+pub mod detect;
 pub mod effect;
 pub mod ffi;
 pub mod host;

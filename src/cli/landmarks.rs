@@ -35,16 +35,30 @@ pub fn resolve(io: &IoArgs, file: Option<&Path>, image: &Image, image_path: &Pat
     }
 }
 
-#[cfg(feature = "detect")]
 fn detected(io: &IoArgs, image: &Image, image_path: &Path) -> Result<Landmarks> {
+    detected_with_mesh(io, image, image_path).map(|(lm, _)| lm)
+}
+
+/// The 68 points and the 468 dense mesh points of the face detected in `image` (chosen
+/// by `--face`, default the largest).
+#[cfg(feature = "detect")]
+pub fn detected_with_mesh(
+    io: &IoArgs,
+    image: &Image,
+    image_path: &Path,
+) -> Result<(Landmarks, Vec<glam::Vec2>)> {
     let d = detector(io.models.as_deref())?;
     let faces = d.faces(image)?;
     let f = crate::detect::choose(faces, io.face, image_path)?;
-    Ok(f.landmarks())
+    Ok((f.landmarks(), f.mesh))
 }
 
 #[cfg(not(feature = "detect"))]
-fn detected(_io: &IoArgs, _image: &Image, image_path: &Path) -> Result<Landmarks> {
+pub fn detected_with_mesh(
+    _io: &IoArgs,
+    _image: &Image,
+    image_path: &Path,
+) -> Result<(Landmarks, Vec<glam::Vec2>)> {
     Err(Error::landmarks(
         image_path,
         "no landmark file given and this build has no face detection: pass the landmark file, or build with \
@@ -84,19 +98,7 @@ pub fn track_sequence(
 /// The detector for `--models DIR` (or the default folder), loaded once per process.
 #[cfg(feature = "detect")]
 pub(crate) fn detector(dir: Option<&Path>) -> Result<std::sync::Arc<crate::detect::Detector>> {
-    use std::sync::{Arc, Mutex, OnceLock};
-    type Cache = Mutex<Option<(PathBuf, Arc<crate::detect::Detector>)>>;
-    static CACHE: OnceLock<Cache> = OnceLock::new();
-    let dir = crate::detect::models::models_dir(dir);
-    let mut guard = CACHE.get_or_init(|| Mutex::new(None)).lock().unwrap_or_else(|e| e.into_inner());
-    if let Some((d, det)) = guard.as_ref() {
-        if *d == dir {
-            return Ok(det.clone());
-        }
-    }
-    let det = Arc::new(crate::detect::Detector::load(&dir)?);
-    *guard = Some((dir, det.clone()));
-    Ok(det)
+    crate::detect::shared(dir)
 }
 
 #[cfg(feature = "detect")]

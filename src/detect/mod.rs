@@ -209,6 +209,25 @@ impl Detector {
     }
 }
 
+/// The detector for the models folder `dir` (`None`: [`models::models_dir`]'s default),
+/// loaded once per process and shared; a folder that failed to load is tried again on
+/// the next call (so models fetched later are found).
+pub fn shared(dir: Option<&Path>) -> Result<std::sync::Arc<Detector>> {
+    use std::sync::{Arc, Mutex, OnceLock};
+    type Cache = Mutex<Option<(std::path::PathBuf, Arc<Detector>)>>;
+    static CACHE: OnceLock<Cache> = OnceLock::new();
+    let dir = models::models_dir(dir);
+    let mut guard = CACHE.get_or_init(|| Mutex::new(None)).lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((d, det)) = guard.as_ref() {
+        if *d == dir {
+            return Ok(det.clone());
+        }
+    }
+    let det = Arc::new(Detector::load(&dir)?);
+    *guard = Some((dir, det.clone()));
+    Ok(det)
+}
+
 /// Which face to use: `Some(n)` is the n-th largest (0-based); `None` the largest, refused
 /// when another is nearly as large ([`AMBIGUOUS_RATIO`]). Also refuses no face and faces
 /// too small for landmarks ([`MIN_FACE_PX`]). `path` names the image in errors.
