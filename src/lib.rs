@@ -16,6 +16,7 @@ pub mod cli;
 pub mod colour;
 pub mod compare;
 #[cfg(feature = "detect")]
+pub mod dense_mesh;
 pub mod detect;
 pub mod error;
 pub mod exposure;

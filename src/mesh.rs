@@ -122,7 +122,7 @@ pub fn point_in_polygon(p: Vec2, poly: &[Vec2]) -> bool {
 }
 
 /// Bowyer–Watson Delaunay triangulation (Bowyer 1981; Watson 1981), in f64.
-fn delaunay(points: &[Vec2]) -> Vec<[usize; 3]> {
+pub(crate) fn delaunay(points: &[Vec2]) -> Vec<[usize; 3]> {
     let pts: Vec<[f64; 2]> = points.iter().map(|p| [p.x as f64, p.y as f64]).collect();
     let n = pts.len();
     let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);

@@ -9,6 +9,7 @@
 //!    the mouth's inside, or everywhere when all amounts are 0) is B's original value.
 
 use crate::colour::{converted, in_space, into_space, ColourSpace};
+use crate::dense_mesh::{DenseMesh, DenseMeshes};
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
 use crate::landmarks::Landmarks;
@@ -208,6 +209,19 @@ pub fn transfer_with_trimaps(
     trimaps: &Trimaps,
 ) -> Result<Detailed> {
     Staged::warped_with_trimaps(before, after, target, params, trimaps)?.finish_detailed(params)
+}
+
+/// [`transfer_with_trimaps`] with the warp driven by the dense meshes
+/// ([`Staged::warped_with_meshes`]).
+pub fn transfer_dense(
+    before: &Face,
+    after: &Face,
+    target: &Face,
+    params: &Params,
+    trimaps: &Trimaps,
+    dense: &DenseMeshes,
+) -> Result<Detailed> {
+    Staged::warped_with_meshes(before, after, target, params, trimaps, Some(dense))?.finish_detailed(params)
 }
 
 /// Per-pixel maximum of two planes of one size.
@@ -429,6 +443,20 @@ impl Staged {
         params: &Params,
         trimaps: &Trimaps,
     ) -> Result<Staged> {
+        Self::warped_with_meshes(before, after, target, params, trimaps, None)
+    }
+
+    /// [`Staged::warped_with_trimaps`] with, when `dense` is given, the warp A→B driven
+    /// by the faces' dense meshes ([`crate::dense_mesh`]) instead of the 68 landmarks
+    /// (which still make the masks and the pre-processing).
+    pub fn warped_with_meshes(
+        before: &Face,
+        after: &Face,
+        target: &Face,
+        params: &Params,
+        trimaps: &Trimaps,
+        dense: Option<&DenseMeshes>,
+    ) -> Result<Staged> {
         params.validate()?;
         if before.image.dimensions() != after.image.dimensions() {
             return Err(Error::pixels(
@@ -461,9 +489,29 @@ impl Staged {
         );
         let (pair, target_frame) = (pair?, target_frame?);
         let (w, h) = target_frame.b.dimensions();
+        // The warp's triangulation and the three point sets it maps between.
+        let (tris, points_b, points_a, points_as) = match dense {
+            None => (
+                crate::mesh::triangles(),
+                target_frame.mesh.points.clone(),
+                mesh_a.points.clone(),
+                mesh_as.points.clone(),
+            ),
+            Some(d) => {
+                let m = |pts: &[glam::Vec2], lm: &Landmarks, what: &str| {
+                    DenseMesh::new(pts, lm, Path::new(what)).map(|m| m.points)
+                };
+                (
+                    crate::dense_mesh::triangles(),
+                    m(&d.target, &target.landmarks, "target dense mesh (B)")?,
+                    m(&d.before, &before.landmarks, "before dense mesh (A)")?,
+                    m(&d.after, &after.landmarks, "after dense mesh (A*)")?,
+                )
+            }
+        };
         let (warp_a, warp_as, a_w, as_w) = timings::stage("warp A, A*", || {
-            let warp_a = Warp::new(&target_frame.mesh.points, &mesh_a.points, w, h);
-            let warp_as = Warp::new(&target_frame.mesh.points, &mesh_as.points, w, h);
+            let warp_a = Warp::with_triangles(tris, &points_b, &points_a, w, h);
+            let warp_as = Warp::with_triangles(tris, &points_b, &points_as, w, h);
             let a_w = warp_a.apply(&pair.before.image, params.interpolation);
             let as_w = warp_as.apply(&pair.after.image, params.interpolation);
             (warp_a, warp_as, a_w, as_w)

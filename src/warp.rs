@@ -35,7 +35,18 @@ impl Warp {
     /// The warp that takes `source_points` (extended mesh in the source image) onto
     /// `target_points` (same triangulation) for a `width`×`height` target.
     pub fn new(target_points: &[Vec2], source_points: &[Vec2], width: usize, height: usize) -> Warp {
-        let tris = triangles();
+        Self::with_triangles(triangles(), target_points, source_points, width, height)
+    }
+
+    /// [`Warp::new`] over another triangulation `tris` of the two point sets (the dense
+    /// mesh, [`crate::dense_mesh::triangles`]).
+    pub fn with_triangles(
+        tris: &[[usize; 3]],
+        target_points: &[Vec2],
+        source_points: &[Vec2],
+        width: usize,
+        height: usize,
+    ) -> Warp {
         let affine: Vec<[f32; 6]> = tris
             .iter()
             .map(|t| affine_between(t.map(|i| target_points[i]), t.map(|i| source_points[i])))

@@ -327,6 +327,17 @@ fn limits_compare_has_max_pixels_too() {
 // Landmarks
 // ---------------------------------------------------------------------------
 
+/// `--mesh dense` needs detected meshes: landmark files are refused before any work,
+/// naming both ways out; an unknown mesh is a usage error.
+#[test]
+fn landmarks_files_with_the_dense_mesh() {
+    let s = Scratch::new();
+    let run = s.transfer(&[], &["--mesh", "dense"]);
+    refused(&s, &run, 2, &["--mesh dense", "--target-landmarks", "--mesh 68"], &[]);
+    let run = s.transfer(&[], &["--mesh", "triangles"]);
+    refused(&s, &run, 2, &["use 68 or dense"], &[]);
+}
+
 #[test]
 fn landmarks_wrong_count() {
     let s = Scratch::new();

@@ -3,6 +3,9 @@
 //! when `scripts/fetch-models.sh` has not been run.
 #![cfg(feature = "detect")]
 
+mod common;
+
+use common::cli::{cosmetic, cosmetic_env, Scratch};
 use cosmetic::detect::{choose, models, Detector};
 use cosmetic::io::{read_image, ReadOptions};
 use cosmetic::landmarks::{groups, read_landmarks, Origin};
@@ -24,16 +27,6 @@ fn detector() -> Option<&'static Detector> {
     .as_ref()
 }
 
-fn shared_faces() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/faces");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} is absent", p.display());
-        None
-    }
-}
-
 /// Mean distance over `idx` between two point sets, in units of the reference's IOD.
 fn mean_err(a: &[glam::Vec2], b: &[glam::Vec2], idx: impl Iterator<Item = usize>, iod: f32) -> f32 {
     let v: Vec<f32> = idx.map(|i| a[i].distance(b[i]) / iod).collect();
@@ -47,7 +40,7 @@ fn mean_err(a: &[glam::Vec2], b: &[glam::Vec2], idx: impl Iterator<Item = usize>
 #[test]
 #[ignore = "fails: vfa_sample1_a is 4.9 % in-sample (5.9 % leave-one-out), see /work/notes/landmarks.md; cargo test --features detect --test detect -- --ignored"]
 fn inner_points_within_4_percent_iod_of_dlib_on_every_shared_face() {
-    let (Some(det), Some(dir)) = (detector(), shared_faces()) else { return };
+    let (Some(det), Some(dir)) = (detector(), common::shared_data("faces")) else { return };
     let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -97,18 +90,8 @@ fn corrupt_or_missing_model_files_are_refused_with_the_fix() {
     assert!(e.contains("sha256") && e.contains("corrupt"), "{e}");
 }
 
-fn cosmetic(args: &[&str], models: Option<&Path>) -> (i32, String) {
-    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_cosmetic"));
-    c.args(args);
-    if let Some(m) = models {
-        c.env("COSMETIC_MODELS", m);
-    }
-    let out = c.output().expect("run cosmetic");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
-}
-
 fn data(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name).display().to_string()
+    common::data(name).display().to_string()
 }
 
 /// `cosmetic landmarks` writes a .pts that the readers take back, close to dlib's file.
@@ -121,10 +104,9 @@ fn landmarks_command_writes_a_readable_pts_and_an_overlay() {
     let pts = dir.path().join("out.pts");
     let png = dir.path().join("overlay.png");
     let img = data("obama_official_2012.png");
-    let (code, err) =
-        cosmetic(&["landmarks", &img, "-o", pts.to_str().unwrap(), "--overlay", png.to_str().unwrap()], None);
-    assert_eq!(code, 0, "{err}");
-    assert!(err.contains("face 0"), "{err}");
+    let r = cosmetic(&["landmarks", &img, "-o", pts.to_str().unwrap(), "--overlay", png.to_str().unwrap()]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stderr.contains("face 0"), "{}", r.stderr);
     let got = read_landmarks(&pts, Origin::ZeroBased, None).unwrap();
     let truth = read_landmarks(Path::new(&data("obama_official_2012.pts")), Origin::ZeroBased, None).unwrap();
     let e = mean_err(got.points(), truth.points(), 17..68, truth.iod());
@@ -132,39 +114,65 @@ fn landmarks_command_writes_a_readable_pts_and_an_overlay() {
     assert!(read_image(&png, &ReadOptions::default()).is_ok());
 }
 
-/// `transfer` without landmark files detects them (and names the image when it cannot).
+/// `transfer` without landmark files detects them.
 #[test]
 fn transfer_without_landmark_files_detects_them() {
     if detector().is_none() {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("b.png");
-    let (code, err) = cosmetic(
-        &[
-            "transfer",
-            "--before",
-            &data("obama_official_2012.png"),
-            "--after",
-            &Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("examples/data/obama_after.png")
-                .display()
-                .to_string(),
-            "--target",
-            &data("eileen_collins_nasa.png"),
-            "-o",
-            out.to_str().unwrap(),
-        ],
-        None,
+    let s = Scratch::new();
+    let r = s.transfer(&[("--before-landmarks", ""), ("--target-landmarks", "")], &[]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(s.path("out.exr").is_file());
+}
+
+/// `transfer --mesh dense`: the detected 468-point meshes drive the warp A (Collins)
+/// → B (Obama); the result is close to the 68-point warp's (same faces, same masks)
+/// but not the same.
+#[test]
+fn transfer_with_the_dense_mesh() {
+    if detector().is_none() {
+        return;
+    }
+    let s = Scratch::new();
+    let run = |out: &str, mesh: &str| {
+        let b = data("obama_congress_2009.png");
+        let over = [("--before-landmarks", ""), ("--target-landmarks", ""), ("--target", &b), ("-o", out)];
+        let r = s.transfer(&over, &["--mesh", mesh]);
+        assert_eq!(r.code, 0, "--mesh {mesh}: {}", r.stderr);
+    };
+    let (dense_out, m68_out) = (s.p("dense.exr"), s.p("m68.exr"));
+    run(&dense_out, "dense");
+    run(&m68_out, "68");
+    let read = |p: &str| read_image(Path::new(p), &ReadOptions::default()).unwrap();
+    let (d, m) = (read(&dense_out), read(&m68_out));
+    let b = read(&data("obama_congress_2009.png"));
+    let b = cosmetic::colour::converted(&b, d.space);
+    let mean = |x: &cosmetic::Image, y: &cosmetic::Image| {
+        let s: f64 = x
+            .pixels()
+            .iter()
+            .zip(y.pixels())
+            .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).abs() as f64).sum::<f64>())
+            .sum();
+        s / (3 * x.pixels().len()) as f64
+    };
+    let (change, apart) = (mean(&m, &b), mean(&d, &m));
+    eprintln!("mean |68 − B| {change:.5}, mean |dense − 68| {apart:.5}");
+    assert!(apart > 0.01 * change, "the dense mesh changed the warp ({apart} vs {change})");
+    assert!(
+        apart < 0.3 * change,
+        "dense and 68-point warps agree to a fraction of the make-up ({apart} vs {change})"
     );
-    assert_eq!(code, 0, "{err}");
-    assert!(out.is_file());
 }
 
 #[test]
 fn missing_models_give_the_fetch_command_and_exit_code_3() {
     let dir = tempfile::tempdir().unwrap();
-    let (code, err) = cosmetic(&["landmarks", &data("eileen_collins_nasa.png")], Some(dir.path()));
-    assert_eq!(code, 3, "{err}");
-    assert!(err.contains("fetch-models.sh") && err.contains(models::DETECTOR.name), "{err}");
+    let r = cosmetic_env(
+        &["landmarks", &data("eileen_collins_nasa.png")],
+        &[("COSMETIC_MODELS", dir.path().to_str().unwrap())],
+    );
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    assert!(r.stderr.contains("fetch-models.sh") && r.stderr.contains(models::DETECTOR.name), "{}", r.stderr);
 }

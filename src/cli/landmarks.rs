@@ -1,5 +1,6 @@
 //! `cosmetic landmarks IMAGE`: detect faces and write their 68 points; and the one
-//! resolver every command uses when a landmark file is not given ([`resolve`]).
+//! resolver every command uses when a landmark file is not given ([`resolve`],
+//! [`resolve_checked`], [`detected_with_mesh`]).
 
 use super::transfer::IoArgs;
 use crate::error::{Error, Result};
@@ -33,6 +34,19 @@ pub fn resolve(io: &IoArgs, file: Option<&Path>, image: &Image, image_path: &Pat
         Some(f) => io.read_landmarks(f, image),
         None => detected(io, image, image_path),
     }
+}
+
+/// [`resolve`], then the face mesh of the points checked ([`crate::mesh::FaceMesh::new`]),
+/// its errors naming the landmark file, or the image when detected.
+pub fn resolve_checked(
+    io: &IoArgs,
+    file: Option<&Path>,
+    image: &Image,
+    image_path: &Path,
+) -> Result<Landmarks> {
+    let lm = resolve(io, file, image, image_path)?;
+    crate::mesh::FaceMesh::new(&lm, file.unwrap_or(image_path))?;
+    Ok(lm)
 }
 
 fn detected(io: &IoArgs, image: &Image, image_path: &Path) -> Result<Landmarks> {

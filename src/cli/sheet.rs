@@ -14,7 +14,6 @@ use crate::budget::for_each_bounded;
 use crate::error::{Error, Result};
 use crate::image::{AttrValue, Image};
 use crate::io::{self, Format};
-use crate::mesh::FaceMesh;
 use crate::pipeline::{Face, TargetFrame};
 use crate::sheet::{face_square, grid, label_of, tile, SheetOptions, ORIGINAL_LABEL};
 use crate::sheet_index::{parameter_rows, render, slug, Entry, Page};
@@ -181,8 +180,7 @@ pub fn run(args: &SheetArgs) -> Result<()> {
     }
 
     let b = args.io.read(&args.target, "target image (B)")?;
-    let lb = super::landmarks::resolve(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;
-    FaceMesh::new(&lb, args.target_landmarks.as_deref().unwrap_or(&args.target))?;
+    let lb = super::landmarks::resolve_checked(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;
     let landmarks_label =
         args.target_landmarks.as_ref().map_or_else(|| "detected".to_string(), |p| p.display().to_string());
     let face = Face { image: b, landmarks: lb };

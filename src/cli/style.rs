@@ -276,8 +276,7 @@ fn apply(args: &ApplyArgs) -> Result<()> {
     io::check_not_input(&args.output, &inputs)?;
     Format::from_path(&args.output)?;
     let b = args.io.read(&args.target, "target image (B)")?;
-    let lb = super::landmarks::resolve(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;
-    FaceMesh::new(&lb, args.target_landmarks.as_deref().unwrap_or(&args.target))?;
+    let lb = super::landmarks::resolve_checked(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;
     // γ = 0 everywhere leaves B unchanged bit for bit (DESIGN.md "Tests": γ = 0 ⇒ B
     // unchanged): only read and write, as the I/O side of the benchmark measures.
     let image = if resolved.params.is_identity() {

@@ -1,6 +1,6 @@
 //! `cosmetic transfer`: A, A*, B (+ landmarks) → B*.
 
-use super::landmarks::resolve;
+use super::landmarks::{detected_with_mesh, resolve_checked};
 use super::{check_exists, parse_finite, parse_origin, parse_space};
 use crate::colour::ColourSpace;
 use crate::error::{Error, Result};
@@ -453,6 +453,10 @@ pub struct TransferArgs {
     /// Trimap of B (see `--before-trimap`).
     #[arg(long)]
     pub target_trimap: Option<PathBuf>,
+    /// What drives the warp A→B: `68` (the 68 landmarks, from files or detected) or
+    /// `dense` (the detected 468-point face mesh; needs A and B without landmark files).
+    #[arg(long, default_value = "68", value_parser = parse_mesh)]
+    pub mesh: MeshKind,
     #[command(flatten)]
     pub look: LookArgs,
     #[command(flatten)]
@@ -472,8 +476,32 @@ pub fn provenance(params: &Params, sources: &[(&str, &Path)]) -> Vec<(String, At
     v
 }
 
+/// What drives the warp A→B (`--mesh`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeshKind {
+    /// The 68-point extended mesh (src/mesh.rs).
+    Landmarks68,
+    /// The detected 468-point mesh (src/dense_mesh).
+    Dense,
+}
+
+fn parse_mesh(s: &str) -> std::result::Result<MeshKind, String> {
+    match s {
+        "68" => Ok(MeshKind::Landmarks68),
+        "dense" => Ok(MeshKind::Dense),
+        _ => Err(format!("unknown mesh {s:?}: use 68 or dense")),
+    }
+}
+
 pub fn run(args: &TransferArgs) -> Result<()> {
     let params = args.look.params()?;
+    let files = [&args.before_landmarks, &args.after_landmarks, &args.target_landmarks];
+    if args.mesh == MeshKind::Dense && files.iter().any(|f| f.is_some()) {
+        return Err(Error::parameter(
+            "--mesh dense drives the warp with the detected 468-point mesh, which a landmark file does not have: \
+             drop --before-landmarks/--after-landmarks/--target-landmarks, or use --mesh 68",
+        ));
+    }
     // Refuse to overwrite inputs before any work.
     let after_lm = args.after_landmarks.clone().or_else(|| args.before_landmarks.clone());
     let mut inputs: Vec<&Path> = vec![&args.before, &args.after, &args.target];
@@ -509,29 +537,39 @@ pub fn run(args: &TransferArgs) -> Result<()> {
             ),
         ));
     }
-    let la = resolve(&args.io, args.before_landmarks.as_deref(), &a, &args.before)?;
-    // A* without its own file shares A's points (the same photo), as with a file.
-    let las = match &args.after_landmarks {
-        Some(f) => resolve(&args.io, Some(f), &a_star, &args.after)?,
-        None => la.clone(),
+    let (la, las, lb, dense) = if args.mesh == MeshKind::Dense {
+        // The dense mesh exists only detected: A and B are detected, A* shares A's.
+        let (la, da) = detected_with_mesh(&args.io, &a, &args.before)?;
+        crate::mesh::FaceMesh::new(&la, &args.before)?;
+        let (lb, db) = detected_with_mesh(&args.io, &b, &args.target)?;
+        crate::mesh::FaceMesh::new(&lb, &args.target)?;
+        let dense = crate::dense_mesh::DenseMeshes { before: da.clone(), after: da, target: db };
+        (la.clone(), la, lb, Some(dense))
+    } else {
+        // Each mesh is checked here so that an error names the landmark file (or the image).
+        let la = resolve_checked(&args.io, args.before_landmarks.as_deref(), &a, &args.before)?;
+        // A* without its own file shares A's points (the same photo), as with a file.
+        let las = match &args.after_landmarks {
+            Some(f) => resolve_checked(&args.io, Some(f), &a_star, &args.after)?,
+            None => la.clone(),
+        };
+        let lb = resolve_checked(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;
+        (la, las, lb, None)
     };
-    let lb = resolve(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;
-    // Check each mesh here so that an error names the landmark file (or the image).
-    crate::mesh::FaceMesh::new(&la, args.before_landmarks.as_deref().unwrap_or(&args.before))?;
-    crate::mesh::FaceMesh::new(&las, after_lm.as_deref().unwrap_or(&args.after))?;
-    crate::mesh::FaceMesh::new(&lb, args.target_landmarks.as_deref().unwrap_or(&args.target))?;
     let trimaps = crate::prepare::Trimaps {
         before: read_trimap(args.before_trimap.as_deref(), &a, &params, &args.io.limits())?,
         after: read_trimap(args.after_trimap.as_deref(), &a_star, &params, &args.io.limits())?,
         target: read_trimap(args.target_trimap.as_deref(), &b, &params, &args.io.limits())?,
     };
-    let d = pipeline::transfer_with_trimaps(
-        &Face { image: a, landmarks: la },
-        &Face { image: a_star, landmarks: las },
-        &Face { image: b, landmarks: lb },
-        &params,
-        &trimaps,
-    )?;
+    let (fa, fas, fb) = (
+        Face { image: a, landmarks: la },
+        Face { image: a_star, landmarks: las },
+        Face { image: b, landmarks: lb },
+    );
+    let d = match &dense {
+        Some(dense) => pipeline::transfer_dense(&fa, &fas, &fb, &params, &trimaps, dense)?,
+        None => pipeline::transfer_with_trimaps(&fa, &fas, &fb, &params, &trimaps)?,
+    };
     if params.prep.match_exposure {
         eprintln!(
             "cosmetic: exposure of A* relative to A: R {:.4} G {:.4} B {:.4} (removed before mapping)",

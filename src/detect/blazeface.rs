@@ -69,7 +69,9 @@ pub fn anchors() -> Vec<Vec2> {
     out
 }
 
-fn sigmoid(x: f32) -> f32 {
+/// The logistic function, the logit clipped at ±100 (MediaPipe score clipping); the
+/// detector scores and the mesh presence score.
+pub(crate) fn sigmoid(x: f32) -> f32 {
     1.0 / (1.0 + (-x.clamp(-100.0, 100.0)).exp())
 }
 

@@ -61,7 +61,7 @@ pub fn roi_from_mesh(points: &[Vec2]) -> Crop {
 pub fn decode(raw: &[f32], presence_logit: f32, roi: &Crop) -> (Vec<Vec2>, f32) {
     let n = INPUT as f32;
     let pts = raw.chunks_exact(3).take(N_MESH).map(|p| roi.to_image(Vec2::new(p[0] / n, p[1] / n))).collect();
-    (pts, 1.0 / (1.0 + (-presence_logit.clamp(-100.0, 100.0)).exp()))
+    (pts, super::blazeface::sigmoid(presence_logit))
 }
 
 /// The detector's eye keypoints of a detection, for [`FaceBox::eyes`].

@@ -56,7 +56,8 @@ impl Scratch {
     pub fn path(&self, name: &str) -> PathBuf {
         self.dir.path().join(name)
     }
-    /// `transfer` with the defaults, `over` replacing (flag, value) pairs.
+    /// `transfer` with the defaults, `over` replacing (flag, value) pairs (an empty
+    /// value drops the flag).
     pub fn transfer(&self, over: &[(&str, &str)], extra: &[&str]) -> Run {
         let mut flags: Vec<(String, String)> = [
             ("--before", self.p("a.exr")),
@@ -76,7 +77,7 @@ impl Scratch {
             }
         }
         let mut args: Vec<String> = vec!["transfer".into()];
-        for (k, v) in flags {
+        for (k, v) in flags.into_iter().filter(|(_, v)| !v.is_empty()) {
             args.push(k);
             args.push(v);
         }

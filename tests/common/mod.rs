@@ -32,7 +32,12 @@ pub fn painted(f: &Face, look: &Look) -> Face {
 
 /// `../shared/data/synthetic`, or `None` with a printed reason when absent.
 pub fn shared_synthetic() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/synthetic");
+    shared_data("synthetic")
+}
+
+/// `../shared/data/<sub>`, or `None` with a printed reason when absent.
+pub fn shared_data(sub: &str) -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data").join(sub);
     if p.is_dir() {
         Some(p)
     } else {
