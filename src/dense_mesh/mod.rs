@@ -27,8 +27,39 @@ pub const N_DENSE: usize = 468;
 /// Points of the dense warp set: the mesh, then the 68-point mesh's extension.
 pub const N_POINTS: usize = N_DENSE + N_EXTENDED - FOREHEAD_START;
 
-/// Largest folded share of the mesh area a face may have (as [`crate::mesh::FaceMesh`]).
-const FOLD_TOLERANCE: f32 = 0.03;
+/// Largest folded share of the mesh area a face may have: twice the 68-point mesh's
+/// 3 % ([`crate::mesh::FaceMesh`]), because the Face Mesh is a 3-D surface whose
+/// projection folds at the silhouette of a turned face (face-oval vertices such as 234
+/// crossing the cheek vertices 116, 123: 3.0 % on synthetic case c06's B), where the
+/// 68 points follow the silhouette instead. The warp takes the first triangle of a
+/// folded pixel, as it does for the 68-point mesh.
+const FOLD_TOLERANCE: f32 = 0.06;
+
+/// The Face Mesh's eye contours (subject's right, left) and inner-lip contour: each
+/// from one corner along the lower lid or lip to the other corner and back along the
+/// upper one (the contours `src/detect/mesh68.rs` takes its eye and inner-lip points
+/// from; corners 33/133, 362/263, 78/308). A blink or a closed mouth legitimately
+/// collapses triangles within one contour, so they are not checked for folds (as
+/// [`crate::mesh::FaceMesh`] does for the 68 points).
+const CONTOURS: [&[usize]; 3] = [
+    &[33, 7, 163, 144, 145, 153, 154, 155, 133, 173, 157, 158, 159, 160, 161, 246],
+    &[362, 382, 381, 380, 374, 373, 390, 249, 263, 466, 388, 387, 386, 385, 384, 398],
+    &[78, 95, 88, 178, 87, 14, 317, 402, 318, 324, 308, 415, 310, 311, 312, 13, 82, 81, 80, 191],
+];
+
+/// Whether all three corners of `t` lie on one contour of [`CONTOURS`].
+fn collapsible(t: &[usize; 3]) -> bool {
+    CONTOURS.iter().any(|c| t.iter().all(|i| c.contains(i)))
+}
+
+/// How a point of the dense warp set is named in messages.
+fn point_name(i: usize) -> String {
+    if i < N_DENSE {
+        format!("mesh {i}")
+    } else {
+        format!("extension {}", i - N_DENSE + FOREHEAD_START)
+    }
+}
 
 /// The dense warp point set of a face: its 468 mesh points and the extension of its 68
 /// landmarks.
@@ -87,17 +118,26 @@ impl DenseMesh {
         }
         let points = combine(dense, landmarks.points());
         let (mut total, mut folded) = (0.0f32, 0.0f32);
+        let mut worst: Option<(f32, [usize; 3])> = None;
         for t in triangles() {
             let a = signed_area(points[t[0]], points[t[1]], points[t[2]]);
             total += a.abs();
-            folded += (-a).max(0.0);
+            if a >= 0.0 || collapsible(t) {
+                continue;
+            }
+            folded -= a;
+            if worst.is_none_or(|(w, _)| -a > w) {
+                worst = Some((-a, *t));
+            }
         }
         let iod = landmarks.iod();
         if !(total > 1e-3 * iod * iod) || folded > FOLD_TOLERANCE * total {
+            let at = worst.map(|(_, t)| t.map(point_name).join(", ")).unwrap_or_default();
             return Err(Error::landmarks(
                 path,
                 format!(
-                    "the dense face mesh is folded ({:.1}% of its area) or degenerate: use --mesh 68",
+                    "the dense face mesh is folded ({:.1}% of its area; worst at the triangle of {at}) or \
+                     degenerate: use --mesh 68",
                     100.0 * folded / total.max(1e-30)
                 ),
             ));
@@ -138,6 +178,20 @@ mod tests {
         assert!((area - ring_area.abs()).abs() < 0.02 * area, "{area} vs {ring_area}");
         for i in 0..N_POINTS {
             assert!(tris.iter().any(|t| t.contains(&i)), "point {i} unused");
+        }
+    }
+
+    #[test]
+    fn contours_lie_on_the_eyes_and_the_inner_lips_of_the_canonical_face() {
+        // Within 0.04 of the canonical face's own eye (36–41, 42–47) and inner-lip
+        // (60–67) points: the contour lists name those features.
+        for (contour, group) in CONTOURS.iter().zip([36..42, 42..48, 60..68]) {
+            for &i in contour.iter() {
+                let p = Vec2::from(CANONICAL_DENSE[i]);
+                let d =
+                    group.clone().map(|j| p.distance(Vec2::from(CANONICAL_68[j]))).fold(f32::MAX, f32::min);
+                assert!(d < 0.04, "mesh {i}: {d}");
+            }
         }
     }
 
