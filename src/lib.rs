@@ -15,8 +15,8 @@ pub mod budget;
 pub mod cli;
 pub mod colour;
 pub mod compare;
-#[cfg(feature = "detect")]
 pub mod dense_mesh;
+#[cfg(feature = "detect")]
 pub mod detect;
 pub mod error;
 pub mod exposure;

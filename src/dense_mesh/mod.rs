@@ -131,7 +131,7 @@ impl DenseMesh {
             }
         }
         let iod = landmarks.iod();
-        if !(total > 1e-3 * iod * iod) || folded > FOLD_TOLERANCE * total {
+        if total.is_nan() || total <= 1e-3 * iod * iod || folded > FOLD_TOLERANCE * total {
             let at = worst.map(|(_, t)| t.map(point_name).join(", ")).unwrap_or_default();
             return Err(Error::landmarks(
                 path,
