@@ -15,6 +15,7 @@ pub mod budget;
 pub mod cli;
 pub mod colour;
 pub mod compare;
+pub mod dense_mesh;
 #[cfg(feature = "detect")]
 pub mod detect;
 pub mod error;
