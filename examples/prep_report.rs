@@ -25,7 +25,7 @@ use cosmetic::image::{Image, Plane};
 use cosmetic::inpaint::inpaint;
 use cosmetic::io::{read_image, write_image, ReadOptions, WriteOptions};
 use cosmetic::landmarks::{read_landmarks, Origin};
-use cosmetic::matting::{bayesian_matte, MattingOptions};
+use cosmetic::matting::{bayesian_matte, closed_form_matte, ClosedFormOptions, MattingOptions};
 use glam::Vec2;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -205,10 +205,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let stems = ["obama_official_2012", "obama_congress_2009", "biden_blue_room_2010", "vfa_sample6_b"];
     println!("matting (SAD/1000 over the image; seconds)");
     println!(
-        "{:<24} {:>8} {:>9} {:>8} {:>9} {:>8}",
-        "case", "unknown", "ours SAD", "ours s", "cf SAD", "cf s"
+        "{:<24} {:>8} {:>9} {:>8} {:>9} {:>8} {:>9} {:>8}",
+        "case", "unknown", "bayes SAD", "bayes s", "ours-cf SAD", "ours-cf s", "pym-cf SAD", "pym-cf s"
     );
     let (mut sum_ours, mut sum_cf, mut t_ours, mut t_cf) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut sum_ocf, mut t_ocf) = (0.0f64, 0.0f64);
     let mut hole_rows = Vec::new();
     for (k, stem) in stems.iter().enumerate() {
         let img = read_image(&faces.join(format!("{stem}.png")), &raw)?;
@@ -229,7 +230,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let t = Instant::now();
         let m = bayesian_matte(&comp, &trimap, &MattingOptions::default())?;
         let secs = t.elapsed().as_secs_f64();
-        let sad: f64 = m.alpha.data().iter().zip(truth.data()).map(|(a, b)| (a - b).abs() as f64).sum();
+        let sad_of =
+            |a: &Plane| -> f64 { a.data().iter().zip(truth.data()).map(|(a, b)| (a - b).abs() as f64).sum() };
+        let sad = sad_of(&m.alpha);
+        let t = Instant::now();
+        let mcf = closed_form_matte(&comp, &trimap, &ClosedFormOptions::default())?;
+        let ocf_s = t.elapsed().as_secs_f64();
+        let ocf_sad = sad_of(&mcf.alpha);
+        write_image(&out.join(format!("{name}_ours_cf.exr")), &grey(&mcf.alpha), &WriteOptions::default())?;
         let unknown = trimap.data().iter().filter(|v| **v > 0.01 && **v < 0.99).count();
         let (cf_sad, cf_s) = if have_peers {
             let p = |f: &str| out.join(format!("{name}_{f}.exr")).to_string_lossy().to_string();
@@ -248,14 +256,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             (f64::NAN, f64::NAN)
         };
         println!(
-            "{:<24} {:>8} {:>9.3} {:>8.3} {:>9.3} {:>8.3}",
+            "{:<24} {:>8} {:>9.3} {:>8.3} {:>9.3} {:>8.3} {:>9.3} {:>8.3}",
             stem,
             unknown,
             sad / 1000.0,
             secs,
+            ocf_sad / 1000.0,
+            ocf_s,
             cf_sad / 1000.0,
             cf_s
         );
+        sum_ocf += ocf_sad;
+        t_ocf += ocf_s;
         sum_ours += sad;
         sum_cf += cf_sad;
         t_ours += secs;
@@ -325,20 +337,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         hole_rows.push((stem.to_string(), hole.data().iter().filter(|v| **v > 0.5).count(), row));
     }
     println!(
-        "{:<24} {:>8} {:>9.3} {:>8.3} {:>9.3} {:>8.3}",
+        "{:<24} {:>8} {:>9.3} {:>8.3} {:>9.3} {:>8.3} {:>9.3} {:>8.3}",
         "total",
         "",
         sum_ours / 1000.0,
         t_ours,
+        sum_ocf / 1000.0,
+        t_ocf,
         sum_cf / 1000.0,
         t_cf
     );
     if have_peers {
-        println!(
-            "ours / closed-form: SAD {:+.1} %, time × {:.2}",
-            100.0 * (sum_ours / sum_cf - 1.0),
-            t_ours / t_cf
-        );
+        for (label, s, t) in [("bayesian", sum_ours, t_ours), ("our closed-form", sum_ocf, t_ocf)] {
+            println!(
+                "{label} / pymatting closed-form: SAD {:+.1} %, time × {:.3}",
+                100.0 * (s / sum_cf - 1.0),
+                t / t_cf
+            );
+        }
     }
     println!();
     println!("hole repair (PSNR dB over the hole; HF energy hole / surrounding skin; seconds)");

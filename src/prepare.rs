@@ -16,7 +16,7 @@ use crate::image::{Image, Plane};
 use crate::inpaint::inpaint;
 use crate::landmarks::Landmarks;
 use crate::masks::{region_masks, RegionMasks};
-use crate::matting::{auto_trimap, bayesian_matte, HairRegion, Matte, MattingOptions};
+use crate::matting::{auto_trimap, HairRegion, Matte, MattingMethod};
 use crate::mesh::FaceMesh;
 use crate::skin::{apply_features, remove_features, skin_components, SkinComponents};
 use crate::specular::{specular_mask, SpecularSplit};
@@ -46,6 +46,8 @@ pub struct PrepParams {
     pub specular: Option<f32>,
     /// Brows and lashes matted out of A, A*, B and B's composited back.
     pub hair: bool,
+    /// How the brows and lashes are matted (closed-form by default, src/matting).
+    pub matting: MattingMethod,
     /// A's inherent skin features kept out of the cosmetic map (located in A, the map
     /// filled over them, so they never transfer).
     pub remove_features: bool,
@@ -62,6 +64,7 @@ impl Default for PrepParams {
         PrepParams {
             specular: Some(0.5),
             hair: false,
+            matting: MattingMethod::default(),
             // On: keeps A's moles out of the map (c03/c06 leak halved, README); exposure
             // exact (densities over the skin's median, spreads floored in density units).
             remove_features: true,
@@ -77,6 +80,7 @@ impl PrepParams {
         PrepParams {
             specular: None,
             hair: false,
+            matting: MattingMethod::default(),
             remove_features: false,
             keep_features: 1.0,
             match_exposure: false,
@@ -156,6 +160,7 @@ fn dehair(
     lm: &Landmarks,
     masks: &RegionMasks,
     trimap: Option<&Plane>,
+    method: MattingMethod,
     label: &str,
 ) -> Result<(Image, Matte)> {
     let (w, h) = img.dimensions();
@@ -170,9 +175,8 @@ fn dehair(
             &auto
         }
     };
-    let matte =
-        crate::timings::stage("hair matting", || bayesian_matte(img, trimap, &MattingOptions::default()))
-            .map_err(|e| Error::pixels(label, format!("brow/lash matting failed: {e}")))?;
+    let matte = crate::timings::stage("hair matting", || crate::matting::matte(img, trimap, method))
+        .map_err(|e| Error::pixels(label, format!("brow/lash matting failed: {e}")))?;
     let hole = Plane::from_vec(
         w,
         h,
@@ -249,7 +253,7 @@ pub fn prepare_with_masks(
     };
     // Each stage makes a new image; until one does, `img` is read in place.
     let (mut image, hair) = if params.hair {
-        let (i, m) = dehair(img, lm, &masks, trimap, label)?;
+        let (i, m) = dehair(img, lm, &masks, trimap, params.matting, label)?;
         (Cow::Owned(i), Some(m))
     } else {
         (Cow::Borrowed(img), None)

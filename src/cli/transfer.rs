@@ -95,6 +95,10 @@ pub struct LookArgs {
     /// default: measured to cost face ΔE on the synthetic cases (README).
     #[arg(long, value_enum, default_value = "off")]
     pub hair: Switch,
+    /// Matting method for `--hair auto`: closed-form (Levin et al. 2008; measured more
+    /// accurate and faster, src/matting) or bayesian (Chuang et al. 2001).
+    #[arg(long, value_enum, default_value = "closed-form")]
+    pub matting: MattingArg,
     /// A's inherent skin features (moles, freckles) kept out of the cosmetic map (paper
     /// §3.1): located in A and the map filled over them, so they never reach B.
     #[arg(long, value_enum, default_value = "auto")]
@@ -106,6 +110,13 @@ pub struct LookArgs {
     /// A* brought to A's exposure and white balance before mapping.
     #[arg(long, value_enum, default_value = "auto")]
     pub match_exposure: Switch,
+}
+
+/// `--matting`: which method mattes the brows and lashes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MattingArg {
+    ClosedForm,
+    Bayesian,
 }
 
 /// A stage on (automatic) or off.
@@ -155,6 +166,10 @@ impl LookArgs {
             prep: crate::prepare::PrepParams {
                 specular: (self.specular == Switch::Auto).then_some(self.specular_sensitivity),
                 hair: self.hair == Switch::Auto,
+                matting: match self.matting {
+                    MattingArg::ClosedForm => crate::matting::MattingMethod::ClosedForm,
+                    MattingArg::Bayesian => crate::matting::MattingMethod::Bayesian,
+                },
                 remove_features: self.features == Switch::Auto,
                 keep_features: self.keep_features,
                 match_exposure: self.match_exposure == Switch::Auto,

@@ -32,10 +32,10 @@
 //! 2.39 / 6.2e-4. So: more accurate than closed-form here, less than shared
 //! matting, and 3–8× slower than either.
 
+use super::{Matte, TrimapLabels};
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
-use crate::landmarks::{groups, Landmarks};
-use glam::{DMat3, DVec3, Vec2};
+use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
 /// Parameters of [`bayesian_matte`].
@@ -70,30 +70,6 @@ impl Default for MattingOptions {
             max_iterations: 30,
         }
     }
-}
-
-/// Result of [`bayesian_matte`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct Matte {
-    /// Opacity of the foreground (hair) in [0, 1].
-    pub alpha: Plane,
-    /// Foreground (hair) colour; the pixel's own colour where α is known.
-    pub foreground: Image,
-    /// Background (skin) colour; the pixel's own colour where α is known.
-    pub background: Image,
-}
-
-/// Trimap value of known background, unknown, known foreground.
-pub const TRIMAP_BG: f32 = 0.0;
-pub const TRIMAP_UNKNOWN: f32 = 0.5;
-pub const TRIMAP_FG: f32 = 1.0;
-
-/// Which hair an automatic trimap covers.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum HairRegion {
-    Brows,
-    Lashes,
-    Both,
 }
 
 /// A weighted Gaussian cluster of colour samples.
@@ -271,43 +247,8 @@ fn solve_pair(
 ///
 /// Errors: size mismatch, a trimap with unknown pixels but no known foreground or
 /// no known background, or non-finite options.
-/// What is wrong with a user trimap (0 skin, 1 hair, grey unknown), if anything:
-/// values outside [0, 1], no unknown band (nothing to matte: a hard 0/1 mask would
-/// cut the brows out with jagged edges), or no known hair / no known skin (the
-/// colour models have nothing to learn from).
-pub fn trimap_problem(t: &Plane) -> Option<String> {
-    let (mut fg, mut bg, mut unknown) = (0usize, 0usize, 0usize);
-    for v in t.data() {
-        if !(v.is_finite() && (0.0..=1.0).contains(v)) {
-            return Some(format!("has value {v} outside [0, 1]"));
-        }
-        if *v >= 0.99 {
-            fg += 1;
-        } else if *v <= 0.01 {
-            bg += 1;
-        } else {
-            unknown += 1;
-        }
-    }
-    if unknown == 0 {
-        return Some(
-            "has no unknown region: paint the brow/lash edges grey (0.5) between black skin and white hair"
-                .into(),
-        );
-    }
-    if fg == 0 || bg == 0 {
-        return Some(format!(
-            "needs known hair (white) and known skin (black) pixels; it has {fg} hair and {bg} skin pixels"
-        ));
-    }
-    None
-}
-
 pub fn bayesian_matte(img: &Image, trimap: &Plane, opts: &MattingOptions) -> Result<Matte> {
     let (w, h) = img.dimensions();
-    if (trimap.width(), trimap.height()) != (w, h) {
-        return Err(Error::parameter("trimap size does not match the image"));
-    }
     let sigma_ok = match opts.sigma_c {
         Some(s) => s.is_finite() && s > 0.0,
         None => true,
@@ -316,51 +257,17 @@ pub fn bayesian_matte(img: &Image, trimap: &Plane, opts: &MattingOptions) -> Res
         return Err(Error::parameter("matting: sigma_c and falloff_sigma must be finite and > 0"));
     }
     let n = w * h;
-    // state: 0 = unknown unsolved, 1 = known/solved.
-    let mut alpha = vec![0.0f32; n];
-    let mut solved = vec![false; n];
+    let labels = TrimapLabels::new(img, trimap)?;
+    // `solved`: known or already solved (module docs, "Order").
+    let (mut alpha, mut solved, scale) = (labels.alpha, labels.known, labels.scale);
     let mut fg = img.pixels().to_vec();
     let mut bg = img.pixels().to_vec();
-    let (mut has_fg, mut has_bg, mut any_unknown) = (false, false, false);
-    let mut sum = DVec3::ZERO;
-    let mut cnt = 0usize;
-    for i in 0..n {
-        let t = trimap.data()[i];
-        let p = img.pixels()[i];
-        let finite = p.iter().all(|v| v.is_finite());
-        if t >= 0.99 && finite {
-            alpha[i] = 1.0;
-            solved[i] = true;
-            has_fg = true;
-        } else if t <= 0.01 && finite {
-            solved[i] = true;
-            has_bg = true;
-        } else {
-            any_unknown = true;
-            continue;
-        }
-        sum += DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
-        cnt += 1;
-    }
     let unit = |a: Vec<f32>| Plane::from_vec(w, h, a).expect("size");
-    if !any_unknown {
+    if !labels.any_unknown {
         let fgi = Image::from_rgb(w, h, fg, img.space)?;
         let bgi = Image::from_rgb(w, h, bg, img.space)?;
         return Ok(Matte { alpha: unit(alpha), foreground: fgi, background: bgi });
     }
-    if !has_fg || !has_bg {
-        return Err(Error::parameter("trimap needs both known foreground and known background pixels"));
-    }
-    // Normalisation: mean known colour (exposure invariance, module docs).
-    let scale = {
-        let m = sum / cnt as f64;
-        let s = (m.x + m.y + m.z) / 3.0;
-        if s > 0.0 && s.is_finite() {
-            s
-        } else {
-            1.0
-        }
-    };
     let sigma_c = match opts.sigma_c {
         Some(s) => s as f64,
         // Estimated noise relative to the normalisation scale, floored at 0.5 %.
@@ -534,182 +441,10 @@ pub fn noise_sigma(img: &Image, over: &[bool]) -> f64 {
     (std::f64::consts::PI / 2.0).sqrt() * s / (6.0 * n as f64)
 }
 
-/// Distance from `p` to the polyline through `pts`.
-fn polyline_distance(p: Vec2, pts: &[Vec2]) -> f32 {
-    let mut best = f32::INFINITY;
-    for s in pts.windows(2) {
-        let (a, b) = (s[0], s[1]);
-        let ab = b - a;
-        let t = if ab.length_squared() > 0.0 {
-            ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        best = best.min(p.distance(a + ab * t));
-    }
-    if pts.len() == 1 {
-        best = p.distance(pts[0]);
-    }
-    best
-}
-
-/// Paints a band around a polyline into `out`: unknown within `half_band`, foreground
-/// within `core` (0 = no core); a stronger label never gets overwritten.
-fn paint_band(out: &mut Plane, pts: &[Vec2], half_band: f32, core: f32) {
-    let (w, h) = (out.width(), out.height());
-    let lo = pts.iter().fold(Vec2::splat(f32::INFINITY), |a, p| a.min(*p)) - half_band - 1.0;
-    let hi = pts.iter().fold(Vec2::splat(f32::NEG_INFINITY), |a, p| a.max(*p)) + half_band + 1.0;
-    let (x0, y0) = (lo.x.max(0.0) as usize, lo.y.max(0.0) as usize);
-    let (x1, y1) = (
-        (hi.x.max(0.0) as usize).min(w.saturating_sub(1)),
-        (hi.y.max(0.0) as usize).min(h.saturating_sub(1)),
-    );
-    if w == 0 || h == 0 || x0 > x1 || y0 > y1 {
-        return;
-    }
-    for y in y0..=y1 {
-        for x in x0..=x1 {
-            let d = polyline_distance(Vec2::new(x as f32, y as f32), pts);
-            let v = if d <= core {
-                TRIMAP_FG
-            } else if d <= half_band {
-                TRIMAP_UNKNOWN
-            } else {
-                continue;
-            };
-            if v > out.get(x, y) {
-                out.set(x, y, v);
-            }
-        }
-    }
-}
-
-/// A trimap for brows and/or lashes from the 68 landmarks (DESIGN.md
-/// "Pre-processing" 2), values [`TRIMAP_BG`], [`TRIMAP_UNKNOWN`], [`TRIMAP_FG`].
-/// Sizes are fractions of the inter-ocular distance `iod` (eye-centre distance):
-///
-/// * **Brows** (points 17–21, 22–26): in 300-W annotations the brow points follow
-///   the brow's upper edge, so the brow's centre line is that polyline moved 0.05·iod
-///   towards its eye. Unknown: within 0.15·iod of the centre line; foreground core:
-///   within max(1 px, 0.02·iod).
-/// * **Lashes** (eye points 36–47): the upper lid contour (36–39, 42–45), raised
-///   0.015·iod because lashes grow upwards, gets an unknown band of 0.07·iod with a
-///   foreground core (the lash line) of max(1 px, 0.01·iod); the lower lid
-///   (39–41, 36 and 45–47, 42) an unknown band of 0.035·iod without a core.
-pub fn auto_trimap(landmarks: &Landmarks, width: usize, height: usize, which: HairRegion) -> Plane {
-    let mut out = Plane::filled(width, height, TRIMAP_BG);
-    let iod = landmarks.iod().max(1.0);
-    let p = landmarks.points();
-    if matches!(which, HairRegion::Brows | HairRegion::Both) {
-        for (brow, eye) in [(groups::BROW_R, groups::EYE_R), (groups::BROW_L, groups::EYE_L)] {
-            let towards = landmarks.centroid(eye) - landmarks.centroid(brow.clone());
-            let shift = towards.normalize_or_zero() * 0.05 * iod;
-            let line: Vec<Vec2> = p[brow].iter().map(|q| *q + shift).collect();
-            paint_band(&mut out, &line, 0.15 * iod, (0.02 * iod).max(1.0));
-        }
-    }
-    if matches!(which, HairRegion::Lashes | HairRegion::Both) {
-        for eye in [groups::EYE_R, groups::EYE_L] {
-            let e = &p[eye];
-            // Upwards = away from the lower lid: from the lower-lid mean to the upper-lid mean.
-            let up = ((e[1] + e[2]) - (e[4] + e[5])).normalize_or_zero();
-            let upper: Vec<Vec2> = e[0..4].iter().map(|q| *q + up * 0.015 * iod).collect();
-            let lower = [e[3], e[4], e[5], e[0]];
-            paint_band(&mut out, &lower, 0.035 * iod, 0.0);
-            paint_band(&mut out, &upper, 0.07 * iod, (0.01 * iod).max(1.0));
-        }
-    }
-    out
-}
-
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
+    use super::super::tests::{errors, soft_disk};
     use super::*;
-    use crate::colour::ColourSpace;
-
-    fn hash(x: i64, y: i64, s: u32) -> f32 {
-        let mut v = (x as u32).wrapping_mul(0x9e37_79b9) ^ (y as u32).wrapping_mul(0x85eb_ca6b) ^ s;
-        v ^= v >> 16;
-        v = v.wrapping_mul(0x7feb_352d);
-        v ^= v >> 15;
-        v = v.wrapping_mul(0x846c_a68b);
-        v ^= v >> 16;
-        v as f32 / u32::MAX as f32
-    }
-
-    /// Value noise with `k` cells across `n` px, smooth (bicubic-like Hermite blend).
-    fn value_noise(x: usize, y: usize, n: usize, k: usize, s: u32) -> f32 {
-        let (fx, fy) = (x as f32 * k as f32 / n as f32, y as f32 * k as f32 / n as f32);
-        let (ix, iy) = (fx.floor() as i64, fy.floor() as i64);
-        let (tx, ty) = (fx - ix as f32, fy - iy as f32);
-        let (sx, sy) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty));
-        let v = |a, b| hash(a, b, s) - 0.5;
-        let top = v(ix, iy) * (1.0 - sx) + v(ix + 1, iy) * sx;
-        let bot = v(ix, iy + 1) * (1.0 - sx) + v(ix + 1, iy + 1) * sx;
-        top * (1.0 - sy) + bot * sy
-    }
-
-    /// The peers' matting case (shared/peers/gen_data.py): a wobbly soft-edged
-    /// skin-coloured disk over bluish noise, exact α, trimap = α's soft edge plus
-    /// an erosion of 2·(n/64)+1 px. Our own noise, same recipe.
-    pub(crate) fn soft_disk(n: usize) -> (Image, Plane, Plane) {
-        let alpha = Plane::from_fn(n, n, |x, y| {
-            let (dx, dy) = (x as f32 - n as f32 / 2.0, y as f32 - n as f32 / 2.0);
-            let (th, rr) = (dy.atan2(dx), dx.hypot(dy));
-            let r = 0.3 * n as f32 * (1.0 + 0.08 * (5.0 * th).sin() + 0.04 * (13.0 * th).sin());
-            let e = ((r - rr) / (0.04 * n as f32) + 0.5).clamp(0.0, 1.0);
-            e * e * (3.0 - 2.0 * e)
-        });
-        let img = Image::from_fn(n, n, ColourSpace::LinRec709, |x, y| {
-            let f =
-                0.8 + 0.25 * (0.5 + 0.7 * value_noise(x, y, n, 4, 1) + 0.35 * value_noise(x, y, n, 16, 2));
-            let b = 0.5 + 0.7 * value_noise(x, y, n, 8, 3) + 0.35 * value_noise(x, y, n, 64, 4);
-            let a = alpha.get(x, y);
-            let fgc = [0.85, 0.62, 0.5];
-            let bgc = [0.5, 0.6, 0.8];
-            [0, 1, 2].map(|c| {
-                let bn = b + 0.05 * 3.46 * (hash(x as i64, y as i64, 10 + c as u32) - 0.5);
-                let fnn = f + 0.01 * 3.46 * (hash(x as i64, y as i64, 20 + c as u32) - 0.5);
-                (a * fnn * fgc[c] + (1.0 - a) * bn * bgc[c]).clamp(0.0, 1.0)
-            })
-        });
-        let e = (n / 64) as isize;
-        let trimap = Plane::from_fn(n, n, |x, y| {
-            let (mut all_fg, mut all_bg) = (true, true);
-            for dy in -e..=e {
-                for dx in -e..=e {
-                    let (xx, yy) = (
-                        (x as isize + dx).clamp(0, n as isize - 1),
-                        (y as isize + dy).clamp(0, n as isize - 1),
-                    );
-                    let a = alpha.get(xx as usize, yy as usize);
-                    all_fg &= a >= 0.999;
-                    all_bg &= a <= 0.001;
-                }
-            }
-            if all_fg {
-                1.0
-            } else if all_bg {
-                0.0
-            } else {
-                0.5
-            }
-        });
-        (img, trimap, alpha)
-    }
-
-    pub(crate) fn errors(alpha: &Plane, truth: &Plane, trimap: &Plane) -> (f64, f64, usize) {
-        let (mut sad, mut se, mut n) = (0.0f64, 0.0f64, 0usize);
-        for ((a, t), m) in alpha.data().iter().zip(truth.data()).zip(trimap.data()) {
-            let d = (*a - *t) as f64;
-            sad += d.abs();
-            if *m > 0.0 && *m < 1.0 {
-                se += d * d;
-                n += 1;
-            }
-        }
-        (sad, se / n.max(1) as f64, n)
-    }
 
     #[test]
     fn soft_disk_alpha_matches_truth() {
@@ -748,21 +483,6 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn exposure_invariant_alpha() {
-        let (img, trimap, _) = soft_disk(64);
-        let a = bayesian_matte(&img, &trimap, &MattingOptions::default()).unwrap();
-        let b = bayesian_matte(&img.scaled(8.0), &trimap, &MattingOptions::default()).unwrap();
-        let maxd =
-            a.alpha.data().iter().zip(b.alpha.data()).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
-        assert!(maxd < 1e-3, "max α difference {maxd}");
-        for (p, q) in a.foreground.pixels().iter().zip(b.foreground.pixels()).take(4000) {
-            for c in 0..3 {
-                assert!((p[c] * 8.0 - q[c]).abs() < 1e-2 * 8.0);
-            }
-        }
-    }
-
-    #[test]
     fn bad_trimaps_are_errors() {
         let (img, _, _) = soft_disk(32);
         assert!(bayesian_matte(&img, &Plane::filled(32, 32, 0.5), &MattingOptions::default()).is_err());
@@ -771,103 +491,6 @@ pub(crate) mod tests {
         assert!(bayesian_matte(&img, &Plane::zeros(8, 8), &MattingOptions::default()).is_err());
         let m = bayesian_matte(&img, &Plane::zeros(32, 32), &MattingOptions::default()).unwrap();
         assert!(m.alpha.data().iter().all(|a| *a == 0.0));
-    }
-
-    /// A plausible 68-point layout (shared/peers/gen_data.py `template68`) placed in
-    /// a `size`² image.
-    pub(crate) fn template_landmarks(size: f32) -> Landmarks {
-        let mut pts = Vec::new();
-        for i in 0..17 {
-            let t = std::f32::consts::PI * (1.0 - i as f32 / 16.0);
-            pts.push(Vec2::new(0.5 + 0.5 * t.cos(), 0.3 + 0.7 * t.sin()));
-        }
-        for x0 in [0.12, 0.58] {
-            for i in 0..5 {
-                let u = i as f32 / 4.0;
-                pts.push(Vec2::new(x0 + 0.30 * u, 0.25 - 0.05 * (std::f32::consts::PI * u).sin()));
-            }
-        }
-        for i in 0..4 {
-            pts.push(Vec2::new(0.5, 0.33 + 0.22 * i as f32 / 3.0));
-        }
-        for (i, y) in [0.62, 0.635, 0.645, 0.635, 0.62].into_iter().enumerate() {
-            pts.push(Vec2::new(0.40 + 0.05 * i as f32, y));
-        }
-        for cx in [0.29, 0.71] {
-            for a in [180.0f32, 120.0, 60.0, 0.0, -60.0, -120.0] {
-                let a = a.to_radians();
-                pts.push(Vec2::new(cx + 0.08 * a.cos(), 0.36 - 0.03 * a.sin()));
-            }
-        }
-        for i in 0..12 {
-            let a = (180.0 - 30.0 * i as f32).to_radians();
-            pts.push(Vec2::new(0.5 + 0.18 * a.cos(), 0.8 - 0.07 * a.sin()));
-        }
-        for i in 0..8 {
-            let a = (180.0 - 45.0 * i as f32).to_radians();
-            pts.push(Vec2::new(0.5 + 0.12 * a.cos(), 0.8 - 0.03 * a.sin()));
-        }
-        let lm = Landmarks::new(pts).expect("68 points");
-        lm.map(|p| Vec2::new(size * (0.15 + 0.7 * p.x), size * (0.1 + 0.8 * p.y)))
-    }
-
-    #[test]
-    fn auto_trimap_bands_follow_the_landmarks() {
-        let lm = template_landmarks(200.0);
-        let brows = auto_trimap(&lm, 200, 200, HairRegion::Brows);
-        let lashes = auto_trimap(&lm, 200, 200, HairRegion::Lashes);
-        let both = auto_trimap(&lm, 200, 200, HairRegion::Both);
-        assert!(both.data().iter().all(|v| [0.0, 0.5, 1.0].contains(v)));
-        let iod = lm.iod();
-        let at = |p: &Plane, q: Vec2| p.get(q.x.round() as usize, q.y.round() as usize);
-        // Just below the middle brow point (0.05·iod towards the eye) is brow core.
-        let b = lm.points()[19];
-        let e = lm.centroid(groups::EYE_R);
-        let core = b + (e - lm.centroid(groups::BROW_R)).normalize() * 0.05 * iod;
-        assert_eq!(at(&brows, core), 1.0);
-        assert_eq!(at(&brows, b), 0.5);
-        assert_eq!(at(&brows, e), 0.0, "eye centre is not brow");
-        assert!(at(&lashes, lm.points()[37]) >= 0.5, "upper lid");
-        assert_eq!(at(&lashes, lm.points()[37] - Vec2::Y * 0.05 * iod), 0.5, "lashes above the lid");
-        assert_eq!(at(&lashes, lm.points()[19]), 0.0);
-        assert_eq!(at(&lashes, lm.points()[30]), 0.0, "nose tip");
-        // Both = the stronger label of the two.
-        for ((x, y), z) in brows.data().iter().zip(lashes.data()).zip(both.data()) {
-            assert_eq!(x.max(*y), *z);
-        }
-        let count = |p: &Plane, v: f32| p.data().iter().filter(|x| **x == v).count();
-        assert!(count(&brows, 1.0) > 50 && count(&lashes, 1.0) > 20 && count(&lashes, 0.5) > 200);
-    }
-
-    #[test]
-    fn mattes_a_drawn_brow_from_the_auto_trimap() {
-        // Dark hair strands of soft edges drawn along the brows' centre lines, on skin.
-        let n = 300;
-        let lm = template_landmarks(n as f32);
-        let iod = lm.iod();
-        let mut lines = Vec::new();
-        for (brow, eye) in [(groups::BROW_R, groups::EYE_R), (groups::BROW_L, groups::EYE_L)] {
-            let s = (lm.centroid(eye) - lm.centroid(brow.clone())).normalize() * 0.05 * iod;
-            lines.push(lm.points()[brow].iter().map(|q| *q + s).collect::<Vec<_>>());
-        }
-        let half = 0.05 * iod;
-        let truth = Plane::from_fn(n, n, |x, y| {
-            let p = Vec2::new(x as f32, y as f32);
-            let d = lines.iter().map(|l| polyline_distance(p, l)).fold(f32::INFINITY, f32::min);
-            // Soft edge 3 px wide around a band of half-width 0.05·iod.
-            ((half - d) / 3.0 + 0.5).clamp(0.0, 1.0)
-        });
-        let img = Image::from_fn(n, n, ColourSpace::LinRec709, |x, y| {
-            let a = truth.get(x, y);
-            let skin = [0.62, 0.42, 0.33].map(|v| v * (1.0 + 0.1 * (hash(x as i64, y as i64, 5) - 0.5)));
-            let hair = [0.05, 0.035, 0.03];
-            [0, 1, 2].map(|c| a * hair[c] + (1.0 - a) * skin[c])
-        });
-        let tri = auto_trimap(&lm, n, n, HairRegion::Brows);
-        let m = bayesian_matte(&img, &tri, &MattingOptions::default()).unwrap();
-        let (sad, mse, k) = errors(&m.alpha, &truth, &tri);
-        eprintln!("drawn brows: {k} unknown px, SAD {sad:.1}, MSE unknown {mse:.2e}");
-        assert!(mse < 5e-3, "MSE {mse}");
     }
 }
 
