@@ -28,8 +28,9 @@
 //! Levels with more than [`CASCADE_MIN`] unknowns first solve the half-resolution
 //! problem (2×2 mean colours) and start CG from its bilinear upsampling (cascadic
 //! CG, Bornemann & Deuflhard 1996): on the bench face 460 → 365 fine iterations.
-//! The solve is sequential per face (the three faces are matted in parallel), so
-//! the result does not depend on the thread count.
+//! Only the matrix–vector product runs in parallel (row by row); the triangular
+//! solves and the sums are sequential, so the result does not depend on the thread
+//! count.
 //!
 //! Colours are divided by the mean known colour first ([`super::TrimapLabels`]), so
 //! α does not depend on exposure; F and B come from
@@ -69,8 +70,11 @@ const SIDE: usize = 4 * R + 1;
 /// Entries of a row's stencil.
 const STENCIL: usize = SIDE * SIDE;
 
-/// Sum of `f(i)` over `0..n` (sequential: each face's matte runs on its own thread
-/// beside the others', and the triangular solves are sequential anyway).
+/// Rows per rayon task of the matrix–vector product (smaller systems stay on one thread).
+const PAR_MIN: usize = 4096;
+
+/// Sum of `f(i)` over `0..n`, sequential (a fixed order: the result does not depend
+/// on the thread count).
 fn sum_chunks(n: usize, f: impl Fn(usize) -> f64) -> f64 {
     (0..n).map(f).sum()
 }
@@ -85,13 +89,15 @@ struct System {
 
 impl System {
     fn apply(&self, x: &[f64], y: &mut [f64]) {
-        y.iter_mut().zip(self.cols.iter().zip(&self.vals)).for_each(|(y, (c, v))| {
-            let mut s = 0.0;
-            for k in 0..STENCIL {
-                s += v[k] * x[c[k] as usize];
-            }
-            *y = s;
-        });
+        y.par_iter_mut().zip(self.cols.par_iter().zip(&self.vals)).with_min_len(PAR_MIN).for_each(
+            |(y, (c, v))| {
+                let mut s = 0.0;
+                for k in 0..STENCIL {
+                    s += v[k] * x[c[k] as usize];
+                }
+                *y = s;
+            },
+        );
     }
 }
 
