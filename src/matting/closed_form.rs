@@ -27,7 +27,8 @@
 //! # Cascade
 //! Levels with more than [`CASCADE_MIN`] unknowns first solve the half-resolution
 //! problem (2×2 mean colours) and start CG from its bilinear upsampling (cascadic
-//! CG, Bornemann & Deuflhard 1996): on the bench face 460 → 365 fine iterations.
+//! CG, Bornemann & Deuflhard 1996): on the bench face 460 → 365 fine iterations
+//! (at a relative residual of 1e-6).
 //! Only the matrix–vector product runs in parallel (row by row); the triangular
 //! solves and the sums are sequential, so the result does not depend on the thread
 //! count.

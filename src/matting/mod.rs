@@ -23,7 +23,7 @@
 //! incomplete-Cholesky CG makes it cheaper than Bayesian's per-pixel cluster fits.
 //! In the 1024² transfer with every stage on, closed-form matting of the three faces
 //! (~30 000 unknowns each with the automatic trimaps) takes ~2 s summed over the
-//! threads (Bayesian: ~12 s).
+//! threads (1.5–2.2 s over runs at load 2.5–5; Bayesian: ~12 s).
 
 pub mod bayesian;
 pub mod closed_form;
