@@ -98,13 +98,20 @@ fn detect(
         Failure::user(format!("{}; face detection for the {what} cannot run: {e}", set_file(clip, param_id)))
     })?;
     let image = crate::pixels::read_image(img, img.bounds, abort).ok_or_else(crate::effect::aborted)?;
-    let faces = match detector.faces(&image) {
-        Ok(f) => f,
+    // The largest face, and only it fitted; a run failure (the nets) is a render error,
+    // a choice failure (no face, too small) a result kept for the image.
+    let boxes = match detector.detect(&image) {
+        Ok(b) => b,
         Err(e) => return Err(Failure::user(format!("face detection on the {what} failed: {e}"))),
     };
-    Ok(cosmetic::detect::choose(faces, Some(0), std::path::Path::new(&what))
-        .map(|f| f.landmarks())
-        .map_err(|e| format!("{e}; or {}", set_file(clip, param_id))))
+    let sizes: Vec<f32> = boxes.iter().map(|b| b.long_side()).collect();
+    Ok(match cosmetic::detect::choose_index(&sizes, Some(0), std::path::Path::new(&what)) {
+        Ok(i) => match detector.fit_box(&image, &boxes[i]) {
+            Ok(f) => Ok(f.landmarks()),
+            Err(e) => return Err(Failure::user(format!("face detection on the {what} failed: {e}"))),
+        },
+        Err(e) => Err(format!("{e}; or {}", set_file(clip, param_id))),
+    })
 }
 
 #[cfg(not(feature = "detect"))]

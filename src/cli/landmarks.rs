@@ -62,8 +62,7 @@ pub fn detected_with_mesh(
     image_path: &Path,
 ) -> Result<(Landmarks, Vec<glam::Vec2>)> {
     let d = detector(io.models.as_deref())?;
-    let faces = d.faces(image)?;
-    let f = crate::detect::choose(faces, io.face, image_path)?;
+    let f = d.face(image, io.face, image_path)?;
     Ok((f.landmarks(), f.mesh))
 }
 

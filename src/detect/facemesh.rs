@@ -30,10 +30,17 @@ pub struct FaceBox {
     pub score: f32,
 }
 
+impl FaceBox {
+    /// The long side of the box (pixels): the face's size for choosing and size checks.
+    pub fn long_side(&self) -> f32 {
+        self.size.x.max(self.size.y)
+    }
+}
+
 /// The crop the mesh model runs on for a detected box.
 pub fn roi_from_box(b: &FaceBox) -> Crop {
     let d = b.eyes[1] - b.eyes[0];
-    Crop { centre: b.centre, side: ROI_SCALE * b.size.x.max(b.size.y), angle: d.y.atan2(d.x) }
+    Crop { centre: b.centre, side: ROI_SCALE * b.long_side(), angle: d.y.atan2(d.x) }
 }
 
 /// The crop for the next pass from a previous mesh: level by the outer eye corners,

@@ -53,7 +53,7 @@ impl FaceFit {
     /// Size of the face: the long side of its detector box, or of its mesh crop / 1.5.
     pub fn size(&self) -> f32 {
         match &self.face_box {
-            Some(b) => b.size.x.max(b.size.y),
+            Some(b) => b.long_side(),
             None => self.roi.side / facemesh::ROI_SCALE,
         }
     }
@@ -201,6 +201,17 @@ impl Detector {
         self.detect(image)?.iter().map(|b| self.fit_box(image, b)).collect()
     }
 
+    /// The face to use in `image`, as [`choose`] picks it (`path` names the image in
+    /// errors), with only that face fitted: the detector's boxes are chosen from, so a
+    /// frame with several faces costs the detector and two mesh passes, not two passes
+    /// per face. The same fit as `choose(self.faces(image)?, ..)`: a fit's size is its box's.
+    pub fn face(&self, image: &Image, choice: Option<usize>, path: &Path) -> Result<FaceFit> {
+        let boxes = self.detect(image)?;
+        let sizes: Vec<f32> = boxes.iter().map(FaceBox::long_side).collect();
+        let i = choose_index(&sizes, choice, path)?;
+        self.fit_box(image, &boxes[i])
+    }
+
     /// Tracking: the mesh from the previous frame's points, without the detector; `None`
     /// when the mesh model says the face is lost (presence under the threshold).
     pub fn track(&self, image: &Image, previous: &[Vec2]) -> Result<Option<FaceFit>> {
@@ -232,13 +243,20 @@ pub fn shared(dir: Option<&Path>) -> Result<std::sync::Arc<Detector>> {
 /// when another is nearly as large ([`AMBIGUOUS_RATIO`]). Also refuses no face and faces
 /// too small for landmarks ([`MIN_FACE_PX`]). `path` names the image in errors.
 pub fn choose(mut faces: Vec<FaceFit>, choice: Option<usize>, path: &Path) -> Result<FaceFit> {
-    if faces.is_empty() {
+    let sizes: Vec<f32> = faces.iter().map(FaceFit::size).collect();
+    let i = choose_index(&sizes, choice, path)?;
+    Ok(faces.swap_remove(i))
+}
+
+/// [`choose`] on the faces' sizes (largest first): the index to use.
+pub fn choose_index(sizes: &[f32], choice: Option<usize>, path: &Path) -> Result<usize> {
+    if sizes.is_empty() {
         return Err(Error::landmarks(
             path,
             "no face found (the detector needs a roughly frontal face at least 40 px wide): give a landmark file",
         ));
     }
-    let n = faces.len();
+    let n = sizes.len();
     let i = match choice {
         Some(i) if i >= n => {
             return Err(Error::parameter(format!(
@@ -249,14 +267,14 @@ pub fn choose(mut faces: Vec<FaceFit>, choice: Option<usize>, path: &Path) -> Re
         }
         Some(i) => i,
         None => {
-            if n > 1 && faces[1].size() >= AMBIGUOUS_RATIO * faces[0].size() {
+            if n > 1 && sizes[1] >= AMBIGUOUS_RATIO * sizes[0] {
                 return Err(Error::landmarks(
                     path,
                     format!(
                         "{n} faces of similar size found ({:.0} px and {:.0} px): choose one with --face N (0 = \
                          largest; `cosmetic landmarks {}` lists them) or give a landmark file",
-                        faces[0].size(),
-                        faces[1].size(),
+                        sizes[0],
+                        sizes[1],
                         path.display()
                     ),
                 ));
@@ -264,16 +282,15 @@ pub fn choose(mut faces: Vec<FaceFit>, choice: Option<usize>, path: &Path) -> Re
             0
         }
     };
-    let f = faces.swap_remove(i);
-    if f.size() < MIN_FACE_PX {
+    if sizes[i] < MIN_FACE_PX {
         return Err(Error::landmarks(
             path,
             format!(
                 "face {i} is too small for landmarks ({:.0} px; needs at least {MIN_FACE_PX:.0} px): use a larger \
                  image or give a landmark file",
-                f.size()
+                sizes[i]
             ),
         ));
     }
-    Ok(f)
+    Ok(i)
 }

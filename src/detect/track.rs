@@ -2,7 +2,7 @@
 //! points (MediaPipe's face-mesh tracking loop), and the detector runs only on the first
 //! frame and when the mesh model says the face is lost.
 
-use super::{choose, Detector, FaceFit};
+use super::{Detector, FaceFit};
 use crate::error::Result;
 use crate::image::Image;
 use glam::Vec2;
@@ -19,7 +19,7 @@ pub struct Tracker<'d> {
 }
 
 impl<'d> Tracker<'d> {
-    /// A tracker that picks face `choice` (see [`choose`]) whenever it detects.
+    /// A tracker that picks face `choice` (see [`super::choose`]) whenever it detects.
     pub fn new(detector: &'d Detector, choice: Option<usize>) -> Self {
         Tracker { detector, last: None, choice, detections: 0 }
     }
@@ -33,7 +33,7 @@ impl<'d> Tracker<'d> {
             }
         }
         self.detections += 1;
-        let f = choose(self.detector.faces(image)?, self.choice, path)?;
+        let f = self.detector.face(image, self.choice, path)?;
         self.last = Some(f.mesh.clone());
         Ok(f)
     }
