@@ -98,19 +98,15 @@ fn detect(
         Failure::user(format!("{}; face detection for the {what} cannot run: {e}", set_file(clip, param_id)))
     })?;
     let image = crate::pixels::read_image(img, img.bounds, abort).ok_or_else(crate::effect::aborted)?;
-    // The largest face, and only it fitted; a run failure (the nets) is a render error,
-    // a choice failure (no face, too small) a result kept for the image.
-    let boxes = match detector.detect(&image) {
-        Ok(b) => b,
+    // The largest face (only it fitted). What the image has wrong (no face, too small:
+    // a landmarks error) is a result kept for the image; a failure of the nets is a
+    // render error.
+    Ok(match detector.face(&image, Some(0), std::path::Path::new(&what)) {
+        Ok(f) => Ok(f.landmarks()),
+        Err(e @ cosmetic::error::Error::Landmarks { .. }) => {
+            Err(format!("{e}; or {}", set_file(clip, param_id)))
+        }
         Err(e) => return Err(Failure::user(format!("face detection on the {what} failed: {e}"))),
-    };
-    let sizes: Vec<f32> = boxes.iter().map(|b| b.long_side()).collect();
-    Ok(match cosmetic::detect::choose_index(&sizes, Some(0), std::path::Path::new(&what)) {
-        Ok(i) => match detector.fit_box(&image, &boxes[i]) {
-            Ok(f) => Ok(f.landmarks()),
-            Err(e) => return Err(Failure::user(format!("face detection on the {what} failed: {e}"))),
-        },
-        Err(e) => Err(format!("{e}; or {}", set_file(clip, param_id))),
     })
 }
 

@@ -249,7 +249,7 @@ pub fn choose(mut faces: Vec<FaceFit>, choice: Option<usize>, path: &Path) -> Re
 }
 
 /// [`choose`] on the faces' sizes (largest first): the index to use.
-pub fn choose_index(sizes: &[f32], choice: Option<usize>, path: &Path) -> Result<usize> {
+pub(crate) fn choose_index(sizes: &[f32], choice: Option<usize>, path: &Path) -> Result<usize> {
     if sizes.is_empty() {
         return Err(Error::landmarks(
             path,
