@@ -8,7 +8,7 @@
 
 use crate::colour::{linear_to_srgb, ColourSpace, Conversion};
 use crate::image::Image;
-use glam::Vec2;
+use glam::{Vec2, Vec4};
 
 /// A rotated square region of an image.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,46 +45,66 @@ impl Crop {
 
     /// Samples the crop into an `n`×`n` RGB tensor (HWC, row-major) of sRGB-encoded
     /// values mapped linearly from [0, 1] to [lo, hi]; outside the image is black.
-    /// When the crop is larger than `n` pixels each output pixel averages a k×k grid of
-    /// bilinear samples (k ≈ side / n, at most 6) so that the reduction does not alias.
-    /// For a reduction by 2 or more the samples are taken from a box-filtered copy of
-    /// the crop's region reduced by `f = 2^⌊log2(side / n)⌋` ([`Reduced`]), with
-    /// k ≈ side / (n f): the same average over the same footprint, in a few taps.
+    /// An output pixel spans `r = side / n` image pixels. For `r ≥ 2` the samples come
+    /// from a box-filtered copy of the crop's region reduced by `f = 2^⌊log2 r⌋`
+    /// ([`Reduced`]), so that an output pixel spans `r / f ∈ [1, 2)` reduced pixels, and
+    /// each output pixel averages 2×2 bilinear samples spread over its footprint: an
+    /// anti-aliased reduction (box of `f`, then a tent over about the footprint) in four
+    /// taps, whatever the ratio. For `r < 2` the taps read the image itself (2×2 for
+    /// `r ≥ 1.5`, one tap below).
     pub fn sample(&self, image: &Image, n: usize, lo: f32, hi: f32) -> Vec<f32> {
         let ratio = self.side / n as f32;
-        let f = if ratio >= 4.0 { 1usize << (ratio.log2().floor() as u32 - 1).min(8) } else { 1 };
-        let reduced = (f > 1).then(|| Reduced::new(image, self, f));
-        let k = ((ratio / f as f32).round() as usize).clamp(1, 6);
+        let f = if ratio >= 2.0 { 1usize << (ratio.log2().floor() as u32).min(8) } else { 1 };
+        let k = if ratio >= 1.5 { 2 } else { 1 };
         let (s, c) = self.angle.sin_cos();
         let step = self.side / n as f32;
-        // Image position of crop pixel (i, j) sub-sample (a, b): linear in i, j.
+        // Image position of crop pixel (i, j)'s corner: linear in i, j.
         let ex = Vec2::new(c, s) * step;
         let ey = Vec2::new(-s, c) * step;
         let origin = self.centre - (ex + ey) * (n as f32 / 2.0);
         let encode = Encoder::new(image.space);
-        let mut out = vec![0.0f32; n * n * 3];
+        let grid = Grid { n, k, lo, hi, encode: &encode };
+        if f > 1 {
+            let r = Reduced::new(image, self, f);
+            // The same lattice in the reduced image's pixel coordinates (an affine map).
+            let inv = 1.0 / f as f32;
+            let tap = |q| bilinear_by(&r.px, r.w, r.h, q, |v: Vec4| v);
+            grid.run(r.to_grid(origin), ex * inv, ey * inv, tap)
+        } else {
+            let (w, h) = image.dimensions();
+            let tap =
+                |q| bilinear_by(image.pixels(), w, h, q, |v: [f32; 3]| Vec4::new(v[0], v[1], v[2], 0.0));
+            grid.run(origin, ex, ey, tap)
+        }
+    }
+}
+
+/// The output lattice of [`Crop::sample`]: `n`×`n` pixels, each the mean of k×k taps.
+struct Grid<'a> {
+    n: usize,
+    k: usize,
+    lo: f32,
+    hi: f32,
+    encode: &'a Encoder,
+}
+
+impl Grid<'_> {
+    /// Pixel (i, j) averages `tap` at `origin + ex (i + (a + ½)/k) + ey (j + (b + ½)/k)`.
+    fn run(&self, origin: Vec2, ex: Vec2, ey: Vec2, tap: impl Fn(Vec2) -> Vec4) -> Vec<f32> {
+        let (n, k) = (self.n, self.k);
+        let sub: Vec<Vec2> = (0..k * k)
+            .map(|t| ex * (((t % k) as f32 + 0.5) / k as f32) + ey * (((t / k) as f32 + 0.5) / k as f32))
+            .collect();
         let inv = 1.0 / (k * k) as f32;
-        for j in 0..n {
-            for i in 0..n {
-                let mut acc = [0.0f32; 3];
-                for b in 0..k {
-                    for a in 0..k {
-                        let u = i as f32 + (a as f32 + 0.5) / k as f32;
-                        let v = j as f32 + (b as f32 + 0.5) / k as f32;
-                        let p = origin + ex * u + ey * v;
-                        let s = match &reduced {
-                            Some(r) => r.bilinear(p),
-                            None => bilinear(image.pixels(), image.width(), image.height(), p),
-                        };
-                        for ch in 0..3 {
-                            acc[ch] += s[ch];
-                        }
-                    }
-                }
-                let e = encode.apply([acc[0] * inv, acc[1] * inv, acc[2] * inv]);
-                let o = (j * n + i) * 3;
+        let mut out = vec![0.0f32; n * n * 3];
+        for (j, row) in out.chunks_exact_mut(n * 3).enumerate() {
+            let start = origin + ey * j as f32;
+            for (i, o) in row.chunks_exact_mut(3).enumerate() {
+                let corner = start + ex * i as f32;
+                let acc = sub.iter().fold(Vec4::ZERO, |acc, d| acc + tap(corner + *d)) * inv;
+                let e = self.encode.apply([acc.x, acc.y, acc.z]);
                 for ch in 0..3 {
-                    out[o + ch] = lo + (hi - lo) * e[ch].clamp(0.0, 1.0);
+                    o[ch] = self.lo + (self.hi - self.lo) * e[ch].clamp(0.0, 1.0);
                 }
             }
         }
@@ -92,34 +112,37 @@ impl Crop {
     }
 }
 
-/// Bilinear sample of `px` (`w`×`h`, pixel centres at integers) at `p`; outside is black.
+/// `⌊x⌋` for `x ≥ −2` (the callers clamp there): truncation of the shifted value
+/// (`f32::floor` is a libm call on the baseline x86-64 target, which has no
+/// rounding instruction).
 #[inline]
-fn bilinear(px: &[[f32; 3]], w: usize, h: usize, p: Vec2) -> [f32; 3] {
-    let x0 = p.x.floor();
-    let y0 = p.y.floor();
-    let (fx, fy) = (p.x - x0, p.y - y0);
-    let (xi, yi) = (x0 as i64, y0 as i64);
-    let mut acc = [0.0f32; 3];
-    if xi >= 0 && yi >= 0 && xi + 1 < w as i64 && yi + 1 < h as i64 {
+fn floor_i(x: f32) -> i32 {
+    (x + 2.0) as i32 - 2
+}
+
+/// Bilinear sample of `px` (`w`×`h`, pixel centres at integers, each pixel read as a
+/// [`Vec4`] by `load`) at `p`; outside is black.
+#[inline]
+fn bilinear_by<P: Copy>(px: &[P], w: usize, h: usize, p: Vec2, load: impl Fn(P) -> Vec4) -> Vec4 {
+    // Beyond a pixel outside the image every tap is black: clamping there changes nothing
+    // (and maps NaN to the edge).
+    let p = p.clamp(Vec2::splat(-2.0), Vec2::new(w as f32 + 1.0, h as f32 + 1.0));
+    let (xi, yi) = (floor_i(p.x), floor_i(p.y));
+    let (fx, fy) = (p.x - xi as f32, p.y - yi as f32);
+    let (w32, h32) = (w as i32, h as i32);
+    if xi >= 0 && yi >= 0 && xi + 1 < w32 && yi + 1 < h32 {
         // The whole 2×2 footprint inside: no per-tap checks.
         let i = yi as usize * w + xi as usize;
-        let (p00, p10, p01, p11) = (px[i], px[i + 1], px[i + w], px[i + w + 1]);
-        for ch in 0..3 {
-            let top = p00[ch] + fx * (p10[ch] - p00[ch]);
-            let bottom = p01[ch] + fx * (p11[ch] - p01[ch]);
-            acc[ch] = top + fy * (bottom - top);
-        }
-        return acc;
+        let top = load(px[i]).lerp(load(px[i + 1]), fx);
+        let bottom = load(px[i + w]).lerp(load(px[i + w + 1]), fx);
+        return top.lerp(bottom, fy);
     }
+    let mut acc = Vec4::ZERO;
     for (dy, wy) in [(0, 1.0 - fy), (1, fy)] {
         for (dx, wx) in [(0, 1.0 - fx), (1, fx)] {
             let (x, y) = (xi + dx, yi + dy);
-            if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
-                continue;
-            }
-            let v = px[y as usize * w + x as usize];
-            for ch in 0..3 {
-                acc[ch] += wx * wy * v[ch];
+            if x >= 0 && y >= 0 && x < w32 && y < h32 {
+                acc += load(px[y as usize * w + x as usize]) * (wx * wy);
             }
         }
     }
@@ -129,7 +152,8 @@ fn bilinear(px: &[[f32; 3]], w: usize, h: usize, p: Vec2) -> [f32; 3] {
 /// The region of an image under a crop, reduced by `f` with an f×f box filter (pixels
 /// outside the image count as black), and where its pixels sit in the image.
 struct Reduced {
-    px: Vec<[f32; 3]>,
+    /// RGB and a zero, so that a tap is four-wide arithmetic.
+    px: Vec<Vec4>,
     w: usize,
     h: usize,
     /// Image position of reduced pixel (0, 0)'s block corner.
@@ -155,32 +179,38 @@ impl Reduced {
         let h = ((y1 - y0).max(0) as usize).div_ceil(f);
         let src = image.pixels();
         let inv = 1.0 / (f * f) as f32;
-        let mut px = vec![[0.0f32; 3]; w * h];
+        let mut px = vec![Vec4::ZERO; w * h];
+        // Each reduced row: its f image rows summed into one row, then its blocks of f.
+        let (xa, xb) = (x0.max(0) as usize, x1.max(x0).max(0) as usize);
+        let mut line = vec![[0.0f32; 3]; xb - xa];
         for (r, row) in px.chunks_mut(w.max(1)).enumerate() {
-            let ys = (y0 as usize + r * f)..(y0 as usize + (r + 1) * f).min(ih);
-            for (q, o) in row.iter_mut().enumerate() {
-                let xs = (x0 as usize + q * f)..(x0 as usize + (q + 1) * f).min(iw);
+            line.fill([0.0; 3]);
+            for y in (y0 as usize + r * f)..(y0 as usize + (r + 1) * f).min(ih) {
+                // Flat f32 slices: one vector add per 4 or 8 values.
+                let from = src[y * iw + xa..y * iw + xb].as_flattened();
+                for (l, p) in line.as_flattened_mut().iter_mut().zip(from) {
+                    *l += *p;
+                }
+            }
+            for (o, block) in row.iter_mut().zip(line.chunks(f)) {
                 let mut acc = [0.0f32; 3];
-                for y in ys.clone() {
-                    for p in &src[y * iw + xs.start..y * iw + xs.end] {
-                        for ch in 0..3 {
-                            acc[ch] += p[ch];
-                        }
+                for p in block {
+                    for ch in 0..3 {
+                        acc[ch] += p[ch];
                     }
                 }
-                *o = acc.map(|v| v * inv);
+                *o = Vec4::new(acc[0], acc[1], acc[2], 0.0) * inv;
             }
         }
         Reduced { px, w, h, x0, y0, f }
     }
 
-    /// Bilinear sample at image point `p` (reduced pixel (i, j) is centred on the
+    /// Image point → reduced pixel coordinates (reduced pixel (i, j) is centred on the
     /// image point `(x0 + i f + (f − 1)/2, y0 + j f + (f − 1)/2)`).
-    fn bilinear(&self, p: Vec2) -> [f32; 3] {
+    fn to_grid(&self, p: Vec2) -> Vec2 {
         let f = self.f as f32;
         let half = (f - 1.0) / 2.0;
-        let q = Vec2::new((p.x - self.x0 as f32 - half) / f, (p.y - self.y0 as f32 - half) / f);
-        bilinear(&self.px, self.w, self.h, q)
+        Vec2::new((p.x - self.x0 as f32 - half) / f, (p.y - self.y0 as f32 - half) / f)
     }
 }
 
@@ -282,9 +312,10 @@ mod tests {
 
     #[test]
     fn a_reduced_crop_samples_like_the_full_resolution_one() {
-        // A smooth image (so the box pre-filter and the k×k taps see the same values)
-        // sampled by a turned crop 4× larger than the tensor, against the k×k bilinear
-        // average of the full-resolution image the reduction stands for.
+        // A smooth image (so the box pre-filter and the taps see the same values)
+        // sampled by a turned crop 4× larger than the tensor (a 4× box, then 2×2 taps),
+        // against the 4×4 bilinear average of the full-resolution image over the same
+        // footprint.
         let img = Image::from_fn(400, 300, ColourSpace::LinRec709, |x, y| {
             let (x, y) = (x as f32, y as f32);
             [0.3 + 0.2 * (x * 0.02).sin(), 0.4 + 0.2 * (y * 0.03).cos(), 0.2 + 0.1 * ((x + y) * 0.01).sin()]
@@ -292,7 +323,7 @@ mod tests {
         let crop = Crop { centre: Vec2::new(200.0, 150.0), side: 192.0, angle: 0.2 };
         let n = 48;
         let fast = crop.sample(&img, n, 0.0, 1.0);
-        // Reference: the same taps on the full image (k = 4, no reduction).
+        // Reference: 4×4 taps on the full image, no reduction.
         let (s, c) = crop.angle.sin_cos();
         let step = crop.side / n as f32;
         let (ex, ey) = (Vec2::new(c, s) * step, Vec2::new(-s, c) * step);
@@ -306,7 +337,9 @@ mod tests {
                         let p = origin
                             + ex * (i as f32 + (a as f32 + 0.5) / 4.0)
                             + ey * (j as f32 + (b as f32 + 0.5) / 4.0);
-                        let v = bilinear(img.pixels(), 400, 300, p);
+                        let v = bilinear_by(img.pixels(), 400, 300, p, |v: [f32; 3]| {
+                            Vec4::from((v[0], v[1], v[2], 0.0))
+                        });
                         for ch in 0..3 {
                             acc[ch] += v[ch] / 16.0;
                         }
