@@ -99,6 +99,24 @@ impl<'m> Builder<'m> {
         Ok(w)
     }
 
+    /// PRELU's slopes (tensor `i`) for the activation `x`: when they are constant and
+    /// one per channel, repeated over `x`'s whole (fixed) shape so that `α · min(x, 0)` is
+    /// an element-by-element product. Broadcast over 16 or 32 channels tract leaves it
+    /// to its generic (ndarray) loop, which cost a tenth of a mesh pass at 96² and 48².
+    fn prelu_alpha(&mut self, name: &str, i: usize, x: OutletId) -> TractResult<OutletId> {
+        let shape = self.model.outlet_fact(x)?.shape.as_concrete().map(|s| s.to_vec());
+        let is_const = self.consts.contains_key(&i) || !self.src.tensors[i].data.is_empty();
+        let (Some(shape), true) = (shape, is_const) else { return self.wire(i) };
+        let alpha = self.constant(i)?;
+        let a: Vec<f32> = alpha.to_plain_array_view::<f32>()?.iter().copied().collect();
+        if a.len() != *shape.last().unwrap_or(&0) {
+            // Slopes per element (or another broadcast): as the model gives them.
+            return self.wire(i);
+        }
+        let full: Vec<f32> = (0..shape.iter().product::<usize>()).map(|j| a[j % a.len()]).collect();
+        self.model.add_const(format!("{name}.alpha"), Tensor::from_shape(&shape, &full)?)
+    }
+
     fn scalar(&mut self, name: &str, v: f32) -> TractResult<OutletId> {
         self.model.add_const(name, tensor0(v))
     }
@@ -254,7 +272,7 @@ impl<'m> Builder<'m> {
             Op::Prelu => {
                 // PRELU(x) = max(x, 0) + α · min(x, 0) (TFLite PRELU definition).
                 let x = self.wire(self.input(k, 0)?)?;
-                let alpha = self.wire(self.input(k, 1)?)?;
+                let alpha = self.prelu_alpha(&name, self.input(k, 1)?, x)?;
                 let zero = self.scalar(&format!("{name}.zero"), 0.0)?;
                 let pos =
                     self.binary(&format!("{name}.pos"), Box::new(tract_core::ops::math::max()), x, zero)?;
