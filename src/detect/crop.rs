@@ -170,9 +170,12 @@ impl Reduced {
         let hi = corners.iter().fold(Vec2::splat(f32::MIN), |m, p| m.max(*p));
         // The crop's box and a margin of two reduced pixels, clipped to the image
         // (outside it every block is black, as `bilinear` outside the copy).
+        // The blocks sit on the image's own grid of f×f blocks (x0, y0 multiples of f),
+        // not on the crop's corner: as the crop moves, the values it samples do not
+        // change with the blocks' phase (tracking would jitter with it).
         let margin = 2 * f as i64;
-        let x0 = (lo.x.floor() as i64 - margin).max(0);
-        let y0 = (lo.y.floor() as i64 - margin).max(0);
+        let x0 = (lo.x.floor() as i64 - margin).max(0) / f as i64 * f as i64;
+        let y0 = (lo.y.floor() as i64 - margin).max(0) / f as i64 * f as i64;
         let x1 = (hi.x.ceil() as i64 + margin).min(iw as i64);
         let y1 = (hi.y.ceil() as i64 + margin).min(ih as i64);
         let w = ((x1 - x0).max(0) as usize).div_ceil(f);
