@@ -202,17 +202,18 @@ fn is_masked(v: f32) -> bool {
 fn crop_of(mask: &Plane) -> Option<Crop> {
     let (w, h) = (mask.width(), mask.height());
     let m = mask.data();
-    let (mut xmin, mut xmax, mut ymin, mut ymax) = (usize::MAX, 0, usize::MAX, 0);
-    for y in 0..h {
-        for x in 0..w {
-            if is_masked(m[y * w + x]) {
-                xmin = xmin.min(x);
-                xmax = xmax.max(x);
-                ymin = ymin.min(y);
-                ymax = ymax.max(y);
+    // Bounding box of the masked pixels, rows in parallel: (xmin, xmax, ymin, ymax).
+    let none = (usize::MAX, 0, usize::MAX, 0);
+    let (xmin, xmax, ymin, ymax) = m
+        .par_chunks(w.max(1))
+        .enumerate()
+        .map(|(y, row)| {
+            match (row.iter().position(|&v| is_masked(v)), row.iter().rposition(|&v| is_masked(v))) {
+                (Some(a), Some(b)) => (a, b, y, y),
+                _ => none,
             }
-        }
-    }
+        })
+        .reduce(|| none, |a, b| (a.0.min(b.0), a.1.max(b.1), a.2.min(b.2), a.3.max(b.3)));
     if xmin == usize::MAX {
         return None;
     }
@@ -466,40 +467,87 @@ fn solve_prepared(
         }
         Prepared::Grid { crop, hierarchy, fine } => (crop, hierarchy, fine),
     };
+    let init = init.map(Plane::data);
+    let (x, stats) = solve_crop(
+        crop,
+        hierarchy.as_ref(),
+        fine.as_ref(),
+        &b.data(),
+        &g.data(),
+        mask,
+        lambda,
+        solver,
+        init.as_ref().map(|d| d as &dyn Channel),
+    );
+    write_crop(crop, &x, b.width(), out.data_mut(), |d, v| *d = v);
+    (out, stats)
+}
+
+/// One channel of an image, read by full-image pixel index: a [`Plane`]'s data, or
+/// channel `c` of an RGB image's interleaved pixels (so the RGB solve reads only the
+/// crop of each channel instead of splitting the whole image into planes first).
+trait Channel: Sync {
+    fn at(&self, i: usize) -> f32;
+}
+
+impl Channel for &[f32] {
+    #[inline]
+    fn at(&self, i: usize) -> f32 {
+        self[i]
+    }
+}
+
+/// Channel `.1` of interleaved RGB pixels.
+struct Interleaved<'a>(&'a [[f32; 3]], usize);
+
+impl Channel for Interleaved<'_> {
+    #[inline]
+    fn at(&self, i: usize) -> f32 {
+        self.0[i][self.1]
+    }
+}
+
+/// Builds the crop system of one channel (right-hand side and start) and solves it;
+/// returns x on the crop (0 off the unknowns) and the solve's stats. `b`, `g`, `init`
+/// are full-image channels of `mask`'s size.
+#[allow(clippy::too_many_arguments)]
+fn solve_crop(
+    crop: &Crop,
+    hierarchy: Option<&Hierarchy>,
+    fine: Option<&Level>,
+    b: &impl Channel,
+    g: &impl Channel,
+    mask: &Plane,
+    lambda: f32,
+    solver: Solver,
+    init: Option<&dyn Channel>,
+) -> (Vec<f32>, SolveStats) {
     let (cw, ch) = (crop.w, crop.h);
     let lam = f64::from(lambda);
     // Right-hand side on the crop (0 at non-unknowns), computed in f64, stored f32.
-    // Row slices instead of `rhs_at`'s per-pixel bounds checks: a missing (out-of-image)
-    // neighbour is replaced by p itself, which adds g_p − g_p = 0 and, p being masked, no
-    // b term, so the sum (in `rhs_at`'s order) is the same, bit for bit.
+    // No per-pixel bounds tests as in `rhs_at`: a missing (out-of-image) neighbour is
+    // replaced by p itself, which adds g_p − g_p = 0 and, p being masked, no b term, so
+    // the sum (in `rhs_at`'s order) is the same, bit for bit.
     let mut f = vec![0.0f32; cw * ch];
-    let (w, h) = (b.width(), b.height());
+    let (w, h) = (mask.width(), mask.height());
+    let md = mask.data();
     f.par_chunks_mut(cw).enumerate().for_each(|(y, row)| {
         let gy = crop.y0 + y;
-        fn rows(v: &Plane, ys: [usize; 3], w: usize) -> [&[f32]; 3] {
-            ys.map(|yy| &v.data()[yy * w..][..w])
-        }
-        let ys = [gy, gy.saturating_sub(1), (gy + 1).min(h - 1)];
-        let ([gr, gu, gd], [br, bu, bd], [mr, mu, md]) = (rows(g, ys, w), rows(b, ys, w), rows(mask, ys, w));
+        let (yu, yd) = (gy.saturating_sub(1), (gy + 1).min(h - 1));
         for (x, v) in row.iter_mut().enumerate() {
             if !crop.active[y * cw + x] {
                 continue;
             }
             let gx = crop.x0 + x;
             let (xw, xe) = (gx.saturating_sub(1), (gx + 1).min(w - 1));
-            let gp = f64::from(gr[gx]);
+            let p = gy * w + gx;
+            let gp = f64::from(g.at(p));
             // λ b_p + Σ_{q~p} (g_p − g_q) + Σ_{q~p, q unmasked} b_q (module header).
-            let mut s = lam * f64::from(br[gx]);
-            let nb = [
-                (gr[xw], br[xw], mr[xw]),
-                (gr[xe], br[xe], mr[xe]),
-                (gu[gx], bu[gx], mu[gx]),
-                (gd[gx], bd[gx], md[gx]),
-            ];
-            for (gq, bq, mq) in nb {
-                s += gp - f64::from(gq);
-                if !is_masked(mq) {
-                    s += f64::from(bq);
+            let mut s = lam * f64::from(b.at(p));
+            for q in [gy * w + xw, gy * w + xe, yu * w + gx, yd * w + gx] {
+                s += gp - f64::from(g.at(q));
+                if !is_masked(md[q]) {
+                    s += f64::from(b.at(q));
                 }
             }
             *v = s as f32;
@@ -509,21 +557,20 @@ fn solve_prepared(
     // Gauss–Seidel (the paper's start) and g for multigrid, whose answer does not
     // depend on it: x − g is smooth (the residual of g is λ(b − g) plus the boundary
     // terms, that of b is L(g − b) everywhere), so fewer cycles reach the tolerance.
-    let start = init.unwrap_or(match solver {
+    let start: &dyn Channel = init.unwrap_or(match solver {
         Solver::Multigrid { .. } => g,
         Solver::GaussSeidel { .. } => b,
     });
     let mut x = vec![0.0f32; cw * ch];
-    let w = b.width();
-    for (y, row) in x.chunks_mut(cw).enumerate() {
-        let src = &start.data()[(crop.y0 + y) * w + crop.x0..][..cw];
+    x.par_chunks_mut(cw).enumerate().for_each(|(y, row)| {
+        let src = (crop.y0 + y) * w + crop.x0;
         let act = &crop.active[y * cw..][..cw];
-        for ((v, &s), &a) in row.iter_mut().zip(src).zip(act) {
+        for (i, (v, &a)) in row.iter_mut().zip(act).enumerate() {
             if a {
-                *v = s;
+                *v = start.at(src + i);
             }
         }
-    }
+    });
     // The residual reported is that of the crop system, computed in f64 by the solver
     // (the same system as [`relative_residual`], whose rhs is the f64 one before its
     // rounding to f32: the two agree to ~1e-7 relative).
@@ -536,17 +583,21 @@ fn solve_prepared(
         }
         _ => unreachable!("prepare() builds what the solver needs"),
     };
-    let od = out.data_mut();
-    for (y, row) in x.chunks(cw).enumerate() {
-        let dst = &mut od[(crop.y0 + y) * w + crop.x0..][..cw];
+    (x, SolveStats { iterations, relative_residual: Some(rr) })
+}
+
+/// Stores the unknowns of the crop solution `x` into the full-image pixels `out`
+/// (`w` wide) with `put`; every other pixel is left as it is.
+fn write_crop<T: Send>(crop: &Crop, x: &[f32], w: usize, out: &mut [T], put: impl Fn(&mut T, f32) + Sync) {
+    let cw = crop.w;
+    out.par_chunks_mut(w).skip(crop.y0).zip(x.par_chunks(cw)).enumerate().for_each(|(y, (dst, row))| {
         let act = &crop.active[y * cw..][..cw];
-        for ((d, &v), &a) in dst.iter_mut().zip(row).zip(act) {
+        for ((d, &v), &a) in dst[crop.x0..][..cw].iter_mut().zip(row).zip(act) {
             if a {
-                *d = v;
+                put(d, v);
             }
         }
-    }
-    (out, SolveStats { iterations, relative_residual: Some(rr) })
+    });
 }
 
 /// Solves paper Eq. 2 (as the screened Poisson problem of the module header) for one
@@ -612,6 +663,36 @@ pub fn solve_screened_rgb(
         plan.solve(b.pixels(), g.pixels(), lambda, out.pixels_mut());
         return Ok((out, [SolveStats { iterations: 0, relative_residual: None }; 3]));
     }
+    if let Prepared::Grid { crop, hierarchy, fine } = &prep {
+        // Each channel's crop system straight from the interleaved pixels: no whole-image
+        // planes are split off and merged back (at 2160×4096 that was ~0.2 s of a 1.2 s solve).
+        let (bp, gp) = (b.pixels(), g.pixels());
+        let solved: Vec<(Vec<f32>, SolveStats)> = (0..3)
+            .into_par_iter()
+            .map(|c| {
+                let ic = init.map(|i| Interleaved(i.pixels(), c));
+                solve_crop(
+                    crop,
+                    hierarchy.as_ref(),
+                    fine.as_ref(),
+                    &Interleaved(bp, c),
+                    &Interleaved(gp, c),
+                    mask,
+                    lambda,
+                    solver,
+                    ic.as_ref().map(|i| i as &dyn Channel),
+                )
+            })
+            .collect();
+        let mut out = b.clone();
+        let mut stats = [SolveStats { iterations: 0, relative_residual: Some(0.0) }; 3];
+        for (c, (x, s)) in solved.iter().enumerate() {
+            write_crop(crop, x, b.width(), out.pixels_mut(), |d, v| d[c] = v);
+            stats[c] = *s;
+        }
+        return Ok((out, stats));
+    }
+    // No unknowns, or the singular whole-image case: per channel (no iterations).
     let bc: Vec<Plane> = (0..3).map(|c| b.channel(c)).collect();
     let gc: Vec<Plane> = (0..3).map(|c| g.channel(c)).collect();
     let ic: Option<Vec<Plane>> = init.map(|i| (0..3).map(|c| i.channel(c)).collect());

@@ -19,6 +19,11 @@ const PARALLEL_CELLS: usize = 1 << 14;
 /// (1, 1) 15 / 6–7, 0.32 / 0.46; (1, 3) 11 / 6, 0.28 / 0.48; (2, 3) 8–9 / 4–5,
 /// 0.26–0.27 / 0.48–0.49; (2, 4) 8 / 4–5, 0.26 / 0.50. Coarse sweeps are cheap and
 /// make the coarse-grid correction better on the irregular Dirichlet boundary.
+/// Rechecked on 2026-12-14 after the smoother's vectorised store (CPU s per 3-channel
+/// solve at 1024² / 2048², PCG iterations; (fine, level 1, coarser)): (2, 3, 3) 0.22 /
+/// 1.02, 9 / 10; (2, 2, 2) 0.22 / 1.22, 10 / 11–12; (3, 3, 3) 0.21 / 1.02, 8–9 / 9;
+/// (1, 2, 2) 0.21 / 1.16, 12 / 13; (1, 3, 3) 0.24 / 1.20; (2, 3, 2) 0.26 / 1.02.
+/// (3, 3, 3) ties but stopped further from the exact answer at 2048² (max 1.6e-5 vs 1.0e-5).
 const SWEEPS_FINE: usize = 2;
 const SWEEPS_COARSE: usize = 3;
 
@@ -46,6 +51,8 @@ pub(crate) struct Level {
     pub ws: Vec<f32>,
     /// A row of zeros, standing in for the missing row above the first / below the last.
     zero: Vec<f32>,
+    /// [`parity_masks`] of the row width.
+    sel: Vec<u32>,
     /// Level 0 only: the stiffness part n_p of the diagonal (exact small integers) and
     /// λ, so that [`residual64`] uses the exact `λ + n_p` (in f32, 4.05 is off by
     /// 6e-8 relative, which on image data is a 1e-6 relative residual).
@@ -57,6 +64,22 @@ pub(crate) struct Level {
 }
 
 impl Level {
+    /// A level from its diagonal and edge weights; `exact` = level 0's (n_p, λ) (see
+    /// `kdiag`), which also marks the level as uniform.
+    fn new(
+        w: usize,
+        h: usize,
+        diag: Vec<f32>,
+        we: Vec<f32>,
+        ws: Vec<f32>,
+        exact: Option<(Vec<f32>, f64)>,
+    ) -> Self {
+        let inv = diag.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }).collect();
+        let uniform = exact.is_some();
+        let (kdiag, lambda) = exact.unwrap_or((Vec::new(), 0.0));
+        Level { w, h, diag, inv, we, ws, zero: vec![0.0; w], sel: parity_masks(w), kdiag, lambda, uniform }
+    }
+
     fn n(&self) -> usize {
         self.w * self.h
     }
@@ -179,10 +202,8 @@ pub(crate) fn fine_level(
             leak[p] = f32::from(count[p]) - links;
         }
     }
-    let inv = diag.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }).collect();
     let kdiag = (0..n).map(|p| if active[p] { f32::from(count[p]) } else { 0.0 }).collect();
-    let lambda = f64::from(lambda);
-    let level = Level { w, h, diag, inv, we, ws, zero: vec![0.0; w], kdiag, lambda, uniform: true };
+    let level = Level::new(w, h, diag, we, ws, Some((kdiag, f64::from(lambda))));
     (level, leak)
 }
 
@@ -244,9 +265,7 @@ fn coarsen(f: &Level, fmass: &[f32], fleak: &[f32]) -> (Level, Vec<f32>, Vec<f32
             diag[p] = d;
         }
     }
-    let inv = diag.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }).collect();
-    let level =
-        Level { w, h, diag, inv, we, ws, zero: vec![0.0; w], kdiag: Vec::new(), lambda: 0.0, uniform: false };
+    let level = Level::new(w, h, diag, we, ws, None);
     (level, mass, leak)
 }
 
@@ -392,22 +411,20 @@ fn smooth_row(
             }
         }
     }
-    // Store this colour: pairs (even, odd) of cells, keep one of each (vectorisable).
-    let odd = (colour + y) % 2 == 1;
-    let mut pc = cur.chunks_exact_mut(2);
-    let mut pt = tmp.chunks_exact(2);
-    for (c, t) in (&mut pc).zip(&mut pt) {
-        if odd {
-            c[1] = t[1];
-        } else {
-            c[0] = t[0];
-        }
+    // Store this colour, the cells x with x % 2 == (colour + y) % 2, by a bit-mask blend
+    // (a branch-free loop the compiler vectorises; the strided pair stores it replaces
+    // did not vectorise).
+    let odd = (colour + y) % 2;
+    let sel = &lv.sel[odd..odd + w];
+    for ((c, &t), &m) in cur.iter_mut().zip(tmp.iter()).zip(sel) {
+        *c = f32::from_bits((t.to_bits() & m) | (c.to_bits() & !m));
     }
-    if !odd {
-        if let (Some(c), Some(t)) = (pc.into_remainder().first_mut(), pt.remainder().first()) {
-            *c = *t;
-        }
-    }
+}
+
+/// `w + 1` alternating bit masks, all ones at even indices: `sel[o..o + w]` selects
+/// the cells x with x % 2 == o (see [`smooth_row`]).
+fn parity_masks(w: usize) -> Vec<u32> {
+    (0..=w).map(|k| if k % 2 == 0 { u32::MAX } else { 0 }).collect()
 }
 
 /// One colour of a red-black Gauss–Seidel sweep, rows in parallel. Bands of rows are
@@ -541,32 +558,23 @@ fn row_split<'a>(
     (up, cur, down)
 }
 
-/// `out = f − A x` on level `lv` (0 on inactive cells); returns ‖out‖² in f64 when
-/// `NORM` (else 0).
-pub(crate) fn residual<const NORM: bool>(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> f64 {
+/// `out = f − A x` on level `lv` (0 on inactive cells): the unfused form
+/// [`restrict_residual`] is tested against.
+#[cfg(test)]
+fn residual(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) {
+    for (y, o) in out.chunks_mut(lv.w).enumerate() {
+        residual_row(lv, y, x, f, o);
+    }
+}
+
+/// Row `y` of `o = f − A x` (0 on inactive cells).
+fn residual_row(lv: &Level, y: usize, x: &[f32], f: &[f32], o: &mut [f32]) {
     let w = lv.w;
-    let body = |(y, o): (usize, &mut [f32])| -> f64 {
-        let base = y * w;
-        // r_p = f_p − (diag_p x_p − Σ w_pq x_q) (the 5-point system, peers README).
-        stencil_row(lv, y, x, o);
-        let f = &f[base..base + w];
-        let mut acc = 0.0f64;
-        for (o, &f) in o.iter_mut().zip(f) {
-            *o = f - *o;
-            if NORM {
-                acc += f64::from(*o) * f64::from(*o);
-            }
-        }
-        acc
-    };
-    // Row sums collected in order and added sequentially: deterministic (the same
-    // bits on every run and thread count).
-    let parts: Vec<f64> = if lv.n() < PARALLEL_CELLS {
-        out.chunks_mut(w).enumerate().map(body).collect()
-    } else {
-        out.par_chunks_mut(w).enumerate().map(body).collect()
-    };
-    parts.iter().sum()
+    // r_p = f_p − (diag_p x_p − Σ w_pq x_q) (the 5-point system, peers README).
+    stencil_row(lv, y, x, o);
+    for (o, &f) in o.iter_mut().zip(&f[y * w..(y + 1) * w]) {
+        *o = f - *o;
+    }
 }
 
 /// Row `y` of `o = A x` (diag_p x_p − Σ w_pq x_q); 0 on inactive cells (diag 0,
@@ -647,7 +655,7 @@ fn apply(lv: &Level, x: &[f32], out: &mut [f32]) -> f64 {
         .map(|(y, o)| {
             stencil_row(lv, y, x, o);
             let cur = &x[y * w..(y + 1) * w];
-            o.iter().zip(cur).map(|(&a, &b)| f64::from(a) * f64::from(b)).sum::<f64>()
+            dot64(o, cur)
         })
         .collect::<Vec<f64>>()
         .iter()
@@ -659,45 +667,100 @@ fn apply(lv: &Level, x: &[f32], out: &mut [f32]) -> f64 {
 /// the interior cells (fine 2x−1 … 2x+2, weights ¼ ¾ ¾ ¼, the cell-centred bilinear
 /// transpose) take an unrolled loop that adds in the same order, so the bits are the
 /// table's (tested against [`restrict_reference`]).
+#[cfg_attr(not(test), allow(dead_code))] // the unfused form `restrict_residual` is tested against
 fn restrict(fine: &Level, coarse: &Level, t: &Transfer, r: &[f32], fc: &mut [f32]) {
+    restrict_from(fine, coarse, t, Rows::Stored(r), fc);
+}
+
+/// `fc = Pᵀ (f − A x)`: the residual of level `fine` restricted without storing it.
+/// Coarse rows go in bands (in parallel); each band computes the fine residual rows
+/// it needs once, in order, in a ring of four rows (coarse row yc reads fine rows
+/// 2yc − 1 ..= 2yc + 2), so only the first rows of a band are computed twice. Same
+/// bits as [`residual`] followed by [`restrict`] (tested); saves writing and reading
+/// back a whole fine-level array per V-cycle.
+fn restrict_residual(fine: &Level, coarse: &Level, t: &Transfer, x: &[f32], f: &[f32], fc: &mut [f32]) {
+    restrict_from(fine, coarse, t, Rows::Residual { x, f }, fc);
+}
+
+/// Where [`restrict_from`] takes the fine rows from.
+#[derive(Clone, Copy)]
+enum Rows<'a> {
+    /// A stored fine-level array.
+    Stored(&'a [f32]),
+    /// The residual `f − A x`, row by row as [`residual`] computes it.
+    Residual { x: &'a [f32], f: &'a [f32] },
+}
+
+/// Per-band scratch of [`restrict_from`]: the row sum `tmp` and the ring of fine rows
+/// (`ring` row k holds fine row `have[k]`, k = yf mod 4).
+struct RestrictScratch {
+    tmp: Vec<f32>,
+    ring: Vec<f32>,
+    have: [usize; 4],
+}
+
+impl RestrictScratch {
+    fn new(wf: usize) -> Self {
+        RestrictScratch { tmp: vec![0.0; wf], ring: vec![0.0; 4 * wf], have: [usize::MAX; 4] }
+    }
+}
+
+fn restrict_from(fine: &Level, coarse: &Level, t: &Transfer, src: Rows<'_>, fc: &mut [f32]) {
     let (wf, wc) = (fine.w, coarse.w);
     // Coarse cells 1..hi have the four interior fine cells 2x − 1 ..= 2x + 2.
     let hi = (wc.saturating_sub(1)).min(wf.saturating_sub(1) / 2).max(1);
-    let body = |tmp: &mut Vec<f32>, (yc, o): (usize, &mut [f32])| {
-        tmp.fill(0.0);
-        for &(yf, wy) in &t.ry[yc] {
-            let row = &r[yf * wf..(yf + 1) * wf];
-            for (a, &v) in tmp.iter_mut().zip(row) {
-                *a += wy * v;
+    let body = |scratch: &mut RestrictScratch, yc0: usize, band: &mut [f32]| {
+        let RestrictScratch { tmp, ring, have } = scratch;
+        *have = [usize::MAX; 4];
+        for (j, o) in band.chunks_mut(wc).enumerate() {
+            let yc = yc0 + j;
+            tmp.fill(0.0);
+            for &(yf, wy) in &t.ry[yc] {
+                let row: &[f32] = match src {
+                    Rows::Stored(r) => &r[yf * wf..(yf + 1) * wf],
+                    Rows::Residual { x, f } => {
+                        let k = yf % 4;
+                        if have[k] != yf {
+                            residual_row(fine, yf, x, f, &mut ring[k * wf..(k + 1) * wf]);
+                            have[k] = yf;
+                        }
+                        &ring[k * wf..(k + 1) * wf]
+                    }
+                };
+                for (a, &v) in tmp.iter_mut().zip(row) {
+                    *a += wy * v;
+                }
             }
-        }
-        let diag = &coarse.diag[yc * wc..(yc + 1) * wc];
-        let cell = |xc: usize| {
-            let s = t.rx[xc].iter().fold(0.0f32, |s, &(xf, wx)| s + wx * tmp[xf]);
-            if diag[xc] == 0.0 {
-                0.0
-            } else {
-                s
+            let diag = &coarse.diag[yc * wc..(yc + 1) * wc];
+            let cell = |xc: usize| {
+                let s = t.rx[xc].iter().fold(0.0f32, |s, &(xf, wx)| s + wx * tmp[xf]);
+                if diag[xc] == 0.0 {
+                    0.0
+                } else {
+                    s
+                }
+            };
+            o[0] = cell(0);
+            if hi > 1 {
+                let src = &tmp[1..2 * hi + 1];
+                for ((out, q), &d) in o[1..hi].iter_mut().zip(src.windows(4).step_by(2)).zip(&diag[1..hi]) {
+                    // Pᵀ weights ¼ ¾ ¾ ¼ (interp_table), added in table order from 0.
+                    let s = 0.0f32 + 0.25 * q[0] + 0.75 * q[1] + 0.75 * q[2] + 0.25 * q[3];
+                    *out = if d == 0.0 { 0.0 } else { s };
+                }
             }
-        };
-        o[0] = cell(0);
-        if hi > 1 {
-            let src = &tmp[1..2 * hi + 1];
-            for ((out, q), &d) in o[1..hi].iter_mut().zip(src.windows(4).step_by(2)).zip(&diag[1..hi]) {
-                // Pᵀ weights ¼ ¾ ¾ ¼ (interp_table), added in table order from 0.
-                let s = 0.0f32 + 0.25 * q[0] + 0.75 * q[1] + 0.75 * q[2] + 0.25 * q[3];
-                *out = if d == 0.0 { 0.0 } else { s };
+            for xc in hi..wc {
+                o[xc] = cell(xc);
             }
-        }
-        for xc in hi..wc {
-            o[xc] = cell(xc);
         }
     };
     if fine.n() < PARALLEL_CELLS {
-        let mut tmp = vec![0.0f32; wf];
-        fc.chunks_mut(wc).enumerate().for_each(|row| body(&mut tmp, row));
+        body(&mut RestrictScratch::new(wf), 0, fc);
     } else {
-        fc.par_chunks_mut(wc).enumerate().for_each_init(|| vec![0.0f32; wf], body);
+        let rows = band_rows(coarse);
+        fc.par_chunks_mut(rows * wc)
+            .enumerate()
+            .for_each_init(|| RestrictScratch::new(wf), |s, (k, band)| body(s, k * rows, band));
     }
 }
 
@@ -782,12 +845,9 @@ fn prolong_add_reference(fine: &Level, coarse: &Level, t: &Transfer, zc: &[f32],
 
 /// Work arrays of one channel's solve.
 pub(crate) struct Work {
-    /// Per level ≥ 1: right-hand side, correction, residual.
+    /// Per level ≥ 1: right-hand side, correction.
     f: Vec<Vec<f32>>,
     z: Vec<Vec<f32>>,
-    t: Vec<Vec<f32>>,
-    /// Level-0 residual scratch of the V-cycle.
-    t0: Vec<f32>,
     /// CG vectors z, p, q on level 0.
     cz: Vec<f32>,
     cp: Vec<f32>,
@@ -798,11 +858,9 @@ impl Work {
     pub(crate) fn new(h: &Hierarchy) -> Self {
         let sizes: Vec<usize> = h.levels.iter().map(Level::n).collect();
         Work {
-            // Level 0 uses the caller's vectors and `t0`.
+            // Level 0 uses the caller's vectors.
             f: sizes.iter().enumerate().map(|(l, &n)| vec![0.0; if l == 0 { 0 } else { n }]).collect(),
             z: sizes.iter().enumerate().map(|(l, &n)| vec![0.0; if l == 0 { 0 } else { n }]).collect(),
-            t: sizes.iter().enumerate().map(|(l, &n)| vec![0.0; if l == 0 { 0 } else { n }]).collect(),
-            t0: vec![0.0; sizes[0]],
             cz: vec![0.0; sizes[0]],
             cp: vec![0.0; sizes[0]],
             cq: vec![0.0; sizes[0]],
@@ -846,32 +904,35 @@ fn vcycle(h: &Hierarchy, l: usize, f: &[f32], z: &mut [f32], work: &mut Work) {
     for _ in 0..sweeps(l) {
         sweep_pair(lv, z, f, 0);
     }
-    let mut t = if l == 0 { std::mem::take(&mut work.t0) } else { std::mem::take(&mut work.t[l]) };
-    residual::<false>(lv, z, f, &mut t);
     let mut fc = std::mem::take(&mut work.f[l + 1]);
     let mut zc = std::mem::take(&mut work.z[l + 1]);
-    restrict(lv, &h.levels[l + 1], &h.transfers[l], &t, &mut fc);
+    restrict_residual(lv, &h.levels[l + 1], &h.transfers[l], z, f, &mut fc);
     vcycle(h, l + 1, &fc, &mut zc, work);
     prolong_add(lv, &h.levels[l + 1], &h.transfers[l], &zc, z);
     work.f[l + 1] = fc;
     work.z[l + 1] = zc;
-    if l == 0 {
-        work.t0 = t;
-    } else {
-        work.t[l] = t;
-    }
     for _ in 0..sweeps(l) {
         sweep_pair(lv, z, f, 1);
     }
 }
 
+/// `Σ a_i b_i` in f64 with four partial sums (i mod 4), added as (s0 + s1) + (s2 + s3):
+/// one running sum is bound by the latency of the f64 add, four vectorise.
+fn dot64(a: &[f32], b: &[f32]) -> f64 {
+    let mut s = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 =
+        ca.remainder().iter().zip(cb.remainder()).map(|(&x, &y)| f64::from(x) * f64::from(y)).sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            s[k] += f64::from(x[k]) * f64::from(y[k]);
+        }
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
+}
+
 fn dot(a: &[f32], b: &[f32]) -> f64 {
-    a.par_chunks(4096)
-        .zip(b.par_chunks(4096))
-        .map(|(a, b)| a.iter().zip(b).map(|(&x, &y)| f64::from(x) * f64::from(y)).sum::<f64>())
-        .collect::<Vec<f64>>()
-        .iter()
-        .sum()
+    a.par_chunks(4096).zip(b.par_chunks(4096)).map(|(a, b)| dot64(a, b)).collect::<Vec<f64>>().iter().sum()
 }
 
 /// Level 0 only. `out = f − A x` accumulated in f64 per cell (then stored f32); returns ‖out‖² in
@@ -947,10 +1008,9 @@ fn pcg_inner(
     work: &mut Work,
 ) -> usize {
     let lv = &h.levels[0];
-    let n = lv.n();
-    let mut z = vec![0.0f32; n];
-    let mut p = vec![0.0f32; n];
-    let mut q = vec![0.0f32; n];
+    // z is cleared by the V-cycle, p set from z and q by `apply` before either is read.
+    let (mut z, mut p, mut q) =
+        (std::mem::take(&mut work.cz), std::mem::take(&mut work.cp), std::mem::take(&mut work.cq));
     let mut rho_old = 0.0f64;
     let mut it = 0;
     while it < max_iter {
@@ -962,7 +1022,11 @@ fn pcg_inner(
         } else {
             // CG direction update p = z + β p, β = ρ_k / ρ_{k−1} (Hestenes–Stiefel).
             let beta = (rho / rho_old) as f32;
-            p.par_iter_mut().zip(z.par_iter()).for_each(|(p, &z)| *p = z + beta * *p);
+            p.par_chunks_mut(4096).zip(z.par_chunks(4096)).for_each(|(p, z)| {
+                for (p, &z) in p.iter_mut().zip(z) {
+                    *p = z + beta * *p;
+                }
+            });
         }
         rho_old = rho;
         let pq = apply(lv, &p, &mut q);
@@ -976,13 +1040,11 @@ fn pcg_inner(
             .zip(r.par_chunks_mut(4096))
             .zip(p.par_chunks(4096).zip(q.par_chunks(4096)))
             .map(|((e, r), (p, q))| {
-                let mut acc = 0.0f64;
                 for i in 0..e.len() {
                     e[i] += alpha * p[i];
                     r[i] -= alpha * q[i];
-                    acc += f64::from(r[i]) * f64::from(r[i]);
                 }
-                acc
+                dot64(r, r)
             })
             .collect::<Vec<f64>>()
             .iter()
@@ -1026,7 +1088,11 @@ pub(crate) fn pcg(h: &Hierarchy, f: &[f32], x: &mut [f32], tol: f64, max_iter: u
         prev = res;
         e.fill(0.0);
         total += pcg_inner(h, &mut r, &mut e, target, max_iter - total, &mut work);
-        x.par_iter_mut().zip(e.par_iter()).for_each(|(x, &e)| *x += e);
+        x.par_chunks_mut(4096).zip(e.par_chunks(4096)).for_each(|(x, e)| {
+            for (x, &e) in x.iter_mut().zip(e) {
+                *x += e;
+            }
+        });
     }
 }
 
@@ -1061,7 +1127,9 @@ mod tests {
     #[test]
     fn transfers_match_the_tables_bit_for_bit() {
         // Odd and even sides, thin grids, levels above and below PARALLEL_CELLS.
-        for (w, h) in [(203usize, 151usize), (300, 3), (3, 300), (129, 130), (64, 64), (65, 33), (260, 1)] {
+        for (w, h) in
+            [(203usize, 151usize), (301, 259), (300, 3), (3, 300), (129, 130), (64, 64), (65, 33), (260, 1)]
+        {
             let active: Vec<bool> = (0..w * h).map(|p| p * 7919 % 13 != 0).collect();
             let count: Vec<u8> = (0..w * h)
                 .map(|p| {
@@ -1082,6 +1150,18 @@ mod tests {
                 assert!(
                     a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits()),
                     "restrict {w}x{h} level {l}"
+                );
+                // The fused residual + restriction against the two steps.
+                let xf: Vec<f32> =
+                    (0..f.n()).map(|i| if f.inv[i] != 0.0 { val(i, 29) } else { 0.0 }).collect();
+                let mut res = vec![0.0f32; f.n()];
+                residual(f, &xf, &r, &mut res);
+                restrict_reference(f, c, t, &res, &mut b);
+                a.fill(3.0);
+                restrict_residual(f, c, t, &xf, &r, &mut a);
+                assert!(
+                    a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits()),
+                    "restrict_residual {w}x{h} level {l}"
                 );
                 let zc: Vec<f32> = (0..c.n()).map(|i| val(i, 53)).collect();
                 let z0: Vec<f32> = (0..f.n()).map(|i| val(i, 11)).collect();
