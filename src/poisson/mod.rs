@@ -133,6 +133,15 @@
 //! have, the Rust answer is 2–5× closer to the exact one than pyamg's f64 answer.
 //! (The DCT path for whole-image masks has since been added, above.) Not done: solving
 //! the three channels in one interleaved sweep (they share the stencil), and AVX2 builds.
+//!
+//! 2026-12-14 (session 6, branch `mg-fast`): the RGB solve builds each channel's crop
+//! system straight from the interleaved pixels instead of splitting and merging
+//! whole-image planes, the V-cycle restricts the residual without storing it, the
+//! red-black store is a vectorised bit-mask blend, CG reuses its vectors and its f64
+//! dot products use four partial sums. Same bits as before on the peers' three inputs;
+//! CPU s per 3-channel solve (`poisson_npy --repeat 3`), before → after, back to back
+//! at load 5–7: 1024² 0.31–0.34 → 0.25, 2048² 1.88–2.04 → 1.44–1.48, 2160×4096
+//! 2.09–2.21 → 1.61–1.68; after alone at load 1–1.3: 0.26, 1.18, 1.40.
 
 mod dct;
 mod memo;
