@@ -7,8 +7,10 @@ mod common;
 
 use common::*;
 use cosmetic::compare::score;
+use cosmetic::image::Plane;
 use cosmetic::pipeline::{transfer, Face, Params, TargetFrame};
 use cosmetic::prepare::SPECULAR_REPORT_THRESHOLD;
+use cosmetic::specular::specular_mask;
 use std::path::Path;
 
 /// Share of a pixel's light that must be specular for the truth to call it a highlight:
@@ -20,37 +22,84 @@ fn case_json(dir: &Path) -> serde_json::Value {
 }
 
 /// IoU of the pipeline's mask (> SPECULAR_REPORT_THRESHOLD) and the true highlights,
-/// (a) on the planted highlights' support (where the true layer is > 0: the truth is
-/// complete there; elsewhere the photos have their own, unlabelled shine) and (b) over
-/// the whole face.
+/// (a) on the planted highlights' support (where the true layer is > 0) and (b) over
+/// the whole face. The truth calls the photos' own shine diffuse, also inside (a):
+/// [`Counts::fp_own_shine`] says how much of (a)'s false positives that is.
 fn iou(face: &Face, truth_layer: &cosmetic::Image) -> (f64, f64) {
-    let frame = TargetFrame::new(face, &Params::default()).unwrap();
-    let mask = &frame.prepared.specular.as_ref().expect("specular is on by default").mask;
+    let c = counts(face, truth_layer);
+    let r = |i: usize, u: usize| if u == 0 { 1.0 } else { i as f64 / u as f64 };
+    (r(c.tp, c.tp + c.fp + c.fn_), r(c.tp_all, c.union_all))
+}
+
+/// Pixel counts on the face behind [`iou`].
+struct Counts {
+    /// Near the planted highlights (true layer > 0): true positives, false positives
+    /// and false negatives.
+    tp: usize,
+    fp: usize,
+    fn_: usize,
+    /// Of `fp`, those that the same mask also flags on the photo without the planted
+    /// layer (`image − layer`): the photo's own shine.
+    fp_own_shine: usize,
+    /// Over the whole face: intersection and union.
+    tp_all: usize,
+    union_all: usize,
+}
+
+fn counts(face: &Face, truth_layer: &cosmetic::Image) -> Counts {
+    let params = Params::default();
+    let frame = TargetFrame::new(face, &params).unwrap();
+    let split = frame.prepared.specular.as_ref().expect("specular is on by default");
     let region = &frame.masks.face;
-    let (mut i_near, mut u_near, mut i_all, mut u_all) = (0usize, 0usize, 0usize, 0usize);
-    for (idx, (p, s)) in face.image.pixels().iter().zip(truth_layer.pixels()).enumerate() {
+    // The mask's input (diffuse + specular; no de-hairing by default) without the planted
+    // layer, masked as prepare.rs does (the face without the lips).
+    assert!(!params.prep.hair, "the photo-without-the-layer mask assumes no de-hairing");
+    let input: Vec<[f32; 3]> = split
+        .diffuse
+        .pixels()
+        .iter()
+        .zip(split.specular.pixels())
+        .map(|(d, s)| [d[0] + s[0], d[1] + s[1], d[2] + s[2]])
+        .collect();
+    let (w, h) = face.image.dimensions();
+    let base: Vec<[f32; 3]> = input
+        .iter()
+        .zip(truth_layer.pixels())
+        .map(|(i, l)| [i[0] - l[0], i[1] - l[1], i[2] - l[2]])
+        .collect();
+    let base = cosmetic::Image::from_rgb(w, h, base, frame.b.space).unwrap();
+    let no_lips = Plane::from_vec(
+        w,
+        h,
+        region.data().iter().zip(frame.masks.lips.data()).map(|(f, l)| f * (1.0 - l)).collect(),
+    )
+    .unwrap();
+    let own = specular_mask(&base, &no_lips, params.prep.specular.unwrap()).mask;
+    let mut c = Counts { tp: 0, fp: 0, fn_: 0, fp_own_shine: 0, tp_all: 0, union_all: 0 };
+    for (idx, (p, s)) in input.iter().zip(truth_layer.pixels()).enumerate() {
         if region.data()[idx] <= 0.5 {
             continue;
         }
         let total: f32 = p.iter().sum();
         let truth = total > 0.0 && s.iter().sum::<f32>() / total >= TRUE_SHARE;
-        let ours = mask.data()[idx] > SPECULAR_REPORT_THRESHOLD;
-        let near = s.iter().sum::<f32>() > 0.0;
-        if truth && ours {
-            i_all += 1;
-            i_near += near as usize;
-        }
-        if truth || ours {
-            u_all += 1;
-            u_near += near as usize;
+        let ours = split.mask.data()[idx] > SPECULAR_REPORT_THRESHOLD;
+        c.tp_all += (truth && ours) as usize;
+        c.union_all += (truth || ours) as usize;
+        if s.iter().sum::<f32>() > 0.0 {
+            c.tp += (truth && ours) as usize;
+            c.fn_ += (truth && !ours) as usize;
+            if ours && !truth {
+                c.fp += 1;
+                c.fp_own_shine += (own.data()[idx] > SPECULAR_REPORT_THRESHOLD) as usize;
+            }
         }
     }
-    let r = |i: usize, u: usize| if u == 0 { 1.0 } else { i as f64 / u as f64 };
-    (r(i_near, u_near), r(i_all, u_all))
+    c
 }
 
 /// Issue 3's goal, not met yet: measured IoU near the planted highlights 0.006–0.49
-/// (c06 A 0.006, c02 B 0.034, best c05 B 0.486). Run with `--ignored` as a report.
+/// (c06 A 0.006, c02 B 0.034, best c05 B 0.486). Run with `--ignored` as a report; it
+/// prints TP / FP / FN near the spots and how many FPs are the photo's own shine.
 #[test]
 #[ignore = "issue 3 goal (IoU >= 0.7) not met yet: measured 0.006-0.49; run with --ignored as a report"]
 fn specular_mask_matches_the_true_layers() {
@@ -66,8 +115,11 @@ fn specular_mask_matches_the_true_layers() {
             let face = load_case_face(&dir, img, pts);
             let layer = load_case_face(&dir, layer, pts).image;
             let (near, all) = iou(&face, &layer);
+            let c = counts(&face, &layer);
             eprintln!(
-                "{name} {img}: specular IoU near the planted highlights {near:.3}, whole face {all:.3}"
+                "{name} {img}: specular IoU near the planted highlights {near:.3}, whole face {all:.3} \
+                 (near: TP {} FP {} of which the photo's own shine {}, FN {})",
+                c.tp, c.fp, c.fp_own_shine, c.fn_
             );
             worst = worst.min(near);
         }
@@ -78,6 +130,17 @@ fn specular_mask_matches_the_true_layers() {
 /// B* for a case with its parameters (case.json "params") and the default pre-processing
 /// (or with `edit` applied), and its `compare` statistics.
 fn run_case(dir: &Path, edit: impl Fn(&mut Params)) -> Vec<(String, f64)> {
+    let p = case_params(dir, edit);
+    let a = load_case_face(dir, "A", "A.pts");
+    let a_star = load_case_face(dir, "Astar", "A.pts");
+    let b = load_case_face(dir, "B", "B.pts");
+    let truth = load_case_face(dir, "truth", "B.pts");
+    let out = transfer(&a, &a_star, &b, &p).unwrap();
+    score(&out, &truth.image, &truth.landmarks, Some(&b.image), Some(&case_json(dir))).unwrap()
+}
+
+/// The case's parameters (case.json "params") with `edit` applied.
+fn case_params(dir: &Path, edit: impl Fn(&mut Params)) -> Params {
     let case = case_json(dir);
     let pr = &case["params"];
     let get = |k: &str, d: f64| pr.get(k).and_then(|v| v.as_f64()).unwrap_or(d) as f32;
@@ -89,12 +152,63 @@ fn run_case(dir: &Path, edit: impl Fn(&mut Params)) -> Vec<(String, f64)> {
     p.lips.cover = get("lips_cover", 0.0);
     p.prep.keep_features = get("keep_features", 1.0);
     edit(&mut p);
-    let a = load_case_face(dir, "A", "A.pts");
-    let a_star = load_case_face(dir, "Astar", "A.pts");
+    p
+}
+
+/// B* with the true specular split instead of the mask: the planted layers taken off A,
+/// A* (spec_A: the same layer is in both) and B (spec_B), the transfer run with
+/// `--specular off`, and spec_B added back — what a perfect mask could give.
+fn run_case_true_split(dir: &Path) -> Vec<(String, f64)> {
+    let p = case_params(dir, |p| p.prep.specular = None);
+    let add = |f: &Face, layer: &cosmetic::Image, k: f32| {
+        let mut image = f.image.clone();
+        for (i, l) in image.pixels_mut().iter_mut().zip(layer.pixels()) {
+            *i = [i[0] + k * l[0], i[1] + k * l[1], i[2] + k * l[2]];
+        }
+        Face { image, landmarks: f.landmarks.clone() }
+    };
+    let (spec_a, spec_b) =
+        (load_case_face(dir, "spec_A", "A.pts").image, load_case_face(dir, "spec_B", "B.pts").image);
+    let a = add(&load_case_face(dir, "A", "A.pts"), &spec_a, -1.0);
+    let a_star = add(&load_case_face(dir, "Astar", "A.pts"), &spec_a, -1.0);
     let b = load_case_face(dir, "B", "B.pts");
     let truth = load_case_face(dir, "truth", "B.pts");
-    let out = transfer(&a, &a_star, &b, &p).unwrap();
-    score(&out, &truth.image, &truth.landmarks, Some(&b.image), Some(&case)).unwrap()
+    let out = transfer(&a, &a_star, &add(&b, &spec_b, -1.0), &p).unwrap();
+    let out = add(&Face { image: out, landmarks: b.landmarks.clone() }, &spec_b, 1.0).image;
+    score(&out, &truth.image, &truth.landmarks, Some(&b.image), Some(&case_json(dir))).unwrap()
+}
+
+/// Report (run with `--ignored`): the highlight spots in B* with the defaults, with
+/// `--specular off` and with the true split ([`run_case_true_split`]), per case. Where
+/// even the true split misses issue 3's highlight goal (≤ 1.5 and 3× below
+/// `--specular off`), no mask can meet it: what is left there is the transfer's own
+/// error around the spots (`scripts/spot_rings.py`), not the highlights.
+#[test]
+#[ignore = "report: highlight spots with the defaults, --specular off and the true split"]
+fn highlight_spots_with_the_true_split() {
+    let Some(root) = shared_synthetic() else { return };
+    let mut dirs: Vec<_> = std::fs::read_dir(&root)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|d| d.join("spec_A.exr").is_file() && d.join("spec_B.exr").is_file())
+        .collect();
+    dirs.sort();
+    for dir in dirs {
+        let name = dir.file_name().unwrap().to_string_lossy().to_string();
+        let runs = [
+            ("defaults", run_case(&dir, |_| {})),
+            ("off", run_case(&dir, |p| p.prep.specular = None)),
+            ("true split", run_case_true_split(&dir)),
+        ];
+        let mut line = format!("{name}:");
+        for (label, s) in &runs {
+            let get = |k: &str| s.iter().find(|(n, _)| n == k).map(|v| v.1).unwrap_or(f64::NAN);
+            let (face, aspec, bspec) = (get("face_mean"), get("aspec_mean"), get("bspec_mean"));
+            assert!(face.is_finite() && aspec.is_finite() && bspec.is_finite(), "{name} {label}: {s:?}");
+            line += &format!(" {label} face {face:.3} aspec {aspec:.3} bspec {bspec:.3};");
+        }
+        eprintln!("{line}");
+    }
 }
 
 /// Issue 3's per-case goals where they are met, and the measured values (README table,
