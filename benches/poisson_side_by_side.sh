@@ -18,7 +18,7 @@
 set -eu
 export OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1}   # as the peers' bench.py
 VENV=${VENV:-$HOME/.venvs/peers}
-PEERS=${PEERS:-/work/shared/peers}
+PEERS=${PEERS:-$(cd "$(dirname "$0")/../.." && pwd)/shared/peers}
 DATA=${COSMETIC_PEERS_DATA:-/tmp/peers-data}
 E=${E:-${CARGO_TARGET_DIR:-target}/release/examples/poisson_npy}
 E=$(realpath "$E")

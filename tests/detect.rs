@@ -38,7 +38,7 @@ fn mean_err(a: &[glam::Vec2], b: &[glam::Vec2], idx: impl Iterator<Item = usize>
 /// The table was fitted to these faces, so this is in-sample (2.2–4.9 %); the honest
 /// leave-one-out numbers (2.6–5.9 %) come from `scripts/fit-mesh68.py`.
 #[test]
-#[ignore = "fails: vfa_sample1_a is 4.9 % in-sample (5.9 % leave-one-out), see /work/notes/landmarks.md; cargo test --features detect --test detect -- --ignored"]
+#[ignore = "fails: vfa_sample1_a is 4.9 % in-sample (5.9 % leave-one-out, scripts/fit-mesh68.py); cargo test --features detect --test detect -- --ignored"]
 fn inner_points_within_4_percent_iod_of_dlib_on_every_shared_face() {
     let (Some(det), Some(dir)) = (detector(), common::shared_data("faces")) else { return };
     let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
