@@ -57,10 +57,9 @@ impl Crop {
         let f = if ratio >= 2.0 { 1usize << (ratio.log2().floor() as u32).min(8) } else { 1 };
         let k = if ratio >= 1.5 { 2 } else { 1 };
         let (s, c) = self.angle.sin_cos();
-        let step = self.side / n as f32;
-        // Image position of crop pixel (i, j)'s corner: linear in i, j.
-        let ex = Vec2::new(c, s) * step;
-        let ey = Vec2::new(-s, c) * step;
+        // Image position of crop pixel (i, j)'s corner: linear in i, j (one step is `ratio`).
+        let ex = Vec2::new(c, s) * ratio;
+        let ey = Vec2::new(-s, c) * ratio;
         let origin = self.centre - (ex + ey) * (n as f32 / 2.0);
         let encode = Encoder::new(image.space);
         let grid = Grid { n, k, lo, hi, encode: &encode };
@@ -184,7 +183,7 @@ impl Reduced {
         let inv = 1.0 / (f * f) as f32;
         let mut px = vec![Vec4::ZERO; w * h];
         // Each reduced row: its f image rows summed into one row, then its blocks of f.
-        let (xa, xb) = (x0.max(0) as usize, x1.max(x0).max(0) as usize);
+        let (xa, xb) = (x0 as usize, x1.max(x0) as usize);
         let mut line = vec![[0.0f32; 3]; xb - xa];
         for (r, row) in px.chunks_mut(w.max(1)).enumerate() {
             line.fill([0.0; 3]);

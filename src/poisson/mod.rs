@@ -134,7 +134,7 @@
 //! (The DCT path for whole-image masks has since been added, above.) Not done: solving
 //! the three channels in one interleaved sweep (they share the stencil), and AVX2 builds.
 //!
-//! 2026-12-14 (session 6, branch `mg-fast`): the RGB solve builds each channel's crop
+//! 2026-12-14 (session 7, branch `mg-fast`): the RGB solve builds each channel's crop
 //! system straight from the interleaved pixels instead of splitting and merging
 //! whole-image planes, the V-cycle restricts the residual without storing it, the
 //! red-black store is a vectorised bit-mask blend, CG reuses its vectors and its f64
