@@ -25,7 +25,7 @@
 //! direction differs from a fresh solve by the solver's tolerance relative to the
 //! correction (tested), not bit for bit. Another mask, λ or solver: an empty memo.
 
-use super::{solve_screened_rgb, Solver};
+use super::{solve_screened_rgb_in_place, Solver};
 use crate::error::Result;
 use crate::image::{Image, Plane};
 use rayon::prelude::*;
@@ -149,7 +149,9 @@ fn solve_direction(
     solver: Solver,
 ) -> Result<(Image, Image)> {
     let dg = difference(g, b);
-    let (d, _) = solve_screened_rgb(&zeros_like(b), &dg, mask, lambda, solver, None)?;
+    // The correction d solves with zero boundary values, in place (no second image).
+    let mut d = zeros_like(b);
+    solve_screened_rgb_in_place(&mut d, &dg, mask, lambda, solver, None)?;
     Ok((dg, d))
 }
 
@@ -376,6 +378,7 @@ impl SolveMemo {
 mod tests {
     use super::*;
     use crate::colour::ColourSpace;
+    use crate::poisson::solve_screened_rgb;
 
     fn field(seed: f32) -> Image {
         Image::from_fn(48, 40, ColourSpace::LinRec709, |x, y| {

@@ -640,6 +640,25 @@ pub fn solve_screened_rgb(
     solver: Solver,
     init: Option<&Image>,
 ) -> Result<(Image, [SolveStats; 3])> {
+    let mut x = b.clone();
+    let stats = solve_screened_rgb_in_place(&mut x, g, mask, lambda, solver, init)?;
+    Ok((x, stats))
+}
+
+/// [`solve_screened_rgb`] in place: `x` holds `b` on entry and the solution on return
+/// (its pixels outside the mask, alpha, space and attributes untouched). For callers
+/// that own `b` and need it no more: no image-sized copy (at 2160×4096 RGB a 106 MB
+/// copy into fresh pages, 12 % of a multigrid solve's time in `perf`). On error `x`
+/// is unchanged.
+pub fn solve_screened_rgb_in_place(
+    x: &mut Image,
+    g: &Image,
+    mask: &Plane,
+    lambda: f32,
+    solver: Solver,
+    init: Option<&Image>,
+) -> Result<[SolveStats; 3]> {
+    let b: &Image = x;
     if g.dimensions() != b.dimensions() || init.is_some_and(|i| i.dimensions() != b.dimensions()) {
         return Err(Error::parameter(format!(
             "poisson: image sizes differ: b {:?}, g {:?}{}",
@@ -667,10 +686,11 @@ pub fn solve_screened_rgb(
     validate_solver(solver)?;
     let prep = prepare(mask, lambda, solver);
     if let Prepared::Dct(plan) = &prep {
-        // The three channels in one batched solve on the interleaved pixels (`dct`).
-        let mut out = b.clone();
-        plan.solve(b.pixels(), g.pixels(), lambda, out.pixels_mut());
-        return Ok((out, [SolveStats { iterations: 0, relative_residual: None }; 3]));
+        // The three channels in one batched solve on the interleaved pixels (`dct`), which
+        // reads b while it writes x: b is copied (the whole image is unknown here).
+        let bp = b.pixels().to_vec();
+        plan.solve(&bp, g.pixels(), lambda, x.pixels_mut());
+        return Ok([SolveStats { iterations: 0, relative_residual: None }; 3]);
     }
     if let Prepared::Grid { crop, hierarchy, fine } = &prep {
         // Each channel's crop system straight from the interleaved pixels: no whole-image
@@ -693,13 +713,13 @@ pub fn solve_screened_rgb(
                 )
             })
             .collect();
-        let mut out = b.clone();
+        let w = b.width();
         let mut stats = [SolveStats { iterations: 0, relative_residual: Some(0.0) }; 3];
-        for (c, (x, s)) in solved.iter().enumerate() {
-            write_crop(crop, x, b.width(), out.pixels_mut(), |d, v| d[c] = v);
+        for (c, (xc, s)) in solved.iter().enumerate() {
+            write_crop(crop, xc, w, x.pixels_mut(), |d, v| d[c] = v);
             stats[c] = *s;
         }
-        return Ok((out, stats));
+        return Ok(stats);
     }
     // No unknowns, or the singular whole-image case: per channel (no iterations).
     let bc: Vec<Plane> = (0..3).map(|c| b.channel(c)).collect();
@@ -709,13 +729,12 @@ pub fn solve_screened_rgb(
         .into_par_iter()
         .map(|c| solve_prepared(&prep, &bc[c], &gc[c], mask, lambda, solver, ic.as_ref().map(|v| &v[c])))
         .collect();
-    let mut out = b.clone();
     let mut stats = [SolveStats { iterations: 0, relative_residual: Some(0.0) }; 3];
     for (c, (p, s)) in results.into_iter().enumerate() {
-        out.set_channel(c, &p);
+        x.set_channel(c, &p);
         stats[c] = s;
     }
-    Ok((out, stats))
+    Ok(stats)
 }
 
 #[cfg(test)]

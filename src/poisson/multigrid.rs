@@ -8,6 +8,26 @@
 
 use rayon::prelude::*;
 
+/// Runs `op` compiled for the widest vector extension this CPU has among those `pulp`
+/// dispatches to (AVX2 + FMA on x86-64, else the SSE2 baseline), chosen at run time so the
+/// binary still runs everywhere. The kernels inside are `#[inline(always)]` plain loops
+/// that the compiler vectorises for that extension. No arithmetic changes with the width
+/// (Rust never contracts `a * b + c` into an FMA and never reassociates), so every
+/// extension gives the same bits (test `simd_dispatch_gives_the_baseline_bits`).
+#[inline(always)]
+fn wide<R>(op: impl FnOnce() -> R) -> R {
+    #[cfg(test)]
+    if BASELINE_ONLY.load(std::sync::atomic::Ordering::Relaxed) {
+        return pulp::Arch::Scalar.dispatch(op);
+    }
+    pulp::Arch::new().dispatch(op)
+}
+
+/// Tests only: makes [`wide`] run the baseline code, to check that the dispatched
+/// extensions give the same bits. Other tests running meanwhile get the same results either way.
+#[cfg(test)]
+pub(crate) static BASELINE_ONLY: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// Coarsening stops once a level has at most this many cells; that level is solved
 /// exactly by a dense Cholesky factorisation.
 const COARSEST_CELLS: usize = 256;
@@ -157,6 +177,12 @@ pub(crate) struct Hierarchy {
     pub levels: Vec<Level>,
     transfers: Vec<Transfer>,
     coarsest: Coarsest,
+    /// Work arrays of finished solves, for the next channel's [`pcg`]: a channel's solve
+    /// touches seven level-0 arrays, and fresh ones are fresh pages that the kernel
+    /// zeroes on first touch (10–25 % of a 1024² solve's time in `perf`, as
+    /// `clear_page_erms`). Every array is written before it is read, so a reused one
+    /// needs no clearing (see [`Work`]).
+    pool: std::sync::Mutex<Vec<Work>>,
 }
 
 /// Builds level 0 from the masked crop: `active[p]` = p is an unknown, `count[p]` =
@@ -338,7 +364,7 @@ impl Hierarchy {
             leak = lk;
         }
         let coarsest = factor_coarsest(levels.last().expect("non-empty"));
-        Hierarchy { levels, transfers, coarsest }
+        Hierarchy { levels, transfers, coarsest, pool: std::sync::Mutex::new(Vec::new()) }
     }
 }
 
@@ -354,6 +380,7 @@ fn bands(lv: &Level) -> usize {
 /// Updates the cells of one colour ((x + y) % 2 == colour) of row `y` in place.
 /// `tmp` is a scratch row of length w.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn smooth_row(
     lv: &Level,
     y: usize,
@@ -466,13 +493,18 @@ pub(crate) fn sweep_pair(lv: &Level, x: &mut [f32], f: &[f32], c0: usize) {
     if rows >= h {
         // One band (small level): phase 1 and 2 in sequence on the whole grid.
         let mut tmp = vec![0.0f32; w];
-        fused_band(lv, x, f, 0, &lv.zero, &lv.zero, c0, &mut tmp);
-        for r in [0, h - 1] {
-            if r == 0 || h > 1 {
-                let (up, cur, down) = row_split(x, w, r, &lv.zero, &lv.zero);
-                smooth_row(lv, r, c1, up, cur, down, f, &mut tmp);
-            }
-        }
+        wide(
+            #[inline(always)]
+            || {
+                fused_band(lv, x, f, 0, &lv.zero, &lv.zero, c0, &mut tmp);
+                for r in [0, h - 1] {
+                    if r == 0 || h > 1 {
+                        let (up, cur, down) = row_split(x, w, r, &lv.zero, &lv.zero);
+                        smooth_row(lv, r, c1, up, cur, down, f, &mut tmp);
+                    }
+                }
+            },
+        );
         return;
     }
     // Phase 1. The halo rows' c1 cells are not touched in this phase (each band defers
@@ -480,24 +512,33 @@ pub(crate) fn sweep_pair(lv: &Level, x: &mut [f32], f: &[f32], c0: usize) {
     let halo = halos(x, w, h, rows);
     x.par_chunks_mut(rows * w).zip(halo.par_chunks(2 * w)).enumerate().for_each(|(k, (band, hl))| {
         let mut tmp = vec![0.0f32; w];
-        fused_band(lv, band, f, k * rows, &hl[..w], &hl[w..], c0, &mut tmp);
+        wide(
+            #[inline(always)]
+            || fused_band(lv, band, f, k * rows, &hl[..w], &hl[w..], c0, &mut tmp),
+        );
     });
     // Phase 2: c1 on the first and last row of every band (c0 is final everywhere).
     let halo = halos(x, w, h, rows);
     x.par_chunks_mut(rows * w).zip(halo.par_chunks(2 * w)).enumerate().for_each(|(k, (band, hl))| {
         let mut tmp = vec![0.0f32; w];
         let nrows = band.len() / w;
-        for r in [0, nrows - 1] {
-            if r == 0 || nrows > 1 {
-                let (up, cur, down) = row_split(band, w, r, &hl[..w], &hl[w..]);
-                smooth_row(lv, k * rows + r, c1, up, cur, down, f, &mut tmp);
-            }
-        }
+        wide(
+            #[inline(always)]
+            || {
+                for r in [0, nrows - 1] {
+                    if r == 0 || nrows > 1 {
+                        let (up, cur, down) = row_split(band, w, r, &hl[..w], &hl[w..]);
+                        smooth_row(lv, k * rows + r, c1, up, cur, down, f, &mut tmp);
+                    }
+                }
+            },
+        );
     });
 }
 
 /// Phase 1 of [`sweep_pair`] on one band: c0 on every row, c1 on rows 1..n−1 lagging.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn fused_band(
     lv: &Level,
     band: &mut [f32],
@@ -568,6 +609,7 @@ fn residual(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) {
 }
 
 /// Row `y` of `o = f − A x` (0 on inactive cells).
+#[inline(always)]
 fn residual_row(lv: &Level, y: usize, x: &[f32], f: &[f32], o: &mut [f32]) {
     let w = lv.w;
     // r_p = f_p − (diag_p x_p − Σ w_pq x_q) (the 5-point system, peers README).
@@ -578,29 +620,32 @@ fn residual_row(lv: &Level, y: usize, x: &[f32], f: &[f32], o: &mut [f32]) {
 }
 
 /// Row `y` of `o = A x` (diag_p x_p − Σ w_pq x_q); 0 on inactive cells (diag 0,
-/// weights 0; on level 0 the unit-weight sum is masked by `inv ≠ 0`).
+/// weights 0; on level 0 the unit-weight sum is masked by `diag ≠ 0`, which is where
+/// `inv ≠ 0`: reading `diag` alone saves a whole-level stream per residual and per CG
+/// product).
+#[inline(always)]
 fn stencil_row(lv: &Level, y: usize, x: &[f32], o: &mut [f32]) {
     let w = lv.w;
     let base = y * w;
     let up = if y > 0 { &x[base - w..base] } else { &lv.zero[..] };
     let down = if y + 1 < lv.h { &x[base + w..base + 2 * w] } else { &lv.zero[..] };
     let cur = &x[base..base + w];
-    let (diag, inv) = (&lv.diag[base..base + w], &lv.inv[base..base + w]);
+    let diag = &lv.diag[base..base + w];
     let o = &mut o[..w];
     let general = if lv.uniform { None } else { Some(row_coefs(lv, y)) };
     if general.is_none() && w > 2 {
         // Level 0 (unit weights) in one pass per cell: the sums below in the same order
         // (vertical, then horizontal; 1·x = x), so the bits are the general path's.
         let l = w - 1;
-        let masked = |i: usize, s: f32| if inv[i] != 0.0 { diag[i] * cur[i] - s } else { 0.0 };
+        let masked = |i: usize, s: f32| if diag[i] != 0.0 { diag[i] * cur[i] - s } else { 0.0 };
         o[0] = masked(0, (up[0] + down[0]) + cur[1]);
         o[l] = masked(l, (up[l] + down[l]) + cur[l - 1]);
         let (oi, u, d, xw, xc, xe) =
             (&mut o[1..l], &up[1..l], &down[1..l], &cur[..l - 1], &cur[1..l], &cur[2..]);
-        let (dg, iv) = (&diag[1..l], &inv[1..l]);
+        let dg = &diag[1..l];
         for k in 0..l - 1 {
             let v = dg[k] * xc[k] - ((u[k] + d[k]) + (xw[k] + xe[k]));
-            oi[k] = if iv[k] != 0.0 { v } else { 0.0 };
+            oi[k] = if dg[k] != 0.0 { v } else { 0.0 };
         }
         return;
     }
@@ -643,7 +688,7 @@ fn stencil_row(lv: &Level, y: usize, x: &[f32], o: &mut [f32]) {
     // o = diag x − Σ w x, masked to the unknowns (needed on level 0 only).
     for i in 0..w {
         let v = diag[i] * cur[i] - o[i];
-        o[i] = if inv[i] != 0.0 { v } else { 0.0 };
+        o[i] = if diag[i] != 0.0 { v } else { 0.0 };
     }
 }
 
@@ -653,9 +698,13 @@ fn apply(lv: &Level, x: &[f32], out: &mut [f32]) -> f64 {
     out.par_chunks_mut(w)
         .enumerate()
         .map(|(y, o)| {
-            stencil_row(lv, y, x, o);
-            let cur = &x[y * w..(y + 1) * w];
-            dot64(o, cur)
+            wide(
+                #[inline(always)]
+                || {
+                    stencil_row(lv, y, x, o);
+                    dot64(o, &x[y * w..(y + 1) * w])
+                },
+            )
         })
         .collect::<Vec<f64>>()
         .iter()
@@ -710,49 +759,56 @@ fn restrict_from(fine: &Level, coarse: &Level, t: &Transfer, src: Rows<'_>, fc: 
     // Coarse cells 1..hi have the four interior fine cells 2x − 1 ..= 2x + 2.
     let hi = (wc.saturating_sub(1)).min(wf.saturating_sub(1) / 2).max(1);
     let body = |scratch: &mut RestrictScratch, yc0: usize, band: &mut [f32]| {
-        let RestrictScratch { tmp, ring, have } = scratch;
-        *have = [usize::MAX; 4];
-        for (j, o) in band.chunks_mut(wc).enumerate() {
-            let yc = yc0 + j;
-            tmp.fill(0.0);
-            for &(yf, wy) in &t.ry[yc] {
-                let row: &[f32] = match src {
-                    Rows::Stored(r) => &r[yf * wf..(yf + 1) * wf],
-                    Rows::Residual { x, f } => {
-                        let k = yf % 4;
-                        if have[k] != yf {
-                            residual_row(fine, yf, x, f, &mut ring[k * wf..(k + 1) * wf]);
-                            have[k] = yf;
+        wide(
+            #[inline(always)]
+            || {
+                let RestrictScratch { tmp, ring, have } = scratch;
+                *have = [usize::MAX; 4];
+                for (j, o) in band.chunks_mut(wc).enumerate() {
+                    let yc = yc0 + j;
+                    tmp.fill(0.0);
+                    for &(yf, wy) in &t.ry[yc] {
+                        let row: &[f32] = match src {
+                            Rows::Stored(r) => &r[yf * wf..(yf + 1) * wf],
+                            Rows::Residual { x, f } => {
+                                let k = yf % 4;
+                                if have[k] != yf {
+                                    residual_row(fine, yf, x, f, &mut ring[k * wf..(k + 1) * wf]);
+                                    have[k] = yf;
+                                }
+                                &ring[k * wf..(k + 1) * wf]
+                            }
+                        };
+                        for (a, &v) in tmp.iter_mut().zip(row) {
+                            *a += wy * v;
                         }
-                        &ring[k * wf..(k + 1) * wf]
                     }
-                };
-                for (a, &v) in tmp.iter_mut().zip(row) {
-                    *a += wy * v;
+                    let diag = &coarse.diag[yc * wc..(yc + 1) * wc];
+                    let cell = |xc: usize| {
+                        let s = t.rx[xc].iter().fold(0.0f32, |s, &(xf, wx)| s + wx * tmp[xf]);
+                        if diag[xc] == 0.0 {
+                            0.0
+                        } else {
+                            s
+                        }
+                    };
+                    o[0] = cell(0);
+                    if hi > 1 {
+                        let src = &tmp[1..2 * hi + 1];
+                        for ((out, q), &d) in
+                            o[1..hi].iter_mut().zip(src.windows(4).step_by(2)).zip(&diag[1..hi])
+                        {
+                            // Pᵀ weights ¼ ¾ ¾ ¼ (interp_table), added in table order from 0.
+                            let s = 0.0f32 + 0.25 * q[0] + 0.75 * q[1] + 0.75 * q[2] + 0.25 * q[3];
+                            *out = if d == 0.0 { 0.0 } else { s };
+                        }
+                    }
+                    for xc in hi..wc {
+                        o[xc] = cell(xc);
+                    }
                 }
-            }
-            let diag = &coarse.diag[yc * wc..(yc + 1) * wc];
-            let cell = |xc: usize| {
-                let s = t.rx[xc].iter().fold(0.0f32, |s, &(xf, wx)| s + wx * tmp[xf]);
-                if diag[xc] == 0.0 {
-                    0.0
-                } else {
-                    s
-                }
-            };
-            o[0] = cell(0);
-            if hi > 1 {
-                let src = &tmp[1..2 * hi + 1];
-                for ((out, q), &d) in o[1..hi].iter_mut().zip(src.windows(4).step_by(2)).zip(&diag[1..hi]) {
-                    // Pᵀ weights ¼ ¾ ¾ ¼ (interp_table), added in table order from 0.
-                    let s = 0.0f32 + 0.25 * q[0] + 0.75 * q[1] + 0.75 * q[2] + 0.25 * q[3];
-                    *out = if d == 0.0 { 0.0 } else { s };
-                }
-            }
-            for xc in hi..wc {
-                o[xc] = cell(xc);
-            }
-        }
+            },
+        )
     };
     if fine.n() < PARALLEL_CELLS {
         body(&mut RestrictScratch::new(wf), 0, fc);
@@ -792,33 +848,38 @@ fn prolong_add(fine: &Level, coarse: &Level, t: &Transfer, zc: &[f32], z: &mut [
     let (wf, wc) = (fine.w, coarse.w);
     let hi = wc.saturating_sub(1).max(1);
     let body = |tmp: &mut Vec<f32>, (yf, o): (usize, &mut [f32])| {
-        let iy = t.py[yf];
-        let r0 = &zc[iy.c * wc..(iy.c + 1) * wc];
-        let r1 = &zc[iy.cn * wc..(iy.cn + 1) * wc];
-        for ((a, &u), &v) in tmp.iter_mut().zip(r0).zip(r1) {
-            *a = iy.wc * u + iy.wn * v;
-        }
-        // Active fine cells only (inv ≠ 0).
-        let inv = &fine.inv[yf * wf..(yf + 1) * wf];
-        let at = |xf: usize| {
-            let ix = t.px[xf];
-            ix.wc * tmp[ix.c] + ix.wn * tmp[ix.cn]
-        };
-        let ends = (0..2.min(wf)).chain((2 * hi).max(2)..wf);
-        for xf in ends {
-            o[xf] += if inv[xf] != 0.0 { at(xf) } else { 0.0 };
-        }
-        if hi > 1 {
-            let (op, ip) = (&mut o[2..2 * hi], &inv[2..2 * hi]);
-            for (((pair, iv), q), _) in
-                op.chunks_exact_mut(2).zip(ip.chunks_exact(2)).zip(tmp.windows(3)).zip(1..hi)
-            {
-                // Fine 2c: ¾ coarse c + ¼ coarse c − 1; fine 2c + 1: ¾ c + ¼ c + 1 (interp_table).
-                let (a, b) = (0.75 * q[1] + 0.25 * q[0], 0.75 * q[1] + 0.25 * q[2]);
-                pair[0] += if iv[0] != 0.0 { a } else { 0.0 };
-                pair[1] += if iv[1] != 0.0 { b } else { 0.0 };
-            }
-        }
+        wide(
+            #[inline(always)]
+            || {
+                let iy = t.py[yf];
+                let r0 = &zc[iy.c * wc..(iy.c + 1) * wc];
+                let r1 = &zc[iy.cn * wc..(iy.cn + 1) * wc];
+                for ((a, &u), &v) in tmp.iter_mut().zip(r0).zip(r1) {
+                    *a = iy.wc * u + iy.wn * v;
+                }
+                // Active fine cells only (inv ≠ 0).
+                let inv = &fine.inv[yf * wf..(yf + 1) * wf];
+                let at = |xf: usize| {
+                    let ix = t.px[xf];
+                    ix.wc * tmp[ix.c] + ix.wn * tmp[ix.cn]
+                };
+                let ends = (0..2.min(wf)).chain((2 * hi).max(2)..wf);
+                for xf in ends {
+                    o[xf] += if inv[xf] != 0.0 { at(xf) } else { 0.0 };
+                }
+                if hi > 1 {
+                    let (op, ip) = (&mut o[2..2 * hi], &inv[2..2 * hi]);
+                    for (((pair, iv), q), _) in
+                        op.chunks_exact_mut(2).zip(ip.chunks_exact(2)).zip(tmp.windows(3)).zip(1..hi)
+                    {
+                        // Fine 2c: ¾ coarse c + ¼ coarse c − 1; fine 2c + 1: ¾ c + ¼ c + 1 (interp_table).
+                        let (a, b) = (0.75 * q[1] + 0.25 * q[0], 0.75 * q[1] + 0.25 * q[2]);
+                        pair[0] += if iv[0] != 0.0 { a } else { 0.0 };
+                        pair[1] += if iv[1] != 0.0 { b } else { 0.0 };
+                    }
+                }
+            },
+        )
     };
     if fine.n() < PARALLEL_CELLS {
         let mut tmp = vec![0.0f32; wc];
@@ -843,7 +904,9 @@ fn prolong_add_reference(fine: &Level, coarse: &Level, t: &Transfer, zc: &[f32],
     }
 }
 
-/// Work arrays of one channel's solve.
+/// Work arrays of one channel's solve. Every one is written before it is read (the
+/// V-cycle clears z and restricts into f; CG sets p from z and q by `apply`; [`pcg`]
+/// writes r by `residual64` and clears e), so a reused `Work` needs no clearing.
 pub(crate) struct Work {
     /// Per level ≥ 1: right-hand side, correction.
     f: Vec<Vec<f32>>,
@@ -852,6 +915,9 @@ pub(crate) struct Work {
     cz: Vec<f32>,
     cp: Vec<f32>,
     cq: Vec<f32>,
+    /// [`pcg`]'s true residual and correction on level 0.
+    r: Vec<f32>,
+    e: Vec<f32>,
 }
 
 impl Work {
@@ -864,6 +930,21 @@ impl Work {
             cz: vec![0.0; sizes[0]],
             cp: vec![0.0; sizes[0]],
             cq: vec![0.0; sizes[0]],
+            r: vec![0.0; sizes[0]],
+            e: vec![0.0; sizes[0]],
+        }
+    }
+
+    /// A finished solve's arrays from `h`'s pool, or new ones.
+    fn take(h: &Hierarchy) -> Self {
+        let reused = h.pool.lock().ok().and_then(|mut p| p.pop());
+        reused.unwrap_or_else(|| Work::new(h))
+    }
+
+    /// Gives the arrays back to `h`'s pool.
+    fn give(self, h: &Hierarchy) {
+        if let Ok(mut p) = h.pool.lock() {
+            p.push(self);
         }
     }
 }
@@ -918,6 +999,7 @@ fn vcycle(h: &Hierarchy, l: usize, f: &[f32], z: &mut [f32], work: &mut Work) {
 
 /// `Σ a_i b_i` in f64 with four partial sums (i mod 4), added as (s0 + s1) + (s2 + s3):
 /// one running sum is bound by the latency of the f64 add, four vectorise.
+#[inline(always)]
 fn dot64(a: &[f32], b: &[f32]) -> f64 {
     let mut s = [0.0f64; 4];
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
@@ -932,7 +1014,17 @@ fn dot64(a: &[f32], b: &[f32]) -> f64 {
 }
 
 fn dot(a: &[f32], b: &[f32]) -> f64 {
-    a.par_chunks(4096).zip(b.par_chunks(4096)).map(|(a, b)| dot64(a, b)).collect::<Vec<f64>>().iter().sum()
+    a.par_chunks(4096)
+        .zip(b.par_chunks(4096))
+        .map(|(a, b)| {
+            wide(
+                #[inline(always)]
+                || dot64(a, b),
+            )
+        })
+        .collect::<Vec<f64>>()
+        .iter()
+        .sum()
 }
 
 /// Level 0 only. `out = f − A x` accumulated in f64 per cell (then stored f32); returns ‖out‖² in
@@ -948,52 +1040,109 @@ pub(crate) fn residual64(lv: &Level, x: &[f32], f: &[f32], out: &mut [f32]) -> (
     let parts: Vec<(f64, f64)> = out
         .par_chunks_mut(w)
         .enumerate()
-        .map(|(y, o)| {
-            let base = y * w;
-            let mut acc = 0.0f64;
-            let mut fl = 0.0f64;
-            for i in 0..w {
-                let p = base + i;
-                let d = lv.diag[p];
-                if d == 0.0 {
-                    o[i] = 0.0;
-                    continue;
-                }
-                let xv = |q: usize| f64::from(x[q]);
-                // Exact diagonal λ + n_p (peers README), see `Level::kdiag`.
-                let d = lv.lambda + f64::from(lv.kdiag[p]);
-                let mut col2 = d * d;
-                // r_p = f_p − (diag_p x_p − Σ w_pq x_q) (the 5-point system, peers README).
-                let mut s = f64::from(f[p]) - d * xv(p);
-                if y > 0 {
-                    let c = f64::from(lv.ws[p - w]);
-                    s += c * xv(p - w);
-                    col2 += c * c;
-                }
-                if y + 1 < lv.h {
-                    let c = f64::from(lv.ws[p]);
-                    s += c * xv(p + w);
-                    col2 += c * c;
-                }
-                if i > 0 {
-                    let c = f64::from(lv.we[p - 1]);
-                    s += c * xv(p - 1);
-                    col2 += c * c;
-                }
-                if i + 1 < w {
-                    let c = f64::from(lv.we[p]);
-                    s += c * xv(p + 1);
-                    col2 += c * c;
-                }
-                o[i] = s as f32;
-                acc += s * s;
-                let u = f64::from(f32::EPSILON) * xv(p).abs();
-                fl += col2 * u * u * (1.0 / 12.0);
-            }
-            (acc, fl)
-        })
+        .map_init(
+            || (vec![0.0f64; w], vec![0.0f64; w]),
+            |(ss, fl), (y, o)| {
+                wide(
+                    #[inline(always)]
+                    || residual64_row(lv, y, x, f, o, ss, fl),
+                )
+            },
+        )
         .collect();
     parts.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
+
+/// Row `y` of [`residual64`]: stores `o`, returns the row's (Σ r², Σ floor²). Branch-free
+/// so that it vectorises: a missing neighbour (grid edge) is a zero weight times a zero
+/// value, which adds exactly 0 to the f64 sums, so `o` is what the per-neighbour tests
+/// gave. The per-cell squares go through `ss` and `fl` and are summed in four partial
+/// sums ([`sum64`]).
+#[inline(always)]
+fn residual64_row(
+    lv: &Level,
+    y: usize,
+    x: &[f32],
+    f: &[f32],
+    o: &mut [f32],
+    ss: &mut [f64],
+    fl: &mut [f64],
+) -> (f64, f64) {
+    let (w, h) = (lv.w, lv.h);
+    let base = y * w;
+    let zero = &lv.zero[..];
+    let (wn, xu) = if y > 0 { (&lv.ws[base - w..base], &x[base - w..base]) } else { (zero, zero) };
+    let (wsr, xd) =
+        if y + 1 < h { (&lv.ws[base..base + w], &x[base + w..base + 2 * w]) } else { (zero, zero) };
+    let (we, xc, fr) = (&lv.we[base..base + w], &x[base..base + w], &f[base..base + w]);
+    let (dg, kd) = (&lv.diag[base..base + w], &lv.kdiag[base..base + w]);
+    let (lam, eps) = (lv.lambda, f64::from(f32::EPSILON));
+    // r_p = f_p − (diag_p x_p − Σ w_pq x_q) (the 5-point system, peers README), with the
+    // exact diagonal λ + n_p (see `Level::kdiag`); floor as in the fn doc of residual64.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn cell(
+        lam: f64,
+        eps: f64,
+        k: f32,
+        fp: f32,
+        xp: f32,
+        nb: [(f32, f32); 4],
+        active: bool,
+    ) -> (f32, f64, f64) {
+        let d = lam + f64::from(k);
+        let mut col2 = d * d;
+        let mut s = f64::from(fp) - d * f64::from(xp);
+        for (c, v) in nb {
+            let c = f64::from(c);
+            s += c * f64::from(v);
+            col2 += c * c;
+        }
+        let u = eps * f64::from(xp).abs();
+        if active {
+            (s as f32, s * s, col2 * u * u * (1.0 / 12.0))
+        } else {
+            (0.0, 0.0, 0.0)
+        }
+    }
+    let at = |i: usize, west: (f32, f32), east: (f32, f32)| {
+        cell(lam, eps, kd[i], fr[i], xc[i], [(wn[i], xu[i]), (wsr[i], xd[i]), west, east], dg[i] != 0.0)
+    };
+    let mut put = |i: usize, v: (f32, f64, f64)| {
+        (o[i], ss[i], fl[i]) = v;
+    };
+    if w == 1 {
+        put(0, at(0, (0.0, 0.0), (0.0, 0.0)));
+    } else {
+        let l = w - 1;
+        put(0, at(0, (0.0, 0.0), (we[0], xc[1])));
+        put(l, at(l, (we[l - 1], xc[l - 1]), (0.0, 0.0)));
+        // Interior cells 1..l: west (we[i − 1], x[i − 1]), east (we[i], x[i + 1]).
+        let m = l - 1;
+        let (oi, si, fi) = (&mut o[1..l], &mut ss[1..l], &mut fl[1..l]);
+        let (kk, ff, xx, ddg) = (&kd[1..l], &fr[1..l], &xc[1..l], &dg[1..l]);
+        let (nn, xn, sw, xs) = (&wn[1..l], &xu[1..l], &wsr[1..l], &xd[1..l]);
+        let (cw, xw, ce, xe) = (&we[..m], &xc[..m], &we[1..l], &xc[2..]);
+        for k in 0..m {
+            let nb = [(nn[k], xn[k]), (sw[k], xs[k]), (cw[k], xw[k]), (ce[k], xe[k])];
+            (oi[k], si[k], fi[k]) = cell(lam, eps, kk[k], ff[k], xx[k], nb, ddg[k] != 0.0);
+        }
+    }
+    (sum64(ss), sum64(fl))
+}
+
+/// `Σ a_i` in f64 with four partial sums (as [`dot64`]).
+#[inline(always)]
+fn sum64(a: &[f64]) -> f64 {
+    let mut s = [0.0f64; 4];
+    let c = a.chunks_exact(4);
+    let tail: f64 = c.remainder().iter().sum();
+    for v in c {
+        for k in 0..4 {
+            s[k] += v[k];
+        }
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
 /// Multigrid-preconditioned conjugate gradients on `A e = r` from e = 0, until
@@ -1023,9 +1172,14 @@ fn pcg_inner(
             // CG direction update p = z + β p, β = ρ_k / ρ_{k−1} (Hestenes–Stiefel).
             let beta = (rho / rho_old) as f32;
             p.par_chunks_mut(4096).zip(z.par_chunks(4096)).for_each(|(p, z)| {
-                for (p, &z) in p.iter_mut().zip(z) {
-                    *p = z + beta * *p;
-                }
+                wide(
+                    #[inline(always)]
+                    || {
+                        for (p, &z) in p.iter_mut().zip(z) {
+                            *p = z + beta * *p;
+                        }
+                    },
+                )
             });
         }
         rho_old = rho;
@@ -1040,11 +1194,16 @@ fn pcg_inner(
             .zip(r.par_chunks_mut(4096))
             .zip(p.par_chunks(4096).zip(q.par_chunks(4096)))
             .map(|((e, r), (p, q))| {
-                for i in 0..e.len() {
-                    e[i] += alpha * p[i];
-                    r[i] -= alpha * q[i];
-                }
-                dot64(r, r)
+                wide(
+                    #[inline(always)]
+                    || {
+                        for i in 0..e.len() {
+                            e[i] += alpha * p[i];
+                            r[i] -= alpha * q[i];
+                        }
+                        dot64(r, r)
+                    },
+                )
             })
             .collect::<Vec<f64>>()
             .iter()
@@ -1073,9 +1232,9 @@ pub(crate) fn pcg(h: &Hierarchy, f: &[f32], x: &mut [f32], tol: f64, max_iter: u
         x.fill(0.0);
         return (0, 0.0);
     }
-    let mut work = Work::new(h);
-    let mut r = vec![0.0f32; n];
-    let mut e = vec![0.0f32; n];
+    let mut work = Work::take(h);
+    let (mut r, mut e) = (std::mem::take(&mut work.r), std::mem::take(&mut work.e));
+    debug_assert!(r.len() == n && e.len() == n);
     let mut total = 0;
     let mut prev = f64::INFINITY;
     loop {
@@ -1083,6 +1242,8 @@ pub(crate) fn pcg(h: &Hierarchy, f: &[f32], x: &mut [f32], tol: f64, max_iter: u
         let (res, floor) = (rr.sqrt(), floor2.sqrt());
         let target = (tol * fnorm).max(FLOOR_FACTOR * floor);
         if res <= target || total >= max_iter || res > 0.5 * prev {
+            (work.r, work.e) = (r, e);
+            work.give(h);
             return (total, res / fnorm);
         }
         prev = res;

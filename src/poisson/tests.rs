@@ -268,6 +268,49 @@ fn fused_sweep_equals_two_half_sweeps_bit_for_bit() {
 }
 
 #[test]
+fn simd_dispatch_gives_the_baseline_bits() {
+    // The kernels run for the CPU's widest extension (multigrid::wide); forced to the
+    // baseline build they must give the same bits: no FMA contraction, no reassociation.
+    use std::sync::atomic::Ordering;
+    let (w, h) = (203, 151);
+    let b = Image::from_fn(w, h, ColourSpace::LinRec709, |x, y| {
+        [0.3, 0.5 + 0.001 * x as f32, 0.2 + 0.002 * y as f32]
+    });
+    let n = noise(w, h, 3);
+    let g = Image::from_fn(w, h, ColourSpace::LinRec709, |x, y| {
+        let n = n.data()[y * w + x];
+        [n, 0.5 * n, 0.25 + n]
+    });
+    let mask = two_blobs(w, h);
+    for lambda in [0.0, 0.05] {
+        let wide = solve_screened_rgb(&b, &g, &mask, lambda, MG, None).unwrap();
+        multigrid::BASELINE_ONLY.store(true, Ordering::Relaxed);
+        let base = solve_screened_rgb(&b, &g, &mask, lambda, MG, None);
+        multigrid::BASELINE_ONLY.store(false, Ordering::Relaxed);
+        let base = base.unwrap();
+        let bits = |im: &Image| im.pixels().iter().flatten().map(|v| v.to_bits()).collect::<Vec<u32>>();
+        assert_eq!(bits(&wide.0), bits(&base.0), "lambda {lambda}");
+        assert_eq!(wide.1, base.1);
+    }
+}
+
+#[test]
+fn in_place_solve_is_the_copying_one_and_leaves_x_alone_on_error() {
+    let (w, h) = (64, 48);
+    let b = Image::from_fn(w, h, ColourSpace::LinRec709, |x, y| [0.1 * x as f32, 0.2, 0.01 * y as f32]);
+    let g = Image::from_fn(w, h, ColourSpace::LinRec709, |x, y| [0.2, 0.1 * y as f32, 0.03 * x as f32]);
+    for mask in [two_blobs(w, h), Plane::from_vec(w, h, vec![1.0; w * h]).unwrap()] {
+        let (want, stats) = solve_screened_rgb(&b, &g, &mask, 0.05, MG, None).unwrap();
+        let mut x = b.clone();
+        assert_eq!(solve_screened_rgb_in_place(&mut x, &g, &mask, 0.05, MG, None).unwrap(), stats);
+        assert_eq!(x, want);
+    }
+    let mut x = b.clone();
+    assert!(solve_screened_rgb_in_place(&mut x, &g, &two_blobs(w, h), f32::NAN, MG, None).is_err());
+    assert_eq!(x, b);
+}
+
+#[test]
 fn result_does_not_depend_on_thread_count() {
     // Large enough for parallel bands and parallel reductions.
     let (w, h) = (260, 190);
