@@ -3,7 +3,8 @@
 # `screened` solve on the whole image) and the Rust solver (examples/poisson_npy.rs) on
 # the same gen_data.py inputs, back to back so that both see the same machine load.
 # Prints every run's JSON line, then one ratio line per pair: peer s / Rust s, both
-# residuals, and both sides' max |x − exact| (exact = x_spsolve.npy / x_screened.npy).
+# residuals, and both sides' max |x − exact| (exact = x_spsolve.npy / x_screened.npy);
+# at the end one BEST line per pair: the fastest round of each side and their ratio.
 #
 #   VENV=$HOME/.venvs/peers; PEERS=../shared/peers   (defaults below)
 #   "$VENV"/bin/python "$PEERS"/gen_data.py --sizes 1024x1024,2048x2048,2160x4096
@@ -25,6 +26,7 @@ E=$(realpath "$E")
 ROUNDS=${ROUNDS:-2}
 PIN=()
 if [ "${ONE_CORE:-0}" = 1 ]; then PIN=(taskset -c 0); export RAYON_NUM_THREADS=1; fi
+LOG=$(mktemp)
 cd "$PEERS"
 # ratio NAME PEER_JSON RUST_JSON: one line from the two JSON lines.
 ratio() {
@@ -47,8 +49,24 @@ for s in "$@"; do
     p=$("${PIN[@]}" "$VENV"/bin/python poisson.py --method pyamg --g "$d/g.npy" --b "$d/b.npy" --mask "$d/mask.npy" "${refopt[@]}" | tail -1)
     o=$("${PIN[@]}" "$E" --g "$d/g.npy" --b "$d/b.npy" --mask "$d/mask.npy" "${refopt[@]}" --repeat 3)
     echo "$p"; echo "$o"; ratio "dirichlet/$s vs pyamg" "$p" "$o"
+    echo "dirichlet/$s vs pyamg|$p|$o" >> "$LOG"
     p=$("${PIN[@]}" "$VENV"/bin/python poisson.py --method screened --g "$d/g.npy" --b "$d/b.npy" --lam 0.05 | tail -1)
     o=$("${PIN[@]}" "$E" --g "$d/g.npy" --b "$d/b.npy" --full --lam 0.05 "${scr[@]}" --repeat 3)
     echo "$p"; echo "$o"; ratio "screened/$s vs scipy DCT" "$p" "$o"
+    echo "screened/$s vs scipy DCT|$p|$o" >> "$LOG"
   done
 done
+# Per pair, the fastest round of each side (the least disturbed estimate of both on a
+# machine whose speed drifts between runs) and their ratio.
+"$VENV"/bin/python - "$LOG" <<'PY'
+import json, sys
+best = {}
+for line in open(sys.argv[1]):
+    name, p, r = line.rstrip("\n").split("|")
+    p, r = json.loads(p)["seconds"], json.loads(r)["seconds"]
+    bp, br, n = best.get(name, (p, r, 0))
+    best[name] = (min(bp, p), min(br, r), n + 1)
+for name, (p, r, n) in best.items():
+    print("BEST %s: peer %.3f s, rust %.3f s, peer/rust %.1fx (fastest of %d rounds each)" % (name, p, r, p / r, n))
+PY
+rm -f "$LOG"

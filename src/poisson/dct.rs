@@ -28,6 +28,8 @@ use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftNum, FftPlanner};
 use std::sync::Arc;
 
+use super::simd::wide;
+
 /// The working precision of a row transform: f32 (forward) or f64 (inverse), see [`Plan`].
 pub(crate) trait Real: FftNum {
     fn of_f64(v: f64) -> Self;
@@ -88,7 +90,7 @@ impl<T: Real> RowDct<T> {
 
     /// Makhoul's reordering of two signals into one complex signal (`a` in the real
     /// part, `b` in the imaginary part; [`packed_index`]).
-    #[inline]
+    #[inline(always)]
     fn pack(&self, a: &[T], b: &[T], z: &mut [Complex<T>]) {
         let n = self.n;
         for m in 0..n.div_ceil(2) {
@@ -101,7 +103,7 @@ impl<T: Real> RowDct<T> {
 
     /// The inverse of [`Self::pack`], scaled by `s` (the inverse FFT's 1/N): calls
     /// `put(m, s·a_m, s·b_m)` for every sample `m`, in order.
-    #[inline]
+    #[inline(always)]
     fn unpack(&self, z: &[Complex<T>], s: T, mut put: impl FnMut(usize, T, T)) {
         let n = self.n;
         for m in 0..n {
@@ -113,7 +115,7 @@ impl<T: Real> RowDct<T> {
     /// DCT-II spectra of both signals from the FFT `z` of their packed signal:
     /// `V_a = (Z_k + conj Z_{N−k}) / 2`, `V_b = (Z_k − conj Z_{N−k}) / 2i`, then
     /// `X_k = Re(e^{−iπk/2N} V_k)` (Makhoul 1980, Eq. 20).
-    #[inline]
+    #[inline(always)]
     fn spectra(&self, z: &[Complex<T>], a: &mut [T], b: &mut [T]) {
         let half = T::of_f64(0.5);
         let one = |zk: Complex<T>, zn: Complex<T>, (c, s): (T, T)| {
@@ -134,7 +136,7 @@ impl<T: Real> RowDct<T> {
     /// The FFT input whose inverse FFT is the packed signal of the signals with DCT-II
     /// spectra `a`, `b`: `V_k = e^{iπk/2N} (X_k − i X_{N−k})`, `X_N = 0` (the inverse
     /// of [`Self::spectra`], since `X_{N−k} = −Im(e^{−iπk/2N} V_k)` for a real signal).
-    #[inline]
+    #[inline(always)]
     fn unspectra(&self, a: &[T], b: &[T], z: &mut [Complex<T>]) {
         let n = self.n;
         let zero = T::zero();
@@ -238,14 +240,26 @@ impl Plan {
     /// no whole-image temporaries beyond `d` and `t`. The channels share the
     /// elimination's pivots and the FFT batches.
     pub(crate) fn solve<P: Pixel>(&self, b: &[P], g: &[P], lambda: f32, x: &mut [P]) {
+        let t = self.spectral_solve(b, g, lambda);
+        self.rows_inverse(&t, g, x);
+    }
+
+    /// [`Plan::solve`] with `x` holding `b` on entry: the first pass reads all of `b`
+    /// before the last one writes `x`, so no copy of `b` is needed.
+    pub(crate) fn solve_in_place<P: Pixel>(&self, x: &mut [P], g: &[P], lambda: f32) {
+        let t = self.spectral_solve(x, g, lambda);
+        self.rows_inverse(&t, g, x);
+    }
+
+    /// The first two passes of [`Plan::solve`]: `t`, the column solves of the row spectra.
+    fn spectral_solve<P: Pixel>(&self, b: &[P], g: &[P], lambda: f32) -> Vec<f64> {
         let n = self.w * self.h;
         let lam = f64::from(lambda);
         let mut d = vec![0.0f32; P::C * n];
         self.rows_forward(b, g, lambda, &mut d);
         let mut t = vec![0.0f64; P::C * n];
         self.columns::<P>(&d, lam, &mut t);
-        drop(d);
-        self.rows_inverse(&t, g, x);
+        t
     }
 
     /// `d` = the DCT-II along rows of `λ (b − g)`; row `c·h + y` of `d` is row y of
@@ -256,34 +270,39 @@ impl Plan {
         let scratch_len = self.forward.scratch_len();
         let init = || Buffers::new(w, scratch_len);
         d.par_chunks_mut(2 * w * PAIRS_PER_TASK).enumerate().for_each_init(init, |buf, (ci, chunk)| {
-            let r0 = ci * 2 * PAIRS_PER_TASK;
-            let pairs = (chunk.len() / w).div_ceil(2);
-            let Buffers { z, scratch, ra, rb } = buf;
-            let z = &mut z[..pairs * w];
-            for (p, zp) in z.chunks_mut(w).enumerate() {
-                let fill = |out: &mut [f32], r: usize| {
-                    if r < nrows {
-                        let (c, y) = (r / h, r % h);
-                        let (br, gr) = (&b[y * w..][..w], &g[y * w..][..w]);
-                        for ((v, bv), gv) in out.iter_mut().zip(br).zip(gr) {
-                            *v = lt * (bv.get(c) - gv.get(c));
-                        }
-                    } else {
-                        out.fill(0.0);
+            wide(
+                #[inline(always)]
+                || {
+                    let r0 = ci * 2 * PAIRS_PER_TASK;
+                    let pairs = (chunk.len() / w).div_ceil(2);
+                    let Buffers { z, scratch, ra, rb } = buf;
+                    let z = &mut z[..pairs * w];
+                    for (p, zp) in z.chunks_mut(w).enumerate() {
+                        let fill = |out: &mut [f32], r: usize| {
+                            if r < nrows {
+                                let (c, y) = (r / h, r % h);
+                                let (br, gr) = (&b[y * w..][..w], &g[y * w..][..w]);
+                                for ((v, bv), gv) in out.iter_mut().zip(br).zip(gr) {
+                                    *v = lt * (bv.get(c) - gv.get(c));
+                                }
+                            } else {
+                                out.fill(0.0);
+                            }
+                        };
+                        fill(ra, r0 + 2 * p);
+                        fill(rb, r0 + 2 * p + 1);
+                        self.forward.pack(ra, rb, zp);
                     }
-                };
-                fill(ra, r0 + 2 * p);
-                fill(rb, r0 + 2 * p + 1);
-                self.forward.pack(ra, rb, zp);
-            }
-            self.forward.forward.process_with_scratch(z, scratch);
-            for (p, zp) in z.chunks(w).enumerate() {
-                self.forward.spectra(zp, ra, rb);
-                chunk[2 * p * w..][..w].copy_from_slice(ra);
-                if let Some(row) = chunk.get_mut((2 * p + 1) * w..(2 * p + 2) * w) {
-                    row.copy_from_slice(rb);
-                }
-            }
+                    self.forward.forward.process_with_scratch(z, scratch);
+                    for (p, zp) in z.chunks(w).enumerate() {
+                        self.forward.spectra(zp, ra, rb);
+                        chunk[2 * p * w..][..w].copy_from_slice(ra);
+                        if let Some(row) = chunk.get_mut((2 * p + 1) * w..(2 * p + 2) * w) {
+                            row.copy_from_slice(rb);
+                        }
+                    }
+                },
+            )
         });
     }
 
@@ -302,49 +321,54 @@ impl Plan {
         t.par_chunks_mut(P::C * h * BLOCK).enumerate().for_each_init(
             Vec::new,
             |m: &mut Vec<f64>, (k, block)| {
-                let c0 = k * BLOCK;
-                let bw = block.len() / (P::C * h);
-                // Diagonal without its n_y part: λ + e_x (module header).
-                let mut base = [0.0f64; BLOCK];
-                for (b, &ex) in base.iter_mut().zip(&self.ex[c0..c0 + bw]) {
-                    *b = lam + ex;
-                }
-                // Thomas elimination with unit off-diagonals −1 (Hockney 1965): the pivot
-                // inverse m_y = 1 / (λ + e_x + n_y − m_{y−1}), d'_y = (d_y + d'_{y−1}) m_y,
-                // then u_{h−1} = d'_{h−1}, u_y = d'_y + m_y u_{y+1}. The pivots depend on
-                // the operator only, so all channels share them; d' is kept in the output
-                // block (T = f64 in the solver, so nothing is rounded in between).
-                m.resize(h * bw, 0.0);
-                let mut mprev = [0.0f64; BLOCK];
-                for y in 0..h {
-                    // n_y = in-image vertical neighbours (peers README "Discretisation").
-                    let ny = f64::from(u8::from(y > 0) + u8::from(y + 1 < h));
-                    let mr = &mut m[y * bw..][..bw];
-                    for j in 0..bw {
-                        mr[j] = 1.0 / (base[j] + ny - mprev[j]);
-                        mprev[j] = mr[j];
-                    }
-                }
-                for (c, out) in block.chunks_exact_mut(h * bw).enumerate() {
-                    let mut dprev = [0.0f64; BLOCK];
-                    for y in 0..h {
-                        let row = &d[(c * h + y) * w + c0..][..bw];
-                        let (mr, o) = (&m[y * bw..][..bw], &mut out[y * bw..][..bw]);
-                        for j in 0..bw {
-                            dprev[j] = (f64::from(row[j]) + dprev[j]) * mr[j];
-                            o[j] = dprev[j];
+                wide(
+                    #[inline(always)]
+                    || {
+                        let c0 = k * BLOCK;
+                        let bw = block.len() / (P::C * h);
+                        // Diagonal without its n_y part: λ + e_x (module header).
+                        let mut base = [0.0f64; BLOCK];
+                        for (b, &ex) in base.iter_mut().zip(&self.ex[c0..c0 + bw]) {
+                            *b = lam + ex;
                         }
-                    }
-                    let mut next = [0.0f64; BLOCK];
-                    for y in (0..h).rev() {
-                        let (mr, o) = (&m[y * bw..][..bw], &mut out[y * bw..][..bw]);
-                        for j in 0..bw {
-                            // u_{h−1} = d'_{h−1}: next is 0 there.
-                            next[j] = o[j] + mr[j] * next[j];
-                            o[j] = next[j];
+                        // Thomas elimination with unit off-diagonals −1 (Hockney 1965): the pivot
+                        // inverse m_y = 1 / (λ + e_x + n_y − m_{y−1}), d'_y = (d_y + d'_{y−1}) m_y,
+                        // then u_{h−1} = d'_{h−1}, u_y = d'_y + m_y u_{y+1}. The pivots depend on
+                        // the operator only, so all channels share them; d' is kept in the output
+                        // block (T = f64 in the solver, so nothing is rounded in between).
+                        m.resize(h * bw, 0.0);
+                        let mut mprev = [0.0f64; BLOCK];
+                        for y in 0..h {
+                            // n_y = in-image vertical neighbours (peers README "Discretisation").
+                            let ny = f64::from(u8::from(y > 0) + u8::from(y + 1 < h));
+                            let mr = &mut m[y * bw..][..bw];
+                            for j in 0..bw {
+                                mr[j] = 1.0 / (base[j] + ny - mprev[j]);
+                                mprev[j] = mr[j];
+                            }
                         }
-                    }
-                }
+                        for (c, out) in block.chunks_exact_mut(h * bw).enumerate() {
+                            let mut dprev = [0.0f64; BLOCK];
+                            for y in 0..h {
+                                let row = &d[(c * h + y) * w + c0..][..bw];
+                                let (mr, o) = (&m[y * bw..][..bw], &mut out[y * bw..][..bw]);
+                                for j in 0..bw {
+                                    dprev[j] = (f64::from(row[j]) + dprev[j]) * mr[j];
+                                    o[j] = dprev[j];
+                                }
+                            }
+                            let mut next = [0.0f64; BLOCK];
+                            for y in (0..h).rev() {
+                                let (mr, o) = (&m[y * bw..][..bw], &mut out[y * bw..][..bw]);
+                                for j in 0..bw {
+                                    // u_{h−1} = d'_{h−1}: next is 0 there.
+                                    next[j] = o[j] + mr[j] * next[j];
+                                    o[j] = next[j];
+                                }
+                            }
+                        }
+                    },
+                )
             },
         );
     }
@@ -357,46 +381,52 @@ impl Plan {
         let s = 1.0 / w as f64;
         let init = || Buffers::new(w, scratch_len);
         x.par_chunks_mut(2 * w * PAIRS_PER_TASK).enumerate().for_each_init(init, |buf, (ci, chunk)| {
-            let y0 = ci * 2 * PAIRS_PER_TASK;
-            let rows = chunk.len() / w;
-            let pairs = rows.div_ceil(2);
-            let Buffers { z, scratch, ra, rb } = buf;
-            let z = &mut z[..pairs * w];
-            for c in 0..P::C {
-                // Row y of channel c of t (block layout of `columns`); zeros past the end.
-                let gather = |r: &mut [f64], y: usize| {
-                    if y >= y0 + rows {
-                        r.fill(0.0);
-                        return;
+            wide(
+                #[inline(always)]
+                || {
+                    let y0 = ci * 2 * PAIRS_PER_TASK;
+                    let rows = chunk.len() / w;
+                    let pairs = rows.div_ceil(2);
+                    let Buffers { z, scratch, ra, rb } = buf;
+                    let z = &mut z[..pairs * w];
+                    for c in 0..P::C {
+                        // Row y of channel c of t (block layout of `columns`); zeros past the end.
+                        let gather = |r: &mut [f64], y: usize| {
+                            if y >= y0 + rows {
+                                r.fill(0.0);
+                                return;
+                            }
+                            for (k, seg) in r.chunks_mut(BLOCK).enumerate() {
+                                let bw = seg.len();
+                                seg.copy_from_slice(&t[k * BLOCK * h * P::C + (c * h + y) * bw..][..bw]);
+                            }
+                        };
+                        for (p, zp) in z.chunks_mut(w).enumerate() {
+                            gather(ra, y0 + 2 * p);
+                            gather(rb, y0 + 2 * p + 1);
+                            self.inverse.unspectra(ra, rb, zp);
+                        }
+                        self.inverse.inverse.process_with_scratch(z, scratch);
+                        for (p, zp) in z.chunks(w).enumerate() {
+                            let (ya, yb) = (y0 + 2 * p, y0 + 2 * p + 1);
+                            let (lo, hi) = chunk.split_at_mut((2 * p + 1) * w);
+                            let xa = &mut lo[2 * p * w..];
+                            let ga = &g[ya * w..][..w];
+                            if yb < y0 + rows {
+                                let (xb, gb) = (&mut hi[..w], &g[yb * w..][..w]);
+                                self.inverse.unpack(zp, s, |m, va, vb| {
+                                    xa[m].set(c, (f64::from(ga[m].get(c)) + va) as f32);
+                                    xb[m].set(c, (f64::from(gb[m].get(c)) + vb) as f32);
+                                });
+                            } else {
+                                self.inverse.unpack(zp, s, |m, va, _| {
+                                    xa[m].set(c, (f64::from(ga[m].get(c)) + va) as f32)
+                                });
+                            }
+                        }
                     }
-                    for (k, seg) in r.chunks_mut(BLOCK).enumerate() {
-                        let bw = seg.len();
-                        seg.copy_from_slice(&t[k * BLOCK * h * P::C + (c * h + y) * bw..][..bw]);
-                    }
-                };
-                for (p, zp) in z.chunks_mut(w).enumerate() {
-                    gather(ra, y0 + 2 * p);
-                    gather(rb, y0 + 2 * p + 1);
-                    self.inverse.unspectra(ra, rb, zp);
-                }
-                self.inverse.inverse.process_with_scratch(z, scratch);
-                for (p, zp) in z.chunks(w).enumerate() {
-                    let (ya, yb) = (y0 + 2 * p, y0 + 2 * p + 1);
-                    let (lo, hi) = chunk.split_at_mut((2 * p + 1) * w);
-                    let xa = &mut lo[2 * p * w..];
-                    let ga = &g[ya * w..][..w];
-                    if yb < y0 + rows {
-                        let (xb, gb) = (&mut hi[..w], &g[yb * w..][..w]);
-                        self.inverse.unpack(zp, s, |m, va, vb| {
-                            xa[m].set(c, (f64::from(ga[m].get(c)) + va) as f32);
-                            xb[m].set(c, (f64::from(gb[m].get(c)) + vb) as f32);
-                        });
-                    } else {
-                        self.inverse
-                            .unpack(zp, s, |m, va, _| xa[m].set(c, (f64::from(ga[m].get(c)) + va) as f32));
-                    }
-                }
-            }
+                },
+            )
         });
     }
 }

@@ -146,6 +146,7 @@
 mod dct;
 mod memo;
 mod multigrid;
+mod simd;
 
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
@@ -686,10 +687,8 @@ pub fn solve_screened_rgb_in_place(
     validate_solver(solver)?;
     let prep = prepare(mask, lambda, solver);
     if let Prepared::Dct(plan) = &prep {
-        // The three channels in one batched solve on the interleaved pixels (`dct`), which
-        // reads b while it writes x: b is copied (the whole image is unknown here).
-        let bp = b.pixels().to_vec();
-        plan.solve(&bp, g.pixels(), lambda, x.pixels_mut());
+        // The three channels in one batched solve on the interleaved pixels (`dct`).
+        plan.solve_in_place(x.pixels_mut(), g.pixels(), lambda);
         return Ok([SolveStats { iterations: 0, relative_residual: None }; 3]);
     }
     if let Prepared::Grid { crop, hierarchy, fine } = &prep {
