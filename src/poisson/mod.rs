@@ -142,6 +142,24 @@
 //! CPU s per 3-channel solve (`poisson_npy --repeat 3`), before → after, back to back
 //! at load 5–7: 1024² 0.31–0.34 → 0.25, 2048² 1.88–2.04 → 1.44–1.48, 2160×4096
 //! 2.09–2.21 → 1.61–1.68; after alone at load 1–1.3: 0.26, 1.18, 1.40.
+//!
+//! 2026-12-22 (session 8): the kernels (smoother, stencil, transfers, CG updates, the
+//! f64 residual, the DCT's passes) run compiled for AVX2 + FMA when the CPU has them,
+//! chosen at run time ([`simd`], through `pulp`; the baseline build still runs
+//! everywhere, and both give the same bits: test `simd_dispatch_gives_the_baseline_bits`);
+//! the f64 residual is branch-free (it was scalar: 13 % of a solve); a channel's work
+//! arrays go back to the hierarchy for the next channel (fresh arrays are fresh pages
+//! that the kernel zeroes); [`solve_screened_rgb_in_place`] and the DCT's in-place solve
+//! skip the image copy (12 % of a 2160×4096 solve, page faults included). Same bits on
+//! the peers' inputs. Callgrind, `poisson_npy` 1024² disk, one thread, one solve, whole
+//! process: 2.60 G → 1.60 G instructions. `ROUNDS=3 benches/poisson_side_by_side.sh`
+//! (01:56 UTC, other work stopped): multigrid / pyamg 25.7–29.6× (1024²), 22.4–27.3×
+//! (2048²), 22.3–25.1× (2160×4096); DCT / scipy 2.9–3.5×, 3.3–4.0×, 3.2–4.3×; fastest
+//! round of each side: 29.6×, 25.3×, 25.1× and 3.5×, 4.0×, 4.3×. A half hour earlier, in
+//! a slower phase of the machine (pyamg 3.2–3.5 s at 1024² instead of 2.6 s), one
+//! multigrid round of nine gave 18.9× and DCT rounds 2.3–4.6×; fastest rounds 23.0×,
+//! 20.6×, 23.6× and 3.5×, 3.0×, 2.3×. Still not done: split red-black storage (the
+//! smoother computes both colours of a row and keeps one: it is half of a V-cycle).
 
 mod dct;
 mod memo;
