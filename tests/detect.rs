@@ -34,11 +34,15 @@ fn mean_err(a: &[glam::Vec2], b: &[glam::Vec2], idx: impl Iterator<Item = usize>
 }
 
 /// Issue 8 acceptance: mean error of the 51 inner points ≤ 4 % of the IOD on every face
-/// of `shared/data/faces/` (dlib's landmarks, an independent detector); jaw reported.
-/// The table was fitted to these faces, so this is in-sample (2.2–4.9 %); the honest
-/// leave-one-out numbers (2.6–5.9 %) come from `scripts/fit-mesh68.py`.
+/// of `shared/data/faces/` (dlib's landmarks, an independent detector); per group and jaw
+/// reported. The table was fitted to these faces, so this is in-sample (2.2–4.9 %); the
+/// honest leave-one-out numbers (2.6–5.9 %) come from `scripts/fit-mesh68.py`.
+/// vfa_sample1_a fails on eyes and lips: dlib's lower lids there lie on the painted
+/// teardrops below the eyes, about 5 px (7 % IOD) under the visible lid margin the mesh
+/// follows; and the mesh's lips move by 1–3 % IOD between crops a few percent apart
+/// (`examples/landmark_crop_sensitivity.rs`: 3.4–6.4 % inner over 8 such crops).
 #[test]
-#[ignore = "fails: vfa_sample1_a is 4.9 % in-sample (5.9 % leave-one-out, scripts/fit-mesh68.py); cargo test --features detect --test detect -- --ignored"]
+#[ignore = "fails: vfa_sample1_a is 4.9 % in-sample (5.9 % leave-one-out; dlib's lower lids sit on painted make-up there); cargo test --features detect --test detect -- --ignored"]
 fn inner_points_within_4_percent_iod_of_dlib_on_every_shared_face() {
     let (Some(det), Some(dir)) = (detector(), common::shared_data("faces")) else { return };
     let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
@@ -55,13 +59,17 @@ fn inner_points_within_4_percent_iod_of_dlib_on_every_shared_face() {
         let f = choose(det.faces(&img).unwrap(), None, png).unwrap();
         let got = f.landmarks();
         let iod = truth.iod();
-        let inner = mean_err(got.points(), truth.points(), 17..68, iod);
-        let jaw = mean_err(got.points(), truth.points(), groups::JAW, iod);
+        let e = |r: std::ops::Range<usize>| 100.0 * mean_err(got.points(), truth.points(), r, iod);
+        let inner = e(17..68) / 100.0;
         eprintln!(
-            "{}: inner {:.2} % IOD, jaw {:.2} % IOD (IOD {iod:.0} px)",
+            "{}: inner {:.2} % IOD (brows {:.2}, nose {:.2}, eyes {:.2}, lips {:.2}), jaw {:.2} % IOD (IOD {iod:.0} px)",
             png.file_name().unwrap().to_string_lossy(),
             100.0 * inner,
-            100.0 * jaw
+            e(groups::BROW_R.start..groups::BROW_L.end),
+            e(groups::NOSE),
+            e(groups::EYE_R.start..groups::EYE_L.end),
+            e(groups::LIP_OUT.start..groups::LIP_IN.end),
+            e(groups::JAW)
         );
         worst = worst.max(inner);
     }
