@@ -10,9 +10,9 @@
 //! | TFLite | tract-core |
 //! | --- | --- |
 //! | DEQUANTIZE (fp16 weights) | folded at load: the f16 constant becomes an f32 constant |
-//! | CONV_2D (OHWI kernel) | `cnn::Conv`, NHWC, `KernelFormat::OHWI`, group 1 |
-//! | DEPTHWISE_CONV_2D (1HWC kernel) | `cnn::Conv`, NHWC, OHWI, group = C (multiplier 1) |
-//! | MAX_POOL_2D | `cnn::MaxPool`, NHWC |
+//! | CONV_2D (OHWI kernel) | `cnn::Conv`, NCHW, `KernelFormat::OHWI`, group 1 |
+//! | DEPTHWISE_CONV_2D (1HWC kernel) | `cnn::Conv`, NCHW, OHWI, group = C (multiplier 1) |
+//! | MAX_POOL_2D | `cnn::MaxPool`, NCHW |
 //! | PAD | `array::Pad`, constant 0 |
 //! | PRELU | `max(x, 0) + α · min(x, 0)` |
 //! | RELU / fused RELU, RELU6 | `max(x, 0)` (and `min(·, 6)`) |
@@ -20,6 +20,15 @@
 //!
 //! TFLite's SAME padding puts the odd pixel after (TF `conv2d` docs), which is tract's
 //! `SameUpper`.
+//!
+//! Layout: TFLite tensors are NHWC; the graph holds every rank-4 tensor as NCHW (the
+//! input is transposed once, rank-4 constants at load, and a tensor is transposed back
+//! before a RESHAPE and at an output). On x86-64, tract 0.23 has an AVX kernel for
+//! depthwise convolutions only along W of an NCHW tensor (`depthwise_w_f32`; its
+//! channel-last path is a plain loop) and builds its direct convolution only for NCHW.
+//! Measured per mesh pass (one core): depthwise 3.1 → 1.7 ms, matmul packing 1.1 → 0.4
+//! ms; tract's NCHW 2×2 max pool at stride 2 costs ~0.7 ms more per net than NHWC's.
+//! The outputs are bit-identical to the NHWC graph's on the test faces.
 
 use super::tflite::{Activation, DType, Model, Op, Padding, Tensor as TfTensor};
 use std::collections::HashMap;
@@ -41,12 +50,23 @@ impl std::fmt::Debug for Net {
 }
 
 impl Net {
-    /// Runs the net on an NHWC f32 input; returns each output flattened.
+    /// Runs the net on an NHWC f32 input; returns each output flattened (NHWC order).
     pub fn run(&self, input: Vec<f32>) -> TractResult<Vec<Vec<f32>>> {
         let t = Tensor::from_shape(&self.input_shape, &input)?;
         let out = self.plan.run(tvec!(t.into_tvalue()))?;
         out.iter().map(|o| Ok(o.to_plain_array_view::<f32>()?.iter().copied().collect())).collect()
     }
+}
+
+/// NHWC axis → NCHW axis of a rank-4 tensor.
+const NCHW_AXIS: [usize; 4] = [0, 2, 3, 1];
+
+/// An NHWC tensor transposed to NCHW (other ranks as they are).
+fn to_nchw(t: Tensor) -> TractResult<Tensor> {
+    if t.rank() != 4 {
+        return Ok(t);
+    }
+    t.permute_axes(&[0, 3, 1, 2])
 }
 
 fn f32_data(t: &TfTensor) -> TractResult<Vec<f32>> {
@@ -70,9 +90,10 @@ fn i32_data(t: &TfTensor) -> TractResult<Vec<i32>> {
 struct Builder<'m> {
     src: &'m Model,
     model: TypedModel,
-    /// Wired activations by TFLite tensor index.
+    /// Wired activations by TFLite tensor index (rank 4 as NCHW, module docs).
     wires: HashMap<usize, OutletId>,
-    /// Constant tensors (f32) by TFLite tensor index, including folded DEQUANTIZE outputs.
+    /// Constant tensors (f32, as the file lays them out) by TFLite tensor index,
+    /// including folded DEQUANTIZE outputs.
     consts: HashMap<usize, Tensor>,
 }
 
@@ -88,15 +109,35 @@ impl<'m> Builder<'m> {
         Ok(v)
     }
 
-    /// The outlet of tensor `i`: an activation already wired, or a constant node.
+    fn is_const(&self, i: usize) -> bool {
+        !self.wires.contains_key(&i) && (self.consts.contains_key(&i) || !self.src.tensors[i].data.is_empty())
+    }
+
+    /// The outlet of tensor `i`: an activation already wired, or a constant node (rank 4
+    /// transposed to NCHW).
     fn wire(&mut self, i: usize) -> TractResult<OutletId> {
         if let Some(w) = self.wires.get(&i) {
             return Ok(*w);
         }
-        let c = self.constant(i)?;
+        let c = to_nchw(self.constant(i)?)?;
         let w = self.model.add_const(format!("const.{i}"), c)?;
         self.wires.insert(i, w);
         Ok(w)
+    }
+
+    /// Operand `i` of an element-wise op whose other operand is `x`: a constant of lower
+    /// rank than a rank-4 `x` broadcasts against its NHWC shape (trailing axes, NumPy
+    /// rules), so it is given leading unit axes and transposed like `x`.
+    fn operand(&mut self, name: &str, i: usize, x: OutletId) -> TractResult<OutletId> {
+        let rank = self.model.outlet_fact(x)?.rank();
+        if !self.is_const(i) || rank != 4 || self.src.tensors[i].shape.len() >= 4 {
+            return self.wire(i);
+        }
+        let c = self.constant(i)?;
+        let mut shape = vec![1usize; 4 - c.rank()];
+        shape.extend_from_slice(c.shape());
+        let c = to_nchw(c.into_shape(&shape)?)?;
+        self.model.add_const(format!("{name}.operand"), c)
     }
 
     /// PRELU's slopes (tensor `i`) for the activation `x`: when they are constant and
@@ -105,15 +146,19 @@ impl<'m> Builder<'m> {
     /// to its generic (ndarray) loop, which cost a tenth of a mesh pass at 96² and 48².
     fn prelu_alpha(&mut self, name: &str, i: usize, x: OutletId) -> TractResult<OutletId> {
         let shape = self.model.outlet_fact(x)?.shape.as_concrete().map(|s| s.to_vec());
-        let is_const = self.consts.contains_key(&i) || !self.src.tensors[i].data.is_empty();
-        let (Some(shape), true) = (shape, is_const) else { return self.wire(i) };
+        let (Some(shape), true) = (shape, self.is_const(i)) else { return self.wire(i) };
         let alpha = self.constant(i)?;
         let a: Vec<f32> = alpha.to_plain_array_view::<f32>()?.iter().copied().collect();
-        if a.len() != *shape.last().unwrap_or(&0) {
+        // Channels and the run of values sharing one: NCHW at rank 4 (module docs).
+        let (c, run) = match shape.len() {
+            4 => (shape[1], shape[2] * shape[3]),
+            _ => (*shape.last().unwrap_or(&0), 1),
+        };
+        if a.len() != c {
             // Slopes per element (or another broadcast): as the model gives them.
-            return self.wire(i);
+            return self.operand(name, i, x);
         }
-        let full: Vec<f32> = (0..shape.iter().product::<usize>()).map(|j| a[j % a.len()]).collect();
+        let full: Vec<f32> = (0..shape.iter().product::<usize>()).map(|j| a[j / run % c]).collect();
         self.model.add_const(format!("{name}.alpha"), Tensor::from_shape(&shape, &full)?)
     }
 
@@ -129,6 +174,14 @@ impl<'m> Builder<'m> {
         b: OutletId,
     ) -> TractResult<OutletId> {
         Ok(wire_with_rank_broadcast(name, &mut self.model, op, &[a, b])?[0])
+    }
+
+    /// `x` back in NHWC order when it is a rank-4 (NCHW) tensor.
+    fn to_nhwc(&mut self, name: &str, x: OutletId) -> TractResult<OutletId> {
+        if self.model.outlet_fact(x)?.rank() != 4 {
+            return Ok(x);
+        }
+        Ok(self.model.wire_node(format!("{name}.nhwc"), AxisOp::Move(1, 3), &[x])?[0])
     }
 
     fn activation(&mut self, name: &str, x: OutletId, act: Activation) -> TractResult<OutletId> {
@@ -171,7 +224,7 @@ impl<'m> Builder<'m> {
         cout: usize,
     ) -> PoolSpec {
         PoolSpec {
-            data_format: DataFormat::NHWC,
+            data_format: DataFormat::NCHW,
             kernel_shape: tvec!(kernel[0], kernel[1]),
             padding: match padding {
                 Padding::Same => PaddingSpec::SameUpper,
@@ -225,7 +278,7 @@ impl<'m> Builder<'m> {
             }
             Op::MaxPool2d { padding, stride, filter, act } => {
                 let x = self.wire(self.input(k, 0)?)?;
-                let c = self.model.outlet_fact(x)?.shape.last().cloned().unwrap_or_default();
+                let c = self.model.outlet_fact(x)?.shape.get(1).cloned().unwrap_or_default();
                 let c = c.to_usize()?;
                 let pool = MaxPool {
                     pool_spec: Self::pool_spec(padding, filter, stride, [1, 1], c, c),
@@ -235,8 +288,14 @@ impl<'m> Builder<'m> {
                 self.activation(&name, y, act)?
             }
             Op::Add { act } => {
-                let a = self.wire(self.input(k, 0)?)?;
-                let b = self.wire(self.input(k, 1)?)?;
+                let (ia, ib) = (self.input(k, 0)?, self.input(k, 1)?);
+                let (a, b) = if self.is_const(ia) {
+                    let b = self.wire(ib)?;
+                    (self.operand(&name, ia, b)?, b)
+                } else {
+                    let a = self.wire(ia)?;
+                    (a, self.operand(&name, ib, a)?)
+                };
                 let y = self.binary(&name, Box::new(tract_core::ops::math::add()), a, b)?;
                 self.activation(&name, y, act)?
             }
@@ -246,22 +305,35 @@ impl<'m> Builder<'m> {
                 let rank = self.model.outlet_fact(wires[0])?.rank() as i32;
                 let axis = if axis < 0 { axis + rank } else { axis };
                 ensure!((0..rank).contains(&axis), "{name}: concatenation axis {axis} of rank {rank}");
-                let y = self.model.wire_node(&name, TypedConcat { axis: axis as usize }, &wires)?[0];
+                let axis = if rank == 4 { NCHW_AXIS[axis as usize] } else { axis as usize };
+                let y = self.model.wire_node(&name, TypedConcat { axis }, &wires)?[0];
                 self.activation(&name, y, act)?
             }
             Op::Reshape => {
+                // A reshape reads values in NHWC order: transposed back first, and a
+                // rank-4 result to NCHW again.
                 let x = self.wire(self.input(k, 0)?)?;
+                let x = self.to_nhwc(&name, x)?;
                 let from: TVec<TDim> = self.model.outlet_fact(x)?.shape.iter().cloned().collect();
                 let to: TVec<TDim> = self.src.tensors[out].shape.iter().map(|d| d.to_dim()).collect();
-                self.model.wire_node(&name, AxisOp::Reshape(0, from, to), &[x])?[0]
+                let y = self.model.wire_node(&name, AxisOp::Reshape(0, from, to.clone()), &[x])?[0];
+                if to.len() == 4 {
+                    self.model.wire_node(format!("{name}.nchw"), AxisOp::Move(3, 1), &[y])?[0]
+                } else {
+                    y
+                }
             }
             Op::Pad => {
                 let x = self.wire(self.input(k, 0)?)?;
                 let p = i32_data(&self.src.tensors[self.input(k, 1)?])?;
-                let pads = p
+                let mut pads = p
                     .chunks_exact(2)
                     .map(|c| Ok((usize::try_from(c[0])?, usize::try_from(c[1])?)))
                     .collect::<TractResult<Vec<_>>>()?;
+                if pads.len() == 4 {
+                    // NHWC pairs in NCHW order.
+                    pads = vec![pads[0], pads[3], pads[1], pads[2]];
+                }
                 let pad = Pad { pads, mode: PadMode::Constant(Arc::new(tensor0(0f32))) };
                 self.model.wire_node(&name, pad, &[x])?[0]
             }
@@ -304,20 +376,24 @@ pub fn build(src: &Model) -> TractResult<Net> {
     ensure!(input.dtype == DType::F32, "model input is {:?}, expected f32", input.dtype);
     let mut b = Builder { src, model: TypedModel::default(), wires: HashMap::new(), consts: HashMap::new() };
     let x = b.model.add_source("input", f32::fact(&input.shape))?;
+    let x = if input.shape.len() == 4 {
+        b.model.wire_node("input.nchw", AxisOp::Move(3, 1), &[x])?[0]
+    } else {
+        x
+    };
     b.wires.insert(src.inputs[0], x);
     for k in 0..src.operators.len() {
         b.operator(k)?;
     }
-    let outs = src
-        .outputs
-        .iter()
-        .map(|o| {
-            b.wires
-                .get(o)
-                .copied()
-                .ok_or_else(|| format_err!("output '{}' is not computed", src.tensors[*o].name))
-        })
-        .collect::<TractResult<Vec<_>>>()?;
+    let mut outs = Vec::new();
+    for o in &src.outputs {
+        let w = b
+            .wires
+            .get(o)
+            .copied()
+            .ok_or_else(|| format_err!("output '{}' is not computed", src.tensors[*o].name))?;
+        outs.push(b.to_nhwc(&format!("output.{o}"), w)?);
+    }
     b.model.select_output_outlets(&outs)?;
     let plan = b.model.into_optimized()?.into_runnable()?;
     Ok(Net { plan, input_shape: input.shape.clone() })
