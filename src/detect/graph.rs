@@ -177,7 +177,7 @@ impl<'m> Builder<'m> {
     }
 
     /// `x` back in NHWC order when it is a rank-4 (NCHW) tensor.
-    fn to_nhwc(&mut self, name: &str, x: OutletId) -> TractResult<OutletId> {
+    fn transposed_to_nhwc(&mut self, name: &str, x: OutletId) -> TractResult<OutletId> {
         if self.model.outlet_fact(x)?.rank() != 4 {
             return Ok(x);
         }
@@ -313,7 +313,7 @@ impl<'m> Builder<'m> {
                 // A reshape reads values in NHWC order: transposed back first, and a
                 // rank-4 result to NCHW again.
                 let x = self.wire(self.input(k, 0)?)?;
-                let x = self.to_nhwc(&name, x)?;
+                let x = self.transposed_to_nhwc(&name, x)?;
                 let from: TVec<TDim> = self.model.outlet_fact(x)?.shape.iter().cloned().collect();
                 let to: TVec<TDim> = self.src.tensors[out].shape.iter().map(|d| d.to_dim()).collect();
                 let y = self.model.wire_node(&name, AxisOp::Reshape(0, from, to.clone()), &[x])?[0];
@@ -392,7 +392,7 @@ pub fn build(src: &Model) -> TractResult<Net> {
             .get(o)
             .copied()
             .ok_or_else(|| format_err!("output '{}' is not computed", src.tensors[*o].name))?;
-        outs.push(b.to_nhwc(&format!("output.{o}"), w)?);
+        outs.push(b.transposed_to_nhwc(&format!("output.{o}"), w)?);
     }
     b.model.select_output_outlets(&outs)?;
     let plan = b.model.into_optimized()?.into_runnable()?;
