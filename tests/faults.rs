@@ -97,10 +97,13 @@ fn assert_complete(out: &Path, reference: &Path) -> usize {
 
 #[test]
 fn a_batch_killed_mid_frame_resumes_with_skip_existing() {
-    let (s, style) = shot(8);
-    let reference = reference(&s, &style, "1001-1008");
+    // 16 frames: on a loaded machine the poll below can wake late, and with 8 the batch
+    // once finished before the kill (session 8, two CI runs side by side on 2 cores).
+    const N: usize = 16;
+    let (s, style) = shot(N);
+    let reference = reference(&s, &style, "1001-1016");
     std::fs::create_dir(s.path("out")).unwrap();
-    let args = batch_args(&s, &style, "out", "1001-1008", &["--jobs", "1"]);
+    let args = batch_args(&s, &style, "out", "1001-1016", &["--jobs", "1"]);
     let mut child = spawn(&args);
     wait_for_outputs(&s.path("out"), 2, &mut child);
     // Mid-frame: frame 3 is being computed or written.
@@ -108,7 +111,7 @@ fn a_batch_killed_mid_frame_resumes_with_skip_existing() {
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let finished = assert_complete(&s.path("out"), &reference);
-    assert!((2..8).contains(&finished), "{finished} frames finished before the kill");
+    assert!((2..N).contains(&finished), "{finished} frames finished before the kill");
 
     let mut resume = args.clone();
     resume.push("--skip-existing".into());
@@ -116,12 +119,12 @@ fn a_batch_killed_mid_frame_resumes_with_skip_existing() {
     let run = cosmetic(&refs);
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert!(
-        run.stderr.contains(&format!("{} written, {finished} skipped (existing), 0 failed", 8 - finished)),
+        run.stderr.contains(&format!("{} written, {finished} skipped (existing), 0 failed", N - finished)),
         "{}",
         run.stderr
     );
     // All frames, each exactly the uninterrupted run's, and no temporary file left.
-    assert_eq!(assert_complete(&s.path("out"), &reference), 8);
+    assert_eq!(assert_complete(&s.path("out"), &reference), N);
     assert_eq!(file_names(&s.path("out")), file_names(&reference));
 }
 
