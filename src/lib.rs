@@ -37,6 +37,7 @@ pub mod preset;
 pub mod sequence;
 pub mod sheet;
 pub mod sheet_index;
+mod simd;
 pub mod skin;
 pub mod specular;
 pub mod style;

@@ -28,7 +28,7 @@ use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftNum, FftPlanner};
 use std::sync::Arc;
 
-use super::simd::wide;
+use crate::simd::wide;
 
 /// The working precision of a row transform: f32 (forward) or f64 (inverse), see [`Plan`].
 pub(crate) trait Real: FftNum {
@@ -233,25 +233,21 @@ impl Plan {
 
     /// `x = g + C_x⁻¹ [(λ + e_x + L_y)⁻¹ C_x(λ (b − g))]` (module header) for every
     /// channel of `w`×`h` row-major pixels (one f32 per pixel, or interleaved RGB); λ > 0.
+    /// `x` holds `b` on entry: the first pass reads all of `b` before the last one writes
+    /// `x`, so no copy of `b` is needed.
     ///
     /// Three passes over memory: the row DCTs of `λ (b − g)` into `d` (channel-major
     /// rows); per block of [`BLOCK`] columns, one tridiagonal solve per column and
     /// channel, into `t`; the inverse row DCTs of `t` plus `g` into `x`. No transposes,
     /// no whole-image temporaries beyond `d` and `t`. The channels share the
     /// elimination's pivots and the FFT batches.
-    pub(crate) fn solve<P: Pixel>(&self, b: &[P], g: &[P], lambda: f32, x: &mut [P]) {
-        let t = self.spectral_solve(b, g, lambda);
-        self.rows_inverse(&t, g, x);
-    }
-
-    /// [`Plan::solve`] with `x` holding `b` on entry: the first pass reads all of `b`
-    /// before the last one writes `x`, so no copy of `b` is needed.
     pub(crate) fn solve_in_place<P: Pixel>(&self, x: &mut [P], g: &[P], lambda: f32) {
         let t = self.spectral_solve(x, g, lambda);
         self.rows_inverse(&t, g, x);
     }
 
-    /// The first two passes of [`Plan::solve`]: `t`, the column solves of the row spectra.
+    /// The first two passes of [`Plan::solve_in_place`]: `t`, the column solves of the row
+    /// spectra.
     fn spectral_solve<P: Pixel>(&self, b: &[P], g: &[P], lambda: f32) -> Vec<f64> {
         let n = self.w * self.h;
         let lam = f64::from(lambda);
@@ -615,8 +611,8 @@ mod tests {
             let b: Vec<f32> = (0..w * h).map(|i| ((i * 31 % 17) as f32) * 0.1 + 0.2).collect();
             let g: Vec<f32> = (0..w * h).map(|i| ((i * 7 % 13) as f32) * 0.05).collect();
             let want = reference_solve(&b, &g, 0.05, w, h);
-            let mut x = vec![0.0f32; w * h];
-            Plan::new(w, h).solve(&b, &g, 0.05, &mut x);
+            let mut x = b.clone();
+            Plan::new(w, h).solve_in_place(&mut x, &g, 0.05);
             for (i, (&got, &want)) in x.iter().zip(&want).enumerate() {
                 assert!(
                     (f64::from(got) - want).abs() <= 1e-6 * want.abs().max(1.0),
@@ -641,8 +637,8 @@ mod tests {
                 (0..w * h).map(|i| [v[0][i], v[1][i], v[2][i]]).collect()
             };
             let (b, g) = (px(&bs), px(&gs));
-            let mut x = vec![[0.0f32; 3]; w * h];
-            Plan::new(w, h).solve(&b, &g, 0.05, &mut x);
+            let mut x = b.clone();
+            Plan::new(w, h).solve_in_place(&mut x, &g, 0.05);
             let rr = whole_residual(&b, &g, &x, 0.05, w, h);
             for c in 0..3 {
                 let want = reference_solve(&bs[c], &gs[c], 0.05, w, h);

@@ -145,7 +145,7 @@
 //!
 //! 2026-12-22 (session 8): the kernels (smoother, stencil, transfers, CG updates, the
 //! f64 residual, the DCT's passes) run compiled for AVX2 + FMA when the CPU has them,
-//! chosen at run time ([`simd`], through `pulp`; the baseline build still runs
+//! chosen at run time ([`crate::simd`], through `pulp`; the baseline build still runs
 //! everywhere, and both give the same bits: test `simd_dispatch_gives_the_baseline_bits`);
 //! the f64 residual is branch-free (it was scalar: 13 % of a solve); a channel's work
 //! arrays go back to the hierarchy for the next channel (fresh arrays are fresh pages
@@ -164,7 +164,6 @@
 mod dct;
 mod memo;
 mod multigrid;
-mod simd;
 
 use crate::error::{Error, Result};
 use crate::image::{Image, Plane};
@@ -490,7 +489,8 @@ fn solve_prepared(
             return (out, SolveStats { iterations: 0, relative_residual: None });
         }
         Prepared::Dct(plan) => {
-            plan.solve(b.data(), g.data(), lambda, out.data_mut());
+            // `out` is already a copy of b: the plan solves on it.
+            plan.solve_in_place(out.data_mut(), g.data(), lambda);
             return (out, SolveStats { iterations: 0, relative_residual: None });
         }
         Prepared::Grid { crop, hierarchy, fine } => (crop, hierarchy, fine),

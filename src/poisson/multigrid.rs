@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use super::simd::wide;
+use crate::simd::wide;
 
 /// Coarsening stops once a level has at most this many cells; that level is solved
 /// exactly by a dense Cholesky factorisation.

@@ -284,9 +284,9 @@ fn simd_dispatch_gives_the_baseline_bits() {
     let mask = two_blobs(w, h);
     for lambda in [0.0, 0.05] {
         let wide = solve_screened_rgb(&b, &g, &mask, lambda, MG, None).unwrap();
-        simd::BASELINE_ONLY.store(true, Ordering::Relaxed);
+        crate::simd::BASELINE_ONLY.store(true, Ordering::Relaxed);
         let base = solve_screened_rgb(&b, &g, &mask, lambda, MG, None);
-        simd::BASELINE_ONLY.store(false, Ordering::Relaxed);
+        crate::simd::BASELINE_ONLY.store(false, Ordering::Relaxed);
         let base = base.unwrap();
         let bits = |im: &Image| im.pixels().iter().flatten().map(|v| v.to_bits()).collect::<Vec<u32>>();
         assert_eq!(bits(&wide.0), bits(&base.0), "lambda {lambda}");

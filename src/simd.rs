@@ -1,4 +1,5 @@
-//! Run-time SIMD dispatch for the solvers' kernels (multigrid and DCT).
+//! Run-time SIMD dispatch for the hot loops: the solvers' kernels (multigrid and DCT) and
+//! the detector's crop sampling.
 
 /// Runs `op` compiled for the widest vector extension this CPU has among those `pulp`
 /// dispatches to (AVX2 + FMA on x86-64, else the SSE2 baseline), chosen at run time so the
