@@ -8,6 +8,7 @@
 
 use crate::colour::{linear_to_srgb, ColourSpace, Conversion};
 use crate::image::Image;
+use crate::simd::wide;
 use glam::{Vec2, Vec4};
 
 /// A rotated square region of an image.
@@ -49,7 +50,8 @@ impl Crop {
     /// from a box-filtered copy of the crop's region reduced by `f = 2^⌊log2 r⌋`
     /// ([`Reduced`]), so that an output pixel spans `r / f ∈ [1, 2)` reduced pixels, and
     /// each output pixel averages 2×2 bilinear samples spread over its footprint: an
-    /// anti-aliased reduction (box of `f`, then a tent over about the footprint) in four
+    /// anti-aliased reduction (box of `f`, reading [`ROWS_PER_BLOCK`] of its rows beyond 4;
+    /// then a tent over about the footprint) in four
     /// taps, whatever the ratio. For `r < 2` the taps read the image itself (2×2 for
     /// `r ≥ 1.5`, one tap below).
     pub fn sample(&self, image: &Image, n: usize, lo: f32, hi: f32) -> Vec<f32> {
@@ -67,13 +69,10 @@ impl Crop {
             let r = Reduced::new(image, self, f);
             // The same lattice in the reduced image's pixel coordinates (an affine map).
             let inv = 1.0 / f as f32;
-            let tap = |q| bilinear_by(&r.px, r.w, r.h, q, |v: Vec4| v);
-            grid.run(r.to_grid(origin), ex * inv, ey * inv, tap)
+            grid.run(r.to_grid(origin), ex * inv, ey * inv, &r.px, r.w, r.h, |v: Vec4| v)
         } else {
             let (w, h) = image.dimensions();
-            let tap =
-                |q| bilinear_by(image.pixels(), w, h, q, |v: [f32; 3]| Vec4::new(v[0], v[1], v[2], 0.0));
-            grid.run(origin, ex, ey, tap)
+            grid.run(origin, ex, ey, image.pixels(), w, h, |v: [f32; 3]| Vec4::new(v[0], v[1], v[2], 0.0))
         }
     }
 }
@@ -88,24 +87,56 @@ struct Grid<'a> {
 }
 
 impl Grid<'_> {
-    /// Pixel (i, j) averages `tap` at `origin + ex (i + (a + ½)/k) + ey (j + (b + ½)/k)`.
-    fn run(&self, origin: Vec2, ex: Vec2, ey: Vec2, tap: impl Fn(Vec2) -> Vec4) -> Vec<f32> {
+    /// Pixel (i, j) averages bilinear taps of `px` (`w`×`h`, read by `load`) at
+    /// `origin + ex (i + (a + ½)/k) + ey (j + (b + ½)/k)`.
+    ///
+    /// A row whose taps all have their 2×2 footprint inside `px` skips the clamp and the
+    /// bounds test per tap ([`bilinear_inside`]; same arithmetic, so the same values).
+    /// The tap positions along a row are monotone in i (one product and two sums, each
+    /// rounded monotonically), so the row's two end pixels decide for all of it.
+    #[allow(clippy::too_many_arguments)]
+    fn run<P: Copy>(
+        &self,
+        origin: Vec2,
+        ex: Vec2,
+        ey: Vec2,
+        px: &[P],
+        w: usize,
+        h: usize,
+        load: impl Fn(P) -> Vec4 + Copy,
+    ) -> Vec<f32> {
         let (n, k) = (self.n, self.k);
         let sub: Vec<Vec2> = (0..k * k)
             .map(|t| ex * (((t % k) as f32 + 0.5) / k as f32) + ey * (((t / k) as f32 + 0.5) / k as f32))
             .collect();
         let inv = 1.0 / (k * k) as f32;
+        // Inside with a margin: `floor_i` may round x just below an integer up to it.
+        let hi = Vec2::new(w as f32 - 1.5, h as f32 - 1.5);
+        let inside = |q: Vec2| q.cmpge(Vec2::ZERO).all() && q.cmplt(hi).all();
         let mut out = vec![0.0f32; n * n * 3];
         for (j, row) in out.chunks_exact_mut(n * 3).enumerate() {
             let start = origin + ey * j as f32;
-            for (i, o) in row.chunks_exact_mut(3).enumerate() {
-                let corner = start + ex * i as f32;
-                let acc = sub.iter().fold(Vec4::ZERO, |acc, d| acc + tap(corner + *d)) * inv;
-                let e = self.encode.apply([acc.x, acc.y, acc.z]);
-                for ch in 0..3 {
-                    o[ch] = self.lo + (self.hi - self.lo) * e[ch].clamp(0.0, 1.0);
-                }
-            }
+            let last = start + ex * (n - 1) as f32;
+            let fast = sub.iter().all(|d| inside(start + *d) && inside(last + *d));
+            wide(
+                #[inline(always)]
+                || {
+                    for (i, o) in row.chunks_exact_mut(3).enumerate() {
+                        let corner = start + ex * i as f32;
+                        let acc = if fast {
+                            sub.iter()
+                                .fold(Vec4::ZERO, |acc, d| acc + bilinear_inside(px, w, corner + *d, load))
+                        } else {
+                            sub.iter()
+                                .fold(Vec4::ZERO, |acc, d| acc + bilinear_by(px, w, h, corner + *d, load))
+                        } * inv;
+                        let e = self.encode.apply([acc.x, acc.y, acc.z]);
+                        for ch in 0..3 {
+                            o[ch] = self.lo + (self.hi - self.lo) * e[ch].clamp(0.0, 1.0);
+                        }
+                    }
+                },
+            );
         }
         out
     }
@@ -148,8 +179,30 @@ fn bilinear_by<P: Copy>(px: &[P], w: usize, h: usize, p: Vec2, load: impl Fn(P) 
     acc
 }
 
+/// [`bilinear_by`] at a point whose 2×2 footprint is known to lie inside `px` (the
+/// caller checks): the same arithmetic without the clamp and the bounds test.
+#[inline(always)]
+fn bilinear_inside<P: Copy>(px: &[P], w: usize, p: Vec2, load: impl Fn(P) -> Vec4) -> Vec4 {
+    let (xi, yi) = (floor_i(p.x), floor_i(p.y));
+    let (fx, fy) = (p.x - xi as f32, p.y - yi as f32);
+    let quad = &px[yi as usize * w + xi as usize..][..w + 2];
+    let top = load(quad[0]).lerp(load(quad[1]), fx);
+    let bottom = load(quad[w]).lerp(load(quad[w + 1]), fx);
+    top.lerp(bottom, fy)
+}
+
+/// Rows of a block that [`Reduced`] reads, at most: beyond `f = 4` a block reads four of
+/// its rows, evenly spaced, each standing for `f / 4` rows. Summing the rows is
+/// memory-bound, and the detector's input (the whole frame, `f = 8` at 1080p, 16 at 4K)
+/// is the largest read of a detection: this halves it at 1080p (~1 ms of ~19 here) and
+/// quarters it at 4K. Columns are all read (they share cache lines anyway). The
+/// vertical filter is then a 4-tap comb rather than a box; in front of the 2×2 tent
+/// taps that follow, its aliasing is of near-pixel-frequency vertical detail only.
+const ROWS_PER_BLOCK: usize = 4;
+
 /// The region of an image under a crop, reduced by `f` with an f×f box filter (pixels
-/// outside the image count as black), and where its pixels sit in the image.
+/// outside the image count as black; beyond f = 4 the box reads [`ROWS_PER_BLOCK`] rows
+/// of each block), and where its pixels sit in the image.
 struct Reduced {
     /// RGB and a zero, so that a tap is four-wide arithmetic.
     px: Vec<Vec4>,
@@ -159,6 +212,8 @@ struct Reduced {
     x0: i64,
     y0: i64,
     f: usize,
+    /// Row of a block's centre, from its first row: the mean of the rows read.
+    cy: f32,
 }
 
 impl Reduced {
@@ -180,39 +235,66 @@ impl Reduced {
         let w = ((x1 - x0).max(0) as usize).div_ceil(f);
         let h = ((y1 - y0).max(0) as usize).div_ceil(f);
         let src = image.pixels();
-        let inv = 1.0 / (f * f) as f32;
+        // Every `step`-th row of a block from `first` (each standing for `step` rows).
+        let step = (f / ROWS_PER_BLOCK).max(1);
+        let first = step / 2;
+        let cy = first as f32 + (f - step) as f32 / 2.0;
+        let inv = step as f32 / (f * f) as f32;
         let mut px = vec![Vec4::ZERO; w * h];
-        // Each reduced row: its f image rows summed into one row, then its blocks of f.
+        // Each reduced row: its image rows summed into one row, then its blocks of f.
         let (xa, xb) = (x0 as usize, x1.max(x0) as usize);
-        let mut line = vec![[0.0f32; 3]; xb - xa];
+        let mut line = vec![0.0f32; 3 * (xb - xa)];
         for (r, row) in px.chunks_mut(w.max(1)).enumerate() {
-            line.fill([0.0; 3]);
-            for y in (y0 as usize + r * f)..(y0 as usize + (r + 1) * f).min(ih) {
-                // Flat f32 slices: one vector add per 4 or 8 values.
-                let from = src[y * iw + xa..y * iw + xb].as_flattened();
-                for (l, p) in line.as_flattened_mut().iter_mut().zip(from) {
-                    *l += *p;
-                }
-            }
-            for (o, block) in row.iter_mut().zip(line.chunks(f)) {
-                let mut acc = [0.0f32; 3];
-                for p in block {
-                    for ch in 0..3 {
-                        acc[ch] += p[ch];
-                    }
-                }
-                *o = Vec4::new(acc[0], acc[1], acc[2], 0.0) * inv;
-            }
+            let ys = (y0 as usize + r * f + first..(y0 as usize + (r + 1) * f).min(ih)).step_by(step);
+            // Flat f32 slices: one vector add per 4 or 8 values.
+            let rows = ys.map(|y| src[y * iw + xa..y * iw + xb].as_flattened());
+            wide(
+                #[inline(always)]
+                || reduce_row(rows, &mut line, f, inv, row),
+            );
         }
-        Reduced { px, w, h, x0, y0, f }
+        Reduced { px, w, h, x0, y0, f, cy }
     }
 
     /// Image point → reduced pixel coordinates (reduced pixel (i, j) is centred on the
-    /// image point `(x0 + i f + (f − 1)/2, y0 + j f + (f − 1)/2)`).
+    /// image point `(x0 + i f + (f − 1)/2, y0 + j f + cy)`; `cy = (f − 1)/2` when every
+    /// row is read).
     fn to_grid(&self, p: Vec2) -> Vec2 {
         let f = self.f as f32;
         let half = (f - 1.0) / 2.0;
-        Vec2::new((p.x - self.x0 as f32 - half) / f, (p.y - self.y0 as f32 - half) / f)
+        Vec2::new((p.x - self.x0 as f32 - half) / f, (p.y - self.y0 as f32 - self.cy) / f)
+    }
+}
+
+/// One reduced row of [`Reduced::new`]: the image rows `rows` (flat RGB, the ones read
+/// of one reduced row) summed into `line`, then each block of `f` pixels of it summed
+/// and scaled by `inv` into `out`. The first row is copied rather than added to zeros (the same
+/// values: `0 + v = v`).
+#[inline(always)]
+fn reduce_row<'a>(
+    mut rows: impl Iterator<Item = &'a [f32]>,
+    line: &mut [f32],
+    f: usize,
+    inv: f32,
+    out: &mut [Vec4],
+) {
+    match rows.next() {
+        Some(first) => line.copy_from_slice(first),
+        None => line.fill(0.0),
+    }
+    for from in rows {
+        for (l, p) in line.iter_mut().zip(from) {
+            *l += *p;
+        }
+    }
+    for (o, block) in out.iter_mut().zip(line.chunks(3 * f)) {
+        let mut acc = [0.0f32; 3];
+        for p in block.chunks_exact(3) {
+            for ch in 0..3 {
+                acc[ch] += p[ch];
+            }
+        }
+        *o = Vec4::new(acc[0], acc[1], acc[2], 0.0) * inv;
     }
 }
 
@@ -315,43 +397,46 @@ mod tests {
     #[test]
     fn a_reduced_crop_samples_like_the_full_resolution_one() {
         // A smooth image (so the box pre-filter and the taps see the same values)
-        // sampled by a turned crop 4× larger than the tensor (a 4× box, then 2×2 taps),
-        // against the 4×4 bilinear average of the full-resolution image over the same
-        // footprint.
-        let img = Image::from_fn(400, 300, ColourSpace::LinRec709, |x, y| {
+        // sampled by a turned crop 4× larger than the tensor (a 4× box, then 2×2 taps)
+        // and 8.3× (an 8× box reading 4 of its 8 rows), against the 4×4 bilinear average
+        // of the full-resolution image over the same footprint.
+        let (iw, ih) = (900, 700);
+        let img = Image::from_fn(iw, ih, ColourSpace::LinRec709, |x, y| {
             let (x, y) = (x as f32, y as f32);
             [0.3 + 0.2 * (x * 0.02).sin(), 0.4 + 0.2 * (y * 0.03).cos(), 0.2 + 0.1 * ((x + y) * 0.01).sin()]
         });
-        let crop = Crop { centre: Vec2::new(200.0, 150.0), side: 192.0, angle: 0.2 };
-        let n = 48;
-        let fast = crop.sample(&img, n, 0.0, 1.0);
-        // Reference: 4×4 taps on the full image, no reduction.
-        let (s, c) = crop.angle.sin_cos();
-        let step = crop.side / n as f32;
-        let (ex, ey) = (Vec2::new(c, s) * step, Vec2::new(-s, c) * step);
-        let origin = crop.centre - (ex + ey) * (n as f32 / 2.0);
-        let mut worst = 0.0f32;
-        for j in 0..n {
-            for i in 0..n {
-                let mut acc = [0.0f32; 3];
-                for b in 0..4 {
-                    for a in 0..4 {
-                        let p = origin
-                            + ex * (i as f32 + (a as f32 + 0.5) / 4.0)
-                            + ey * (j as f32 + (b as f32 + 0.5) / 4.0);
-                        let v = bilinear_by(img.pixels(), 400, 300, p, |v: [f32; 3]| {
-                            Vec4::from((v[0], v[1], v[2], 0.0))
-                        });
-                        for ch in 0..3 {
-                            acc[ch] += v[ch] / 16.0;
+        for side in [192.0, 400.0] {
+            let crop = Crop { centre: Vec2::new(450.0, 350.0), side, angle: 0.2 };
+            let n = 48;
+            let fast = crop.sample(&img, n, 0.0, 1.0);
+            // Reference: 4×4 taps on the full image, no reduction.
+            let (s, c) = crop.angle.sin_cos();
+            let step = crop.side / n as f32;
+            let (ex, ey) = (Vec2::new(c, s) * step, Vec2::new(-s, c) * step);
+            let origin = crop.centre - (ex + ey) * (n as f32 / 2.0);
+            let mut worst = 0.0f32;
+            for j in 0..n {
+                for i in 0..n {
+                    let mut acc = [0.0f32; 3];
+                    for b in 0..4 {
+                        for a in 0..4 {
+                            let p = origin
+                                + ex * (i as f32 + (a as f32 + 0.5) / 4.0)
+                                + ey * (j as f32 + (b as f32 + 0.5) / 4.0);
+                            let v = bilinear_by(img.pixels(), iw, ih, p, |v: [f32; 3]| {
+                                Vec4::from((v[0], v[1], v[2], 0.0))
+                            });
+                            for ch in 0..3 {
+                                acc[ch] += v[ch] / 16.0;
+                            }
                         }
                     }
-                }
-                for ch in 0..3 {
-                    worst = worst.max((fast[(j * n + i) * 3 + ch] - linear_to_srgb(acc[ch])).abs());
+                    for ch in 0..3 {
+                        worst = worst.max((fast[(j * n + i) * 3 + ch] - linear_to_srgb(acc[ch])).abs());
+                    }
                 }
             }
+            assert!(worst < 2e-3, "side {side}: {worst}");
         }
-        assert!(worst < 2e-3, "{worst}");
     }
 }

@@ -12,7 +12,7 @@
 //! | DEQUANTIZE (fp16 weights) | folded at load: the f16 constant becomes an f32 constant |
 //! | CONV_2D (OHWI kernel) | `cnn::Conv`, NCHW, `KernelFormat::OHWI`, group 1 |
 //! | DEPTHWISE_CONV_2D (1HWC kernel) | `cnn::Conv`, NCHW, OHWI, group = C (multiplier 1) |
-//! | MAX_POOL_2D | `cnn::MaxPool`, NCHW |
+//! | MAX_POOL_2D | 2×2 at stride 2 (all the models have): our [`super::pool::MaxPool2x2`]; else `cnn::MaxPool`, NCHW |
 //! | PAD | `array::Pad`, constant 0 |
 //! | PRELU | `max(x, 0) + α · min(x, 0)` |
 //! | RELU / fused RELU, RELU6 | `max(x, 0)` (and `min(·, 6)`) |
@@ -27,9 +27,11 @@
 //! depthwise convolutions only along W of an NCHW tensor (`depthwise_w_f32`; its
 //! channel-last path is a plain loop) and builds its direct convolution only for NCHW.
 //! Measured per mesh pass (one core): depthwise 3.1 → 1.7 ms, matmul packing 1.1 → 0.4
-//! ms; tract's NCHW 2×2 max pool at stride 2 costs ~0.7 ms more per net than NHWC's.
+//! ms; tract's NCHW 2×2 max pool at stride 2 cost ~0.7 ms more per net than NHWC's,
+//! hence our own pool op ([`super::pool`]).
 //! The outputs are bit-identical to the NHWC graph's on the test faces.
 
+use super::pool::MaxPool2x2;
 use super::tflite::{Activation, DType, Model, Op, Padding, Tensor as TfTensor};
 use std::collections::HashMap;
 use tract_core::internal::*;
@@ -278,13 +280,18 @@ impl<'m> Builder<'m> {
             }
             Op::MaxPool2d { padding, stride, filter, act } => {
                 let x = self.wire(self.input(k, 0)?)?;
-                let c = self.model.outlet_fact(x)?.shape.get(1).cloned().unwrap_or_default();
-                let c = c.to_usize()?;
-                let pool = MaxPool {
-                    pool_spec: Self::pool_spec(padding, filter, stride, [1, 1], c, c),
-                    with_index_outputs: None,
+                let y = if filter == [2, 2] && stride == [2, 2] {
+                    // Both models' only pool: our vectorised op (`pool` module docs).
+                    self.model.wire_node(&name, MaxPool2x2::new(padding), &[x])?[0]
+                } else {
+                    let c = self.model.outlet_fact(x)?.shape.get(1).cloned().unwrap_or_default();
+                    let c = c.to_usize()?;
+                    let pool = MaxPool {
+                        pool_spec: Self::pool_spec(padding, filter, stride, [1, 1], c, c),
+                        with_index_outputs: None,
+                    };
+                    self.model.wire_node(&name, pool, &[x])?[0]
                 };
-                let y = self.model.wire_node(&name, pool, &[x])?[0];
                 self.activation(&name, y, act)?
             }
             Op::Add { act } => {

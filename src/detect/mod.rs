@@ -16,6 +16,7 @@ pub mod facemesh;
 pub mod graph;
 pub mod mesh68;
 pub mod models;
+pub mod pool;
 pub mod tflite;
 pub mod track;
 
