@@ -14,7 +14,7 @@
 //! | DEPTHWISE_CONV_2D (1HWC kernel) | `cnn::Conv`, NCHW, OHWI, group = C (multiplier 1) |
 //! | MAX_POOL_2D | 2×2 at stride 2 (all the models have): our [`super::pool::MaxPool2x2`]; else `cnn::MaxPool`, NCHW |
 //! | PAD | `array::Pad`, constant 0 |
-//! | PRELU | `max(x, 0) + α · min(x, 0)` |
+//! | PRELU | one slope per channel (both models): our one-pass [`super::prelu::Prelu`]; else `max(x, 0) + α · min(x, 0)` |
 //! | RELU / fused RELU, RELU6 | `max(x, 0)` (and `min(·, 6)`) |
 //! | ADD, CONCATENATION, RESHAPE, LOGISTIC | `math::add`, `TypedConcat`, `AxisOp::Reshape`, `nn::sigmoid` |
 //!
@@ -32,6 +32,7 @@
 //! The outputs are bit-identical to the NHWC graph's on the test faces.
 
 use super::pool::MaxPool2x2;
+use super::prelu::Prelu;
 use super::tflite::{Activation, DType, Model, Op, Padding, Tensor as TfTensor};
 use std::collections::HashMap;
 use tract_core::internal::*;
@@ -142,26 +143,21 @@ impl<'m> Builder<'m> {
         self.model.add_const(format!("{name}.operand"), c)
     }
 
-    /// PRELU's slopes (tensor `i`) for the activation `x`: when they are constant and
-    /// one per channel, repeated over `x`'s whole (fixed) shape so that `α · min(x, 0)` is
-    /// an element-by-element product. Broadcast over 16 or 32 channels tract leaves it
-    /// to its generic (ndarray) loop, which cost a tenth of a mesh pass at 96² and 48².
-    fn prelu_alpha(&mut self, name: &str, i: usize, x: OutletId) -> TractResult<OutletId> {
-        let shape = self.model.outlet_fact(x)?.shape.as_concrete().map(|s| s.to_vec());
-        let (Some(shape), true) = (shape, self.is_const(i)) else { return self.wire(i) };
-        let alpha = self.constant(i)?;
-        let a: Vec<f32> = alpha.to_plain_array_view::<f32>()?.iter().copied().collect();
-        // Channels and the run of values sharing one: NCHW at rank 4 (module docs).
-        let (c, run) = match shape.len() {
-            4 => (shape[1], shape[2] * shape[3]),
-            _ => (*shape.last().unwrap_or(&0), 1),
-        };
-        if a.len() != c {
-            // Slopes per element (or another broadcast): as the model gives them.
-            return self.operand(name, i, x);
+    /// PRELU's slopes (tensor `i`) for the activation `x`, when they are constant and one
+    /// per channel (both models): then the graph uses the one-pass [`Prelu`] op.
+    fn prelu_slopes(&mut self, i: usize, x: OutletId) -> TractResult<Option<Vec<f32>>> {
+        let rank = self.model.outlet_fact(x)?.rank();
+        let c =
+            self.model
+                .outlet_fact(x)?
+                .shape
+                .as_concrete()
+                .map(|s| if rank == 4 { s[1] } else { s[rank - 1] });
+        if !self.is_const(i) || c.is_none() {
+            return Ok(None);
         }
-        let full: Vec<f32> = (0..shape.iter().product::<usize>()).map(|j| a[j / run % c]).collect();
-        self.model.add_const(format!("{name}.alpha"), Tensor::from_shape(&shape, &full)?)
+        let a: Vec<f32> = self.constant(i)?.to_plain_array_view::<f32>()?.iter().copied().collect();
+        Ok((Some(a.len()) == c).then_some(a))
     }
 
     fn scalar(&mut self, name: &str, v: f32) -> TractResult<OutletId> {
@@ -351,19 +347,25 @@ impl<'m> Builder<'m> {
             Op::Prelu => {
                 // PRELU(x) = max(x, 0) + α · min(x, 0) (TFLite PRELU definition).
                 let x = self.wire(self.input(k, 0)?)?;
-                let alpha = self.prelu_alpha(&name, self.input(k, 1)?, x)?;
-                let zero = self.scalar(&format!("{name}.zero"), 0.0)?;
-                let pos =
-                    self.binary(&format!("{name}.pos"), Box::new(tract_core::ops::math::max()), x, zero)?;
-                let neg =
-                    self.binary(&format!("{name}.neg"), Box::new(tract_core::ops::math::min()), x, zero)?;
-                let scaled = self.binary(
-                    &format!("{name}.scaled"),
-                    Box::new(tract_core::ops::math::mul()),
-                    neg,
-                    alpha,
-                )?;
-                self.binary(&name, Box::new(tract_core::ops::math::add()), pos, scaled)?
+                let ia = self.input(k, 1)?;
+                if let Some(alpha) = self.prelu_slopes(ia, x)? {
+                    self.model.wire_node(&name, Prelu { alpha }, &[x])?[0]
+                } else {
+                    // Slopes per element (or another broadcast): as the model gives them.
+                    let alpha = self.operand(&name, ia, x)?;
+                    let zero = self.scalar(&format!("{name}.zero"), 0.0)?;
+                    let pos =
+                        self.binary(&format!("{name}.pos"), Box::new(tract_core::ops::math::max()), x, zero)?;
+                    let neg =
+                        self.binary(&format!("{name}.neg"), Box::new(tract_core::ops::math::min()), x, zero)?;
+                    let scaled = self.binary(
+                        &format!("{name}.scaled"),
+                        Box::new(tract_core::ops::math::mul()),
+                        neg,
+                        alpha,
+                    )?;
+                    self.binary(&name, Box::new(tract_core::ops::math::add()), pos, scaled)?
+                }
             }
             Op::Logistic => {
                 let x = self.wire(self.input(k, 0)?)?;

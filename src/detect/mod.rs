@@ -17,6 +17,7 @@ pub mod graph;
 pub mod mesh68;
 pub mod models;
 pub mod pool;
+pub mod prelu;
 pub mod tflite;
 pub mod track;
 
