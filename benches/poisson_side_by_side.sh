@@ -17,17 +17,9 @@
 # single-core times, which a shared machine disturbs less than two-thread wall times
 # (the peers' scipy.fft still starts two workers, on the one core).
 set -eu
-export OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1}   # as the peers' bench.py
-VENV=${VENV:-$HOME/.venvs/peers}
-PEERS=${PEERS:-$(cd "$(dirname "$0")/../.." && pwd)/shared/peers}
-DATA=${COSMETIC_PEERS_DATA:-/tmp/peers-data}
-E=${E:-${CARGO_TARGET_DIR:-target}/release/examples/poisson_npy}
-E=$(realpath "$E")
 ROUNDS=${ROUNDS:-2}
-PIN=()
-if [ "${ONE_CORE:-0}" = 1 ]; then PIN=(taskset -c 0); export RAYON_NUM_THREADS=1; fi
-LOG=$(mktemp)
-cd "$PEERS"
+EXAMPLE=poisson_npy
+. "$(dirname "$0")/common/side_by_side.sh"
 # ratio NAME PEER_JSON RUST_JSON: one line from the two JSON lines.
 ratio() {
   "$VENV"/bin/python -c '
@@ -56,17 +48,5 @@ for s in "$@"; do
     echo "screened/$s vs scipy DCT|$p|$o" >> "$LOG"
   done
 done
-# Per pair, the fastest round of each side (the least disturbed estimate of both on a
-# machine whose speed drifts between runs) and their ratio.
-"$VENV"/bin/python - "$LOG" <<'PY'
-import json, sys
-best = {}
-for line in open(sys.argv[1]):
-    name, p, r = line.rstrip("\n").split("|")
-    p, r = json.loads(p)["seconds"], json.loads(r)["seconds"]
-    bp, br, n = best.get(name, (p, r, 0))
-    best[name] = (min(bp, p), min(br, r), n + 1)
-for name, (p, r, n) in best.items():
-    print("BEST %s: peer %.3f s, rust %.3f s, peer/rust %.1fx (fastest of %d rounds each)" % (name, p, r, p / r, n))
-PY
+"$VENV"/bin/python "$BENCHES"/common/best_rounds.py "$LOG"
 rm -f "$LOG"
