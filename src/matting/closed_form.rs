@@ -262,7 +262,8 @@ fn solve_level(
         centres.par_iter().map(|&c| window_stats(col, w, c % w, c / w, opts.epsilon)).collect();
 
     // Rows of L (Levin eq. 12) for the unknown pixels, accumulated window by window.
-    let rows: Vec<([u32; STENCIL], [f64; STENCIL], f64)> = unknown
+    // Collected straight into the three arrays (one pass, no intermediate row list).
+    let (cols, (vals, rhs)): (Vec<_>, (Vec<_>, Vec<_>)) = unknown
         .par_iter()
         .enumerate()
         .map(|(k, &i)| {
@@ -305,19 +306,10 @@ fn solve_level(
                     }
                 }
             }
-            (cols, vals, rhs)
+            (cols, (vals, rhs))
         })
-        .collect();
-    let mut sys = System {
-        cols: Vec::with_capacity(rows.len()),
-        vals: Vec::with_capacity(rows.len()),
-        rhs: Vec::with_capacity(rows.len()),
-    };
-    for (c, v, r) in rows {
-        sys.cols.push(c);
-        sys.vals.push(v);
-        sys.rhs.push(r);
-    }
+        .unzip();
+    let sys = System { cols, vals, rhs };
     let centre_slot = 2 * R * SIDE + 2 * R;
     let diag: Vec<f64> = sys.vals.iter().map(|v| v[centre_slot]).collect();
     if diag.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
