@@ -9,7 +9,10 @@
 //! `L_ij = Σ_{k | i,j ∈ w_k} (δ_ij − (1 + (I_i − μ_k)ᵀ (Σ_k + ε/|w_k| I₃)⁻¹ (I_j − μ_k)) / |w_k|)`,
 //!
 //! `μ_k`, `Σ_k` the mean and covariance of the window's colours, `|w_k| = 9`, `ε`
-//! the regulariser (1e-7 as in Levin's code and pymatting). With α fixed on the known
+//! the regulariser (1e-7 as in Levin's code and pymatting, but of the normalised colour,
+//! see below: pymatting's 1e-7 on raw colours is ours 1e-7/m², m the mean known colour;
+//! with that ε, `examples/matting_npy.rs --peer-eps`, our α is within 2e-3 of pymatting's
+//! on its 512² and 1024² inputs, README "Performance"). With α fixed on the known
 //! pixels `k` the minimiser solves `L_uu α_u = −L_uk α_k` on the unknown pixels `u`
 //! (Levin §3.1 with hard constraints, the λ → ∞ limit of their eq. 14). Only windows
 //! that touch an unknown pixel enter, so the cost follows the unknown band, not the
