@@ -106,10 +106,14 @@ fn main() {
     }
     println!(
         "{{\"peer\": \"rust/matting/{method}\", \"seconds\": {best:.6}, \"method\": \"{method}\", \"H\": {h}, \"W\": {w}, \
-         \"unknown_pixels\": {}, \"threads\": {}, \"repeat\": {repeat}, \"epsilon\": {:e}, \"tolerance\": {:e}{extra}}}",
+         \"unknown_pixels\": {}, \"threads\": {}, \"repeat\": {repeat}{}{extra}}}",
         unknown.iter().filter(|u| **u).count(),
         rayon::current_num_threads(),
-        cf.epsilon,
-        cf.tolerance,
+        // ε and the CG tolerance are closed-form's parameters only.
+        if method == "cf" {
+            format!(", \"epsilon\": {:e}, \"tolerance\": {:e}", cf.epsilon, cf.tolerance)
+        } else {
+            String::new()
+        },
     );
 }
