@@ -9,7 +9,10 @@
 //! `L_ij = Σ_{k | i,j ∈ w_k} (δ_ij − (1 + (I_i − μ_k)ᵀ (Σ_k + ε/|w_k| I₃)⁻¹ (I_j − μ_k)) / |w_k|)`,
 //!
 //! `μ_k`, `Σ_k` the mean and covariance of the window's colours, `|w_k| = 9`, `ε`
-//! the regulariser (1e-7 as in Levin's code and pymatting). With α fixed on the known
+//! the regulariser (1e-7 as in Levin's code and pymatting, but of the normalised colour,
+//! see below: pymatting's 1e-7 on raw colours is ours 1e-7/m², m the mean known colour;
+//! with that ε, `examples/matting_npy.rs --peer-eps`, our α is within 2e-3 of pymatting's
+//! on its 512² and 1024² inputs, README "Performance"). With α fixed on the known
 //! pixels `k` the minimiser solves `L_uu α_u = −L_uk α_k` on the unknown pixels `u`
 //! (Levin §3.1 with hard constraints, the λ → ∞ limit of their eq. 14). Only windows
 //! that touch an unknown pixel enter, so the cost follows the unknown band, not the
@@ -262,7 +265,8 @@ fn solve_level(
         centres.par_iter().map(|&c| window_stats(col, w, c % w, c / w, opts.epsilon)).collect();
 
     // Rows of L (Levin eq. 12) for the unknown pixels, accumulated window by window.
-    let rows: Vec<([u32; STENCIL], [f64; STENCIL], f64)> = unknown
+    // Collected straight into the three arrays (one pass, no intermediate row list).
+    let (cols, (vals, rhs)): (Vec<_>, (Vec<_>, Vec<_>)) = unknown
         .par_iter()
         .enumerate()
         .map(|(k, &i)| {
@@ -305,19 +309,10 @@ fn solve_level(
                     }
                 }
             }
-            (cols, vals, rhs)
+            (cols, (vals, rhs))
         })
-        .collect();
-    let mut sys = System {
-        cols: Vec::with_capacity(rows.len()),
-        vals: Vec::with_capacity(rows.len()),
-        rhs: Vec::with_capacity(rows.len()),
-    };
-    for (c, v, r) in rows {
-        sys.cols.push(c);
-        sys.vals.push(v);
-        sys.rhs.push(r);
-    }
+        .unzip();
+    let sys = System { cols, vals, rhs };
     let centre_slot = 2 * R * SIDE + 2 * R;
     let diag: Vec<f64> = sys.vals.iter().map(|v| v[centre_slot]).collect();
     if diag.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
