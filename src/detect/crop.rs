@@ -395,6 +395,27 @@ mod tests {
     }
 
     #[test]
+    fn simd_dispatch_gives_the_baseline_bits() {
+        // The row sums and taps run for the CPU's widest extension (`crate::simd::wide`);
+        // forced to the baseline build they must give the same bits. A linear image
+        // (encoded through the table) under crops at f = 1, 2 and 8 (4 rows of 8 read),
+        // one of them partly outside the image.
+        use std::sync::atomic::Ordering;
+        let img = Image::from_fn(700, 500, ColourSpace::LinRec709, |x, y| {
+            [(x as f32 * 0.013).sin().abs(), (y as f32 * 0.007).cos().abs(), ((x * y) % 97) as f32 / 97.0]
+        });
+        for (centre, side) in [((350.0, 250.0), 60.0), ((300.0, 200.0), 120.0), ((500.0, 100.0), 420.0)] {
+            let crop = Crop { centre: Vec2::new(centre.0, centre.1), side, angle: 0.3 };
+            let wide = crop.sample(&img, 48, -1.0, 1.0);
+            crate::simd::BASELINE_ONLY.store(true, Ordering::Relaxed);
+            let base = crop.sample(&img, 48, -1.0, 1.0);
+            crate::simd::BASELINE_ONLY.store(false, Ordering::Relaxed);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+            assert_eq!(bits(&wide), bits(&base), "side {side}");
+        }
+    }
+
+    #[test]
     fn a_reduced_crop_samples_like_the_full_resolution_one() {
         // A smooth image (so the box pre-filter and the taps see the same values)
         // sampled by a turned crop 4× larger than the tensor (a 4× box, then 2×2 taps)

@@ -61,6 +61,22 @@ impl Net {
     }
 }
 
+/// The eval of our own ops ([`super::pool`], [`super::prelu`]): a new f32 tensor of
+/// `shape`, filled by `f` from the f32 data of `input`.
+pub(super) fn eval_f32(
+    input: &Tensor,
+    shape: &[usize],
+    f: impl FnOnce(&[f32], &mut [f32]),
+) -> TractResult<TVec<TValue>> {
+    let mut out = Tensor::zero::<f32>(shape)?;
+    {
+        let src = input.try_as_plain_ram()?;
+        let mut dst = out.try_as_plain_ram_mut()?;
+        f(src.as_slice::<f32>()?, dst.as_slice_mut::<f32>()?);
+    }
+    Ok(tvec!(out.into_tvalue()))
+}
+
 /// NHWC axis → NCHW axis of a rank-4 tensor.
 const NCHW_AXIS: [usize; 4] = [0, 2, 3, 1];
 
@@ -146,18 +162,14 @@ impl<'m> Builder<'m> {
     /// PRELU's slopes (tensor `i`) for the activation `x`, when they are constant and one
     /// per channel (both models): then the graph uses the one-pass [`Prelu`] op.
     fn prelu_slopes(&mut self, i: usize, x: OutletId) -> TractResult<Option<Vec<f32>>> {
-        let rank = self.model.outlet_fact(x)?.rank();
-        let c =
-            self.model
-                .outlet_fact(x)?
-                .shape
-                .as_concrete()
-                .map(|s| if rank == 4 { s[1] } else { s[rank - 1] });
-        if !self.is_const(i) || c.is_none() {
+        let Some(shape) = self.model.outlet_fact(x)?.shape.as_concrete().map(|s| s.to_vec()) else {
+            return Ok(None);
+        };
+        if !self.is_const(i) {
             return Ok(None);
         }
         let a: Vec<f32> = self.constant(i)?.to_plain_array_view::<f32>()?.iter().copied().collect();
-        Ok((Some(a.len()) == c).then_some(a))
+        Ok((a.len() == Prelu::layout(&shape).0).then_some(a))
     }
 
     fn scalar(&mut self, name: &str, v: f32) -> TractResult<OutletId> {

@@ -12,6 +12,7 @@
 //! column; SAME keeps it (output `⌈n/2⌉`), its window holding the one in-bounds row or
 //! column (the padding after it counts as −∞).
 
+use super::graph::eval_f32;
 use super::tflite::Padding;
 use tract_core::internal::*;
 
@@ -75,13 +76,7 @@ impl EvalOp for MaxPool2x2 {
         ensure!(shape.len() == 4, "MaxPool2x2 needs an NCHW tensor, got shape {shape:?}");
         let (n, c, h, w) = (shape[0], shape[1], shape[2], shape[3]);
         let (oh, ow) = (self.out_len(h), self.out_len(w));
-        let mut out = Tensor::zero::<f32>(&[n, c, oh, ow])?;
-        {
-            let src = input.try_as_plain_ram()?;
-            let mut dst = out.try_as_plain_ram_mut()?;
-            self.pool(src.as_slice::<f32>()?, n * c, h, w, dst.as_slice_mut::<f32>()?);
-        }
-        Ok(tvec!(out.into_tvalue()))
+        eval_f32(&input, &[n, c, oh, ow], |src, out| self.pool(src, n * c, h, w, out))
     }
 }
 

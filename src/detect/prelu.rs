@@ -11,6 +11,7 @@
 //! (NCHW) tensor, so one slope covers a run of H·W values; on other ranks the channels
 //! are the last axis.
 
+use super::graph::eval_f32;
 use tract_core::internal::*;
 
 /// PRELU of an f32 tensor with `alpha[c]` for channel c (module docs).
@@ -32,7 +33,7 @@ impl Eq for Prelu {}
 
 impl Prelu {
     /// Channels and the run of values that share one slope, for a tensor of `shape`.
-    fn layout(shape: &[usize]) -> (usize, usize) {
+    pub(super) fn layout(shape: &[usize]) -> (usize, usize) {
         match shape.len() {
             4 => (shape[1], shape[2] * shape[3]),
             _ => (*shape.last().unwrap_or(&1), 1),
@@ -71,17 +72,12 @@ impl EvalOp for Prelu {
             "PRELU: {} slopes for {c} channels (shape {shape:?})",
             self.alpha.len()
         );
-        let mut out = Tensor::zero::<f32>(&shape)?;
-        {
-            let src = input.try_as_plain_ram()?;
-            let mut dst = out.try_as_plain_ram_mut()?;
-            let (x, o) = (src.as_slice::<f32>()?, dst.as_slice_mut::<f32>()?);
+        eval_f32(&input, &shape, |x, o| {
             crate::simd::wide(
                 #[inline(always)]
                 || self.apply(x, run.max(1), o),
-            );
-        }
-        Ok(tvec!(out.into_tvalue()))
+            )
+        })
     }
 }
 
