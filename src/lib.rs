@@ -21,6 +21,7 @@ pub mod detect;
 pub mod error;
 pub mod exposure;
 pub mod face_box;
+pub mod feature_layer;
 pub mod filter;
 pub mod image;
 pub mod inpaint;

@@ -153,6 +153,9 @@ pub struct Detailed {
     pub specular_target: Option<Plane>,
     /// B's brow/lash α.
     pub hair_alpha: Option<Plane>,
+    /// B's located features (moles, freckles) taken out and put back with
+    /// `keep_features` (when it is not 1).
+    pub features_target: Option<Plane>,
     /// B's melanin and hemoglobin densities.
     pub melanin: Option<Plane>,
     pub hemoglobin: Option<Plane>,
@@ -789,6 +792,7 @@ fn finish_with(
         specular_examples,
         specular_target: prepared.and_then(|p| p.specular.as_ref().map(|s| s.mask.clone())),
         hair_alpha: prepared.and_then(|p| p.hair.as_ref().map(|m| m.alpha.clone())),
+        features_target: prepared.and_then(|p| p.feature_layer.as_ref().map(|l| l.spots().clone())),
         melanin: prepared.and_then(|p| p.features.as_ref().map(|f| f.melanin.clone())),
         hemoglobin: prepared.and_then(|p| p.features.as_ref().map(|f| f.hemoglobin.clone())),
         gain: [1.0; 3],

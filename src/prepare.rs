@@ -12,13 +12,14 @@
 
 use crate::error::{Error, Result};
 use crate::exposure::{apply_gain, gain_estimate};
+use crate::feature_layer::FeatureLayer;
 use crate::image::{Image, Plane};
 use crate::inpaint::inpaint;
 use crate::landmarks::Landmarks;
 use crate::masks::{region_masks, RegionMasks};
 use crate::matting::{auto_trimap, HairRegion, Matte, MattingMethod};
 use crate::mesh::FaceMesh;
-use crate::skin::{apply_features, remove_features, skin_components, SkinComponents};
+use crate::skin::{skin_components, SkinComponents};
 use crate::specular::{specular_mask, SpecularSplit};
 use crate::warp::Warp;
 use rayon::prelude::*;
@@ -121,6 +122,9 @@ pub struct Prepared {
     pub specular: Option<SpecularSplit>,
     /// Melanin/hemoglobin components, when features were analysed.
     pub features: Option<SkinComponents>,
+    /// The located features taken out of the image ([`Features::Remove`], B), to be put
+    /// back with `keep_features` (src/feature_layer.rs).
+    pub feature_layer: Option<FeatureLayer>,
     /// Where this face's own features are (soft, in [0, 1]), when located
     /// ([`Features::Locate`]): the cosmetic map is filled there.
     pub feature_holes: Option<Plane>,
@@ -243,6 +247,7 @@ pub fn prepare_with_masks(
             hair: None,
             specular: None,
             features: None,
+            feature_layer: None,
             feature_holes: None,
             notes: Vec::new(),
         });
@@ -272,6 +277,7 @@ pub fn prepare_with_masks(
         image = Cow::Owned(sp.diffuse.clone());
     }
     let mut notes = Vec::new();
+    let mut feature_layer = None;
     let features = if analyse {
         // A skin patch too small or too saturated for ICA is not fatal: the stage is
         // skipped for this face and a note says so (issue 3, "Bad input").
@@ -281,15 +287,18 @@ pub fn prepare_with_masks(
             Ok(comps) => {
                 if mode == Features::Remove {
                     // Only the located features (moles, freckles: the spots found as in
-                    // A, paper §3.1) are taken out and re-applied with `keep_features`;
-                    // the rest of B's pigment texture stays in B untouched.
-                    let spots = feature_holes_in_box(&comps, FEATURE_HOLE_IOD * lm.iod());
-                    let comps = comps.features_within(&spots);
-                    image = Cow::Owned(remove_features(&image, &comps, 1.0));
-                    Some(comps)
-                } else {
-                    Some(comps)
+                    // A, paper §3.1) are taken out, by filling their spots, and put back
+                    // with `keep_features`; the rest of B's skin texture stays untouched.
+                    let spots = feature_holes_in_box(
+                        &comps,
+                        SpotUse::TargetFeatures { skin: &masks.skin },
+                        FEATURE_HOLE_IOD * lm.iod(),
+                    );
+                    let (clean, layer) = FeatureLayer::extract(&image, &spots);
+                    image = Cow::Owned(clean);
+                    feature_layer = Some(layer);
                 }
+                Some(comps)
             }
             Err(e) => {
                 notes.push(format!("{label}: skin features not analysed ({e}); feature stage skipped"));
@@ -306,7 +315,9 @@ pub fn prepare_with_masks(
         }
     }
     let feature_holes = match (&features, mode) {
-        (Some(c), Features::Locate) => Some(feature_holes_in_box(c, FEATURE_HOLE_IOD * lm.iod())),
+        (Some(c), Features::Locate) => {
+            Some(feature_holes_in_box(c, SpotUse::MapHoles, FEATURE_HOLE_IOD * lm.iod()))
+        }
         _ => None,
     };
     Ok(Prepared {
@@ -315,13 +326,14 @@ pub fn prepare_with_masks(
         hair,
         specular,
         features,
+        feature_layer,
         feature_holes,
         notes,
     })
 }
 
 /// Bounding box `(x0, y0, w, h)` of `mask ≠ 0`, grown by `margin` and clipped.
-fn support_box(mask: &Plane, margin: usize) -> Option<(usize, usize, usize, usize)> {
+pub(crate) fn support_box(mask: &Plane, margin: usize) -> Option<(usize, usize, usize, usize)> {
     let (w, h) = (mask.width(), mask.height());
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
     for y in 0..h {
@@ -385,13 +397,24 @@ fn skin_components_in_box(img: &Image, skin: &Plane, scale_px: f32) -> crate::er
 /// [`feature_holes`] on the bounding box of the skin (where the melanin detail is
 /// non-zero) grown by the dilation radius: the same result (to the box filters' running-sum
 /// rounding), less work.
-fn feature_holes_in_box(c: &SkinComponents, radius: f32) -> Plane {
+fn feature_holes_in_box(c: &SkinComponents, use_: SpotUse<'_>, radius: f32) -> Plane {
     let md = &c.melanin_detail;
     let margin = (0.5 * radius).max(0.0).round() as usize + 1;
     let Some(b) = support_box(md, margin) else {
         return Plane::zeros(md.width(), md.height());
     };
-    uncrop_plane(&feature_holes(&crop_plane(md, b), radius), (b.0, b.1), (md.width(), md.height()))
+    uncrop_plane(
+        &match use_ {
+            SpotUse::MapHoles => feature_holes(&crop_plane(md, b), SpotUse::MapHoles, radius),
+            SpotUse::TargetFeatures { skin } => feature_holes(
+                &crop_plane(md, b),
+                SpotUse::TargetFeatures { skin: &crop_plane(skin, b) },
+                radius,
+            ),
+        },
+        (b.0, b.1),
+        (md.width(), md.height()),
+    )
 }
 
 /// Where a face has moles and freckles (soft, in [0, 1]), from its melanin detail
@@ -401,10 +424,11 @@ fn feature_holes_in_box(c: &SkinComponents, radius: f32) -> Plane {
 /// skin (1.4826·MAD, Hampel 1974; floored at [`crate::skin::MIN_DETAIL_OD`], so a
 /// skin without pigment texture has no spots rather than spots of rounding noise, and
 /// the mask is exposure invariant: densities do not change with exposure),
-/// `smoothstep(3, 4)` of that score, then grown by
+/// `smoothstep(z0, z1)` of that score ([`SpotUse::score_gate`]; for B's features only
+/// the compact cores well inside the skin are kept, [`compact_spots`]), then grown by
 /// a grey dilation (square max filter) of `r/2` pixels to cover the spots' rims.
 /// `radius` is r in pixels.
-pub fn feature_holes(melanin_detail: &Plane, radius: f32) -> Plane {
+pub fn feature_holes(melanin_detail: &Plane, use_: SpotUse<'_>, radius: f32) -> Plane {
     use crate::filter::masked_gaussian_plane;
     let md = melanin_detail;
     // The detail is 0 off the skin: normalised convolution over the skin, so the skin's
@@ -429,19 +453,24 @@ pub fn feature_holes(melanin_detail: &Plane, radius: f32) -> Plane {
         // Floored in density units, which exposure does not change (skin.rs "Exposure").
         (1.4826 * *m).max(crate::skin::MIN_DETAIL_OD)
     };
+    let (z0, z1) = use_.score_gate();
     let g = Plane::from_vec(
         md.width(),
         md.height(),
         band.iter()
             .map(|b| {
-                // smoothstep(3, 4) of the score (measured, README: 4–6 left c03's leak at 1.71).
-                let t = (b / spread - 3.0).clamp(0.0, 1.0);
+                // smoothstep(z0, z1) of the score (README, "Pre-processing": measured gates).
+                let t = ((b / spread - z0) / (z1 - z0)).clamp(0.0, 1.0);
                 // Hermite smoothstep 3t² − 2t³.
                 t * t * (3.0 - 2.0 * t)
             })
             .collect(),
     )
     .expect("size");
+    let g = match use_ {
+        SpotUse::TargetFeatures { skin } => compact_spots(&g, skin, radius),
+        SpotUse::MapHoles => g,
+    };
     let r = (0.5 * radius).max(0.0).round() as usize;
     let (w, h) = (g.width(), g.height());
     // Separable square max filter, rows in parallel (each output row is independent).
@@ -460,6 +489,134 @@ pub fn feature_holes(melanin_detail: &Plane, radius: f32) -> Plane {
         }
     });
     Plane::from_vec(w, h, out).expect("size")
+}
+
+/// What located spots are for; it sets how much evidence a spot needs.
+#[derive(Clone, Copy, Debug)]
+pub enum SpotUse<'a> {
+    /// Holes of the cosmetic map (A's features): a false spot only fills the map
+    /// smoothly there, a missed mole transfers, so every candidate counts
+    /// (score gate 3–4; README: 4–6 left c03's leak at 1.71).
+    MapHoles,
+    /// Features taken out of B and put back with `keep_features`: a false spot would
+    /// take out a piece of B's own skin (its shading at the jaw, the lips' border,
+    /// painted make-up) where the ground truth keeps it, a missed mole stays at full
+    /// strength. So the gate is lower (2.5–3: at 3–4, two of c03's six moles scored
+    /// 3.1–3.2 and stayed) and only compact cores well inside `skin` (the soft skin
+    /// mask, in B's frame) count ([`compact_spots`]).
+    TargetFeatures { skin: &'a Plane },
+}
+
+impl SpotUse<'_> {
+    /// The robust z-scores between which the spot weight rises from 0 to 1.
+    fn score_gate(&self) -> (f32, f32) {
+        match self {
+            SpotUse::MapHoles => (3.0, 4.0),
+            SpotUse::TargetFeatures { .. } => (2.5, 3.0),
+        }
+    }
+}
+
+/// Longest side of a located spot's core, in spot radii: a mole's core is at most its
+/// diameter; two touching moles make one core of up to about twice that.
+const SPOT_MAX_EXTENT: f32 = 4.0;
+/// Largest ratio of a spot core's principal axes (moments of its pixels): moles and
+/// freckles are round, the band-pass's answer along an edge (the jaw's shading, the
+/// lips' and lids' borders) is long and thin.
+const SPOT_MAX_ELONGATION: f32 = 2.5;
+
+/// Keeps the compact spots of a located-feature score `g` (connected cores, 8-connected,
+/// of `g > 0`): a core is kept when it lies at least `radius / 2` inside the skin
+/// (`allowed` ≥ 0.5), is no
+/// longer than [`SPOT_MAX_EXTENT`] radii and no more elongated than
+/// [`SPOT_MAX_ELONGATION`]; the rest is set to 0. A mole is a compact dark spot
+/// (paper §3.1, "inherent skin features"); what the band-pass also answers — the skin's
+/// border, where the masked low-pass meets shadow, hair, lips and lids, and edges of
+/// painted make-up — is neither inside nor compact.
+fn compact_spots(g: &Plane, allowed: &Plane, radius: f32) -> Plane {
+    let (w, h) = (g.width(), g.height());
+    let inset = (0.5 * radius).ceil().max(1.0) as usize;
+    // Distance test to the skin's border: skin eroded by `inset` (separable min filter).
+    let mut rows = vec![0.0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let (lo, hi) = (x.saturating_sub(inset), (x + inset).min(w - 1));
+            rows[y * w + x] = (lo..=hi).map(|xx| allowed.data()[y * w + xx]).fold(1.0, f32::min);
+        }
+    }
+    let inside = |x: usize, y: usize| {
+        let (lo, hi) = (y.saturating_sub(inset), (y + inset).min(h - 1));
+        (lo..=hi).all(|yy| rows[yy * w + x] >= 0.5)
+            && y >= inset
+            && y + inset < h
+            && x >= inset
+            && x + inset < w
+    };
+    let mut out = g.clone();
+    let mut seen = vec![false; w * h];
+    let mut stack = Vec::new();
+    let mut core = Vec::new();
+    for start in 0..w * h {
+        if seen[start] || g.data()[start] <= 0.0 {
+            continue;
+        }
+        // Flood fill of one core.
+        core.clear();
+        seen[start] = true;
+        stack.push(start);
+        while let Some(i) = stack.pop() {
+            core.push(i);
+            let (x, y) = ((i % w) as isize, (i / w) as isize);
+            for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= w as isize || ny >= h as isize {
+                    continue;
+                }
+                let j = ny as usize * w + nx as usize;
+                if !seen[j] && g.data()[j] > 0.0 {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+        let keep = {
+            let n = core.len() as f64;
+            let (mut sx, mut sy) = (0.0f64, 0.0f64);
+            let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+            for &i in &core {
+                let (x, y) = (i % w, i / w);
+                sx += x as f64;
+                sy += y as f64;
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x);
+                y1 = y1.max(y);
+            }
+            let (mx, my) = (sx / n, sy / n);
+            let (mut cxx, mut cyy, mut cxy) = (0.0f64, 0.0f64, 0.0f64);
+            for &i in &core {
+                let (dx, dy) = ((i % w) as f64 - mx, (i / w) as f64 - my);
+                cxx += dx * dx;
+                cyy += dy * dy;
+                cxy += dx * dy;
+            }
+            // Principal variances of the core's pixels (eigenvalues of the 2×2 moments),
+            // each with a pixel's own variance 1/12 so that a one-pixel line has a width.
+            let (a, b, c) = (cxx / n + 1.0 / 12.0, cyy / n + 1.0 / 12.0, cxy / n);
+            let (mean, d) = (0.5 * (a + b), (0.25 * (a - b) * (a - b) + c * c).sqrt());
+            let elongation = ((mean + d) / (mean - d).max(1e-12)).sqrt();
+            let extent = (x1 - x0 + 1).max(y1 - y0 + 1) as f32;
+            extent <= SPOT_MAX_EXTENT * radius
+                && elongation <= SPOT_MAX_ELONGATION as f64
+                && core.iter().all(|&i| inside(i % w, i / w))
+        };
+        if !keep {
+            for &i in &core {
+                out.data_mut()[i] = 0.0;
+            }
+        }
+    }
+    out
 }
 
 /// The example pair after pre-processing, and the exposure gain that was removed.
@@ -573,8 +730,8 @@ pub fn prepare_target(
 /// Puts B's own features (with `keep_features`), highlights and hair back onto the
 /// transferred image (paper §3.4: `α F + (1 − α) b*`).
 pub fn finish_target(result: Image, target: &Prepared, params: &PrepParams) -> Image {
-    let mut out = match &target.features {
-        Some(c) => apply_features(&result, c, params.keep_features),
+    let mut out = match &target.feature_layer {
+        Some(layer) => layer.apply(&result, params.keep_features),
         None => result,
     };
     if let Some(sp) = &target.specular {
@@ -602,6 +759,7 @@ mod tests {
     use super::*;
     use crate::colour::ColourSpace;
     use crate::matting::tests::template_landmarks;
+    use crate::skin::remove_features;
 
     fn params(keep: f32) -> PrepParams {
         PrepParams { keep_features: keep, remove_features: true, ..PrepParams::default() }
@@ -671,12 +829,40 @@ mod tests {
             let b2 = (x as f32 - 44.0).powi(2) + (y as f32 - 44.0).powi(2);
             texture + 0.03 * (-b2 / 800.0).exp() + if d2 <= 16.0 { 0.3 } else { 0.0 }
         });
-        let h = feature_holes(&md, 8.0);
+        let h = feature_holes(&md, SpotUse::MapHoles, 8.0);
         assert!(h.get(20, 20) > 0.99 && h.get(24, 20) > 0.99, "mole and its rim");
         for y in 0..64usize {
             for x in 0..64usize {
                 if (x as f32 - 20.0).powi(2) + (y as f32 - 20.0).powi(2) > 400.0 {
                     assert_eq!(h.get(x, y), 0.0, "({x}, {y})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn target_features_are_compact_spots_inside_the_skin() {
+        // Skin for x < 58. On it: a mole of radius 4 px at (20, 20); a dark line 2 px
+        // wide across the skin at y = 45 (an edge: the lips' border, a crease); a mole
+        // at (54, 20), 4 px from the skin's border (where the jaw's shading would be).
+        let skin = Plane::from_fn(64, 64, |x, _| (x < 58) as u8 as f32);
+        let md = Plane::from_fn(64, 64, |x, y| {
+            if x >= 58 {
+                return 0.0;
+            }
+            let texture = 0.01 * (((x * 7 + y * 13) % 17) as f32 / 8.0 - 1.0);
+            let disk = |cx: f32, cy: f32| (x as f32 - cx).powi(2) + (y as f32 - cy).powi(2) <= 16.0;
+            let line = (44..46).contains(&y) && (4..54).contains(&x);
+            texture + if disk(20.0, 20.0) || disk(54.0, 20.0) || line { 0.3 } else { 0.0 }
+        });
+        let holes = feature_holes(&md, SpotUse::MapHoles, 8.0);
+        assert!(holes.get(45, 45) > 0.99 && holes.get(54, 20) > 0.99, "map holes take every candidate");
+        let h = feature_holes(&md, SpotUse::TargetFeatures { skin: &skin }, 8.0);
+        assert!(h.get(20, 20) > 0.99 && h.get(24, 20) > 0.99, "mole and its rim");
+        for y in 0..64usize {
+            for x in 0..64usize {
+                if (x as f32 - 20.0).powi(2) + (y as f32 - 20.0).powi(2) > 100.0 {
+                    assert_eq!(h.get(x, y), 0.0, "({x}, {y}): only the inner mole is a feature");
                 }
             }
         }
@@ -810,11 +996,14 @@ mod tests {
         for (a, b) in whole.melanin_detail.data().iter().zip(boxed.melanin_detail.data()) {
             assert!((a - b).abs() < 1e-5, "{a} vs {b}");
         }
-        let (hw, hb) = (feature_holes(&whole.melanin_detail, 8.0), feature_holes_in_box(&boxed, 8.0));
-        for (a, b) in hw.data().iter().zip(hb.data()) {
-            // The box blurs' running sums round differently over a shorter row, and the
-            // smoothstep(3, 4) gate amplifies that ~20×: 4e-3 on a gate in [0, 1].
-            assert!((a - b).abs() < 4e-3, "{a} vs {b}");
+        for use_ in [SpotUse::MapHoles, SpotUse::TargetFeatures { skin: &skin }] {
+            let (hw, hb) =
+                (feature_holes(&whole.melanin_detail, use_, 8.0), feature_holes_in_box(&boxed, use_, 8.0));
+            for (a, b) in hw.data().iter().zip(hb.data()) {
+                // The box blurs' running sums round differently over a shorter row, and the
+                // smoothstep gate amplifies that ~20–40×: 4e-3 on a gate in [0, 1].
+                assert!((a - b).abs() < 4e-3, "{use_:?}: {a} vs {b}");
+            }
         }
     }
 }
