@@ -548,6 +548,15 @@ fn path_output_is_a_directory() {
 }
 
 #[test]
+fn path_inspect_output_is_a_file() {
+    let s = Scratch::new();
+    std::fs::write(s.path("taken"), b"x").unwrap();
+    let run = s.inspect(&[("-o", &s.p("taken"))], &[]);
+    refused(&s, &run, 2, &["taken", "is a file", "folder"], &["taken"]);
+    assert_eq!(std::fs::read(s.path("taken")).unwrap(), b"x");
+}
+
+#[test]
 fn path_unwritable_output() {
     // A folder nobody can create files in, even root: /proc.
     let s = Scratch::new();

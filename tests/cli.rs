@@ -70,3 +70,42 @@ fn user_trimaps() {
     let run = s.transfer(&[], &["--hair", "auto", "--target-trimap", &s.p("tri.png")]);
     assert_eq!(run.code, 0, "{}", run.stderr);
 }
+
+#[test]
+fn inspect_writes_exr_data_with_png_previews() {
+    let s = Scratch::new();
+    let dir = s.path("look");
+    let run = s.inspect(&[], &["--keep-features", "0.5"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let names = common::file_names(&dir);
+    for n in [
+        "cosmetic_map",
+        "mask_skin",
+        "before_warped",
+        "before_prepared",
+        "after_specular_mask",
+        "target_specular",
+        "before_melanin",
+        "target_hemoglobin",
+        "before_feature_spots",
+        "target_feature_spots",
+        "result",
+    ] {
+        for ext in ["exr", "png"] {
+            assert!(names.contains(&format!("{n}.{ext}")), "{n}.{ext} missing: {names:?}");
+        }
+    }
+    // Every EXR has its preview and nothing else is there (no temporary files).
+    assert!(names.iter().all(|n| n.ends_with(".exr") || n.ends_with(".png")), "{names:?}");
+    assert_eq!(names.iter().filter(|n| n.ends_with(".exr")).count(), names.len() / 2);
+    // The map's preview: C = 1 (no make-up, outside the face) is the paper's mid-grey 127.
+    let map = image::open(dir.join("cosmetic_map.png")).unwrap().to_rgb8();
+    assert_eq!(map.get_pixel(0, 0).0, [127, 127, 127]);
+    let c = cosmetic::io::read_image(&dir.join("cosmetic_map.exr"), &Default::default()).unwrap();
+    assert_eq!(c.get(0, 0), [1.0; 3]);
+    // The result is the transfer's, in the working space.
+    assert_eq!(s.transfer(&[], &["--keep-features", "0.5"]).code, 0);
+    let out = cosmetic::io::read_image(&s.path("out.exr"), &Default::default()).unwrap();
+    let res = cosmetic::io::read_image(&dir.join("result.exr"), &Default::default()).unwrap();
+    assert!(common::max_rel_diff(&res, &out, 1e-3) < 1e-5);
+}

@@ -3,6 +3,7 @@
 
 mod batch;
 mod compare;
+mod inspect;
 mod interrupt;
 mod landmarks;
 mod sheet;
@@ -32,6 +33,10 @@ pub struct Cli {
 pub enum Command {
     /// Transfer the make-up of a before/after pair (A, A*) onto a target face B.
     Transfer(Box<transfer::TransferArgs>),
+    /// Write what a transfer computed into a folder (same inputs as `transfer`): the
+    /// cosmetic map, masks, highlights, mattes, de-haired images, melanin/hemoglobin,
+    /// as EXR data with PNG previews.
+    Inspect(Box<inspect::InspectArgs>),
     /// CIEDE2000 statistics of an image against a reference over the face.
     Compare(compare::CompareArgs),
     /// Styles: extract a before/after pair into canonical space, apply styles (mix and
@@ -67,6 +72,7 @@ where
     let start = std::time::Instant::now();
     let result = match cli.command {
         Command::Transfer(a) => transfer::run(&a),
+        Command::Inspect(a) => inspect::run(&a),
         Command::Compare(a) => compare::run(&a),
         Command::Style(a) => style::run(&a),
         Command::Batch(a) => batch::run(&a),

@@ -103,8 +103,10 @@ pub struct LookArgs {
     /// §3.1): located in A and the map filled over them, so they never reach B.
     #[arg(long, value_enum, default_value = "auto")]
     pub features: Switch,
-    /// Strength of B's own features (moles, freckles, located as A's) in B* (1 keeps all
-    /// of B's, 0 removes them); the rest of B's skin texture is always kept.
+    /// Strength of B's own features (moles, freckles: compact dark spots of melanin) in
+    /// B*: 1 keeps all of B's, 0 removes them (their spots filled from the skin around),
+    /// in between the opacity of the feature layer, above 1 deeper; the rest of B's skin
+    /// texture is always kept.
     #[arg(long, value_parser = parse_finite, default_value_t = 1.0)]
     pub keep_features: f32,
     /// A* brought to A's exposure and white balance before mapping.
@@ -430,9 +432,10 @@ impl IoArgs {
     }
 }
 
+/// What `transfer` and `inspect` read: the images, their landmarks and trimaps, and the
+/// look and I/O flags.
 #[derive(Args, Debug)]
-#[command(allow_negative_numbers = true)]
-pub struct TransferArgs {
+pub struct TransferInputs {
     /// A: the example face before make-up.
     #[arg(long)]
     pub before: PathBuf,
@@ -451,13 +454,6 @@ pub struct TransferArgs {
     /// Landmarks of B (default: detected).
     #[arg(long)]
     pub target_landmarks: Option<PathBuf>,
-    /// Output image (.exr, .png, .tif, .jpg).
-    #[arg(short, long)]
-    pub output: PathBuf,
-    /// Also write inspection images into this folder: the cosmetic map, region masks,
-    /// highlight masks, B's brow/lash α, B's melanin and hemoglobin, warped A and A*.
-    #[arg(long)]
-    pub inspect: Option<PathBuf>,
     /// Trimap of A's brows and lashes (grey image: 0 skin, 1 hair, 0.5 unknown; values
     /// as stored, no colour conversion), instead of the automatic one. Needs `--hair auto`.
     #[arg(long)]
@@ -476,6 +472,20 @@ pub struct TransferArgs {
     pub look: LookArgs,
     #[command(flatten)]
     pub io: IoArgs,
+}
+
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct TransferArgs {
+    #[command(flatten)]
+    pub inputs: TransferInputs,
+    /// Output image (.exr, .png, .tif, .jpg).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Also write inspection images into this folder (as `cosmetic inspect` does, without
+    /// its pre-processing images in each face's own frame).
+    #[arg(long)]
+    pub inspect: Option<PathBuf>,
 }
 
 /// Provenance attributes written into outputs.
@@ -508,7 +518,49 @@ fn parse_mesh(s: &str) -> std::result::Result<MeshKind, String> {
     }
 }
 
+/// A transfer computed from its inputs, with what it was computed from.
+pub struct Computed {
+    pub params: Params,
+    pub detailed: pipeline::Detailed,
+    /// A, A*, B with their landmarks, as read (in their files' colour spaces).
+    pub faces: [Face; 3],
+    pub trimaps: crate::prepare::Trimaps,
+}
+
+impl TransferInputs {
+    /// The files read: images, then the landmark files given.
+    pub fn files(&self) -> Vec<&Path> {
+        let mut inputs: Vec<&Path> = vec![&self.before, &self.after, &self.target];
+        inputs.extend(
+            [&self.before_landmarks, &self.after_landmarks, &self.target_landmarks]
+                .into_iter()
+                .flatten()
+                .map(PathBuf::as_path),
+        );
+        inputs
+    }
+}
+
 pub fn run(args: &TransferArgs) -> Result<()> {
+    let inputs = args.inputs.files();
+    // Refuse to overwrite inputs before any work.
+    io::check_not_input(&args.output, &inputs)?;
+    Format::from_path(&args.output)?;
+    let c = compute(&args.inputs)?;
+    let args_in = &args.inputs;
+    let prov = provenance(
+        &c.params,
+        &[("before", &args_in.before), ("after", &args_in.after), ("target", &args_in.target)],
+    );
+    args_in.io.write(&args.output, &c.detailed.image, &inputs, prov)?;
+    if let Some(dir) = &args.inspect {
+        super::inspect::write_detailed(dir, &c.detailed)?;
+    }
+    Ok(())
+}
+
+/// Reads the inputs and runs the transfer (printing the exposure gain and the notes).
+pub fn compute(args: &TransferInputs) -> Result<Computed> {
     let params = args.look.params()?;
     let files = [&args.before_landmarks, &args.after_landmarks, &args.target_landmarks];
     if args.mesh == MeshKind::Dense && files.iter().any(|f| f.is_some()) {
@@ -517,17 +569,6 @@ pub fn run(args: &TransferArgs) -> Result<()> {
              drop --before-landmarks/--after-landmarks/--target-landmarks, or use --mesh 68",
         ));
     }
-    // Refuse to overwrite inputs before any work.
-    let after_lm = args.after_landmarks.clone().or_else(|| args.before_landmarks.clone());
-    let mut inputs: Vec<&Path> = vec![&args.before, &args.after, &args.target];
-    inputs.extend(
-        [&args.before_landmarks, &after_lm, &args.target_landmarks]
-            .into_iter()
-            .flatten()
-            .map(PathBuf::as_path),
-    );
-    io::check_not_input(&args.output, &inputs)?;
-    Format::from_path(&args.output)?;
     // The three reads are independent: in parallel, errors reported in A, A*, B order.
     let (a, (a_star, b)) = crate::timings::join(
         || args.io.read(&args.before, "before image (A)"),
@@ -594,13 +635,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     for n in &d.notes {
         eprintln!("cosmetic: {n}");
     }
-    let prov =
-        provenance(&params, &[("before", &args.before), ("after", &args.after), ("target", &args.target)]);
-    args.io.write(&args.output, &d.image, &inputs, prov)?;
-    if let Some(dir) = &args.inspect {
-        write_inspection(dir, &d)?;
-    }
-    Ok(())
+    Ok(Computed { params, detailed: d, faces: [fa, fas, fb], trimaps })
 }
 
 /// Reads a user trimap (first channel, values as stored) that must match `image`.
@@ -644,42 +679,4 @@ fn read_trimap(
         return Err(Error::pixels(path, format!("trimap {problem}")));
     }
     Ok(Some(t))
-}
-
-/// Writes the intermediate images of a transfer as float EXRs into `dir`.
-pub fn write_inspection(dir: &Path, d: &pipeline::Detailed) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let grey = |p: &crate::image::Plane| {
-        Image::from_rgb(p.width(), p.height(), p.data().iter().map(|v| [*v; 3]).collect(), ColourSpace::Raw)
-            .expect("size")
-    };
-    let mut map = d.map.clone();
-    map.space = ColourSpace::Raw;
-    let mut items: Vec<(&str, Image)> = vec![
-        ("cosmetic_map", map),
-        ("before_warped", d.before_warped.clone()),
-        ("after_warped", d.after_warped.clone()),
-        ("amount", grey(&d.amount)),
-        ("mask_face", grey(&d.masks.face)),
-        ("mask_skin", grey(&d.masks.skin)),
-        ("mask_eyes", grey(&d.masks.eyes)),
-        ("mask_lips", grey(&d.masks.lips)),
-        ("mask_brows", grey(&d.masks.brows)),
-    ];
-    let optional = [
-        ("specular_examples", &d.specular_examples),
-        ("specular_target", &d.specular_target),
-        ("hair_alpha", &d.hair_alpha),
-        ("melanin", &d.melanin),
-        ("hemoglobin", &d.hemoglobin),
-    ];
-    for (name, p) in optional {
-        if let Some(p) = p {
-            items.push((name, grey(p)));
-        }
-    }
-    for (name, img) in items {
-        io::write_image(&dir.join(format!("{name}.exr")), &img, &WriteOptions::default())?;
-    }
-    Ok(())
 }

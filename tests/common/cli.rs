@@ -59,6 +59,19 @@ impl Scratch {
     /// `transfer` with the defaults, `over` replacing (flag, value) pairs (an empty
     /// value drops the flag).
     pub fn transfer(&self, over: &[(&str, &str)], extra: &[&str]) -> Run {
+        self.run("transfer", over, extra)
+    }
+    /// `inspect` with the inputs of [`Scratch::transfer`] and `-o` the folder `look`.
+    pub fn inspect(&self, over: &[(&str, &str)], extra: &[&str]) -> Run {
+        let look = self.p("look");
+        let mut over = over.to_vec();
+        if !over.iter().any(|(k, _)| *k == "-o") {
+            over.push(("-o", &look));
+        }
+        self.run("inspect", &over, extra)
+    }
+    /// `command` (transfer or inspect) with the defaults of [`Scratch::transfer`].
+    fn run(&self, command: &str, over: &[(&str, &str)], extra: &[&str]) -> Run {
         let mut flags: Vec<(String, String)> = [
             ("--before", self.p("a.exr")),
             ("--after", self.p("astar.exr")),
@@ -76,7 +89,7 @@ impl Scratch {
                 None => flags.push((k.to_string(), v.to_string())),
             }
         }
-        let mut args: Vec<String> = vec!["transfer".into()];
+        let mut args: Vec<String> = vec![command.into()];
         for (k, v) in flags.into_iter().filter(|(_, v)| !v.is_empty()) {
             args.push(k);
             args.push(v);
