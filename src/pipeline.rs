@@ -826,8 +826,15 @@ fn finish_image(
             Appearance::Screened { .. } => texture_swap,
             Appearance::PaperGaussSeidel { .. } => true,
         };
+    // C low-passed on the skin: A's own skin texture is not make-up (src/transfer.rs).
+    let map = match params.map.skin_smoothing {
+        s if s > 0.0 && any => Cow::Owned(timings::stage("map smoothing on skin", || {
+            crate::transfer::smooth_on_skin(&example.map, &weights[0], s * iod)
+        })),
+        _ => Cow::Borrowed(&example.map),
+    };
     let t = timings::stage("amount and cover (Eq. 1, 3)", || {
-        apply(b, &example.map, &example.after, &example.illumination, &fields, solve)
+        apply(b, &map, &example.after, &example.illumination, &fields, solve)
     });
     let mut result = match (t.texture, params.appearance) {
         (Some(texture), Appearance::Screened { scale, solver }) => {

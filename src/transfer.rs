@@ -50,11 +50,14 @@ pub struct MapParams {
     pub epsilon: f32,
     /// C is clamped to `[1/range, range]` per channel.
     pub range: f32,
+    /// σ, in inter-ocular distances, of the low-pass taken of C on the skin
+    /// ([`smooth_on_skin`]); 0 keeps C as it is.
+    pub skin_smoothing: f32,
 }
 
 impl Default for MapParams {
     fn default() -> Self {
-        MapParams { epsilon: 0.03, range: 16.0 }
+        MapParams { epsilon: 0.03, range: 16.0, skin_smoothing: SKIN_SMOOTHING_IOD }
     }
 }
 
@@ -65,6 +68,12 @@ impl MapParams {
         }
         if !(self.range.is_finite() && self.range > 1.0) {
             return Err(Error::parameter(format!("map range {} must be a number > 1", self.range)));
+        }
+        if !(self.skin_smoothing.is_finite() && (0.0..=0.5).contains(&self.skin_smoothing)) {
+            return Err(Error::parameter(format!(
+                "map skin smoothing {} must be in [0, 0.5] inter-ocular distances",
+                self.skin_smoothing
+            )));
         }
         Ok(())
     }
@@ -86,6 +95,44 @@ pub fn median_luminance(img: &Image, mask: &Plane) -> Option<f32> {
     let mid = v.len() / 2;
     let (_, m, _) = v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     Some(*m)
+}
+
+/// Default σ of [`smooth_on_skin`], in inter-ocular distances (measured on the
+/// synthetic cases, README "Pre-processing": 0.01 / 0.02 / 0.04 gave face ΔE00 summed over
+/// c01–c07 of 6.69 / 6.61 / 6.67 against 6.93 unsmoothed).
+pub const SKIN_SMOOTHING_IOD: f32 = 0.02;
+
+/// C low-passed on the skin: `w · G_σ(w C) / G_σ(w) + (1 − w) · C` per channel, `w` the
+/// skin's region weight (DESIGN.md "Pre-processing" 4, "inherent skin features").
+/// On skin the make-up (foundation, blush, contour) changes over tenths of an
+/// inter-ocular distance, while what C holds at the scale of pores, fine lines and the
+/// edges of the nose's shadows is A's own skin: A* covers A's texture (foundation hides
+/// a line, so `a*/a` is bright along it), and the warp puts that inverse of A's texture
+/// where B has other lines. The ratio would print it onto B. The normalised convolution
+/// over the skin keeps the eyes' and lips' maps (sharp liner and lip edges) out of the
+/// skin's, and leaves them as they are. B's own texture is untouched (it is in `b`, not
+/// in C); A*'s texture still comes in through Eq. 2 for β < 1, as asked.
+pub fn smooth_on_skin(map: &Image, skin: &Plane, sigma_px: f32) -> Image {
+    assert_eq!((skin.width(), skin.height()), map.dimensions(), "skin weight must have the map's size");
+    if sigma_px <= 0.0 {
+        return map.clone();
+    }
+    let den = gaussian_plane(skin, sigma_px);
+    let mut out = map.clone();
+    for c in 0..3 {
+        let ch = map.channel(c);
+        let smooth = crate::filter::masked_gaussian_plane_over(&ch, skin, &den, sigma_px);
+        let mixed: Vec<f32> = ch
+            .data()
+            .par_iter()
+            .zip(smooth.data().par_iter())
+            .zip(skin.data().par_iter())
+            // w · G(wC)/G(w) + (1 − w) · C (doc above).
+            .map(|((v, sm), w)| if *w > 0.0 { w * sm + (1.0 - w) * v } else { *v })
+            .collect();
+        out.set_channel(c, &Plane::from_vec(ch.width(), ch.height(), mixed).expect("size"));
+    }
+    out
 }
 
 /// The cosmetic map `C = (a* + ε) / (a + ε)` per channel, clamped to

@@ -25,9 +25,12 @@ fn transfer_onto_the_example_itself_gives_the_after_image() {
     let a_star = painted(&a, &Look::EVENING);
     // Without locating A's skin features: on the example itself they are the target's own,
     // and filling the map over them (the default, so that they never transfer) departs from
-    // A*'s ratio there by design (measured: 0.259 with it, over this test's 0.25).
+    // A*'s ratio there by design (measured: 0.259 with it, over this test's 0.25). The same
+    // holds for the map's low-pass on the skin (transfer::smooth_on_skin: A's skin texture
+    // in C is, here, the target's own; measured 0.275 with it).
     let mut p = params(1.0, 1.0, 0.0);
     p.prep.remove_features = false;
+    p.map.skin_smoothing = 0.0;
     let out = transfer(&a, &a_star, &a, &p).unwrap();
     let de = face_mean(&out, &a_star);
     let untouched = face_mean(&a.image, &a_star);

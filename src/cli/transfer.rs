@@ -79,6 +79,10 @@ pub struct LookArgs {
     /// The cosmetic map is clamped to [1/R, R].
     #[arg(long, value_parser = parse_finite, default_value_t = MapParams::default().range)]
     pub map_range: f32,
+    /// σ of the low-pass taken of the cosmetic map on the skin, in inter-ocular
+    /// distances (A's pores and fine lines are not make-up); 0 = off.
+    #[arg(long, value_parser = parse_finite, default_value_t = MapParams::default().skin_smoothing)]
+    pub map_smoothing: f32,
     /// Resampling of the warped examples.
     #[arg(long, value_enum, default_value = "bicubic")]
     pub interpolation: InterpArg,
@@ -158,7 +162,11 @@ impl LookArgs {
             skin: region(self.skin_amount, self.skin_texture, self.skin_cover),
             eyes: region(self.eyes_amount, self.eyes_texture, self.eyes_cover),
             lips: region(self.lips_amount, self.lips_texture, self.lips_cover),
-            map: MapParams { epsilon: self.epsilon, range: self.map_range },
+            map: MapParams {
+                epsilon: self.epsilon,
+                range: self.map_range,
+                skin_smoothing: self.map_smoothing,
+            },
             appearance,
             interpolation: match self.interpolation {
                 InterpArg::Bilinear => Interpolation::Bilinear,
