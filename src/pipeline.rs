@@ -53,7 +53,12 @@ impl Default for Appearance {
 }
 
 /// Default detail scale of the appearance correction, in inter-ocular distances.
-pub const DEFAULT_TEXTURE_SCALE: f32 = 0.05;
+/// Measured on the synthetic cases with β ≠ 1 (c03, c06: β = 0.75), face ΔE00 after the
+/// map's skin low-pass: 0.02 → 1.069 / 1.200, 0.025 → 1.064 / 1.175, 0.03 → 1.068 / 1.163,
+/// 0.04 → 1.095 / 1.177, 0.05 → 1.142 / 1.223 (README "Pre-processing"); β swaps the
+/// skin's texture at the scale of pores and fine lines, as the paper's few Gauss–Seidel
+/// sweeps of Eq. 2 do, not the make-up's own shading.
+pub const DEFAULT_TEXTURE_SCALE: f32 = 0.03;
 
 /// Everything that controls a transfer.
 #[derive(Clone, Debug, PartialEq)]

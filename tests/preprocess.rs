@@ -228,11 +228,13 @@ fn moles_and_highlights_with_each_cases_parameters() {
         // 1.796 -> 1.003, face 1.375 -> 1.314 and 1.429 -> 1.365, leak 1.141 -> 1.192 and
         // 2.088 -> 1.832, c06 aspec / bspec 3.087 / 2.266 -> 3.056 / 2.193); then C
         // low-passed on the skin (transfer::smooth_on_skin, σ 0.02 IOD): c03 face 1.142,
-        // leak 1.035, bmole 1.248; c06 1.223, 1.774, 0.807, aspec / bspec 2.952 / 2.119.
-        ("c03-foundation-moles", 1.2, 1.1, 1.5, n, n),
+        // leak 1.035, bmole 1.248; c06 1.223, 1.774, 0.807, aspec / bspec 2.952 / 2.119;
+        // then the texture scale 0.05 -> 0.03 IOD: c03 1.068, 1.009, 1.254; c06 1.163,
+        // 1.504, 0.829, 2.438 / 2.106.
+        ("c03-foundation-moles", 1.12, 1.05, 1.5, n, n),
         ("c04-evening-spec-moles", 1.05, 1.0, 1.0, 0.95, 0.7),
         ("c05-natural-specular", 1.1, n, n, 2.9, 1.7),
-        ("c06-foundation-all", 1.3, 1.85, 1.5, 3.05, 2.2),
+        ("c06-foundation-all", 1.22, 1.6, 1.5, 2.55, 2.2),
         ("c07-natural-exposure", 1.0, n, n, 1.15, 0.8),
     ];
     for (name, face, leak, bmole, aspec, bspec) in bounds {
