@@ -44,7 +44,9 @@ const FLOOR_OF_MEDIAN: f32 = 1e-4;
 pub struct FeatureLayer {
     width: usize,
     height: usize,
-    /// `Δod` per pixel and channel (0 off the spots).
+    /// The spots' bounding box `(x0, y0, w, h)` (grown by 2 px), `None` without spots.
+    bounds: Option<(usize, usize, usize, usize)>,
+    /// `Δod` per pixel and channel of that box (0 off the spots).
     density: Vec<[f32; 3]>,
     /// The weight the layer was extracted with (the located spots).
     spots: Plane,
@@ -59,10 +61,11 @@ impl FeatureLayer {
     pub fn extract(img: &Image, spots: &Plane) -> (Image, FeatureLayer) {
         let (w, h) = img.dimensions();
         assert_eq!((spots.width(), spots.height()), (w, h), "spots must have the image's size");
-        let mut density = vec![[0.0f32; 3]; w * h];
+        let bounds = crate::prepare::support_box(spots, 2);
+        let mut density = vec![[0.0f32; 3]; bounds.map_or(0, |(_, _, bw, bh)| bw * bh)];
         let mut clean = img.clone();
-        if let Some((x0, y0, bw, bh)) = crate::prepare::support_box(spots, 2) {
-            let box_spots = Plane::from_fn(bw, bh, |x, y| spots.get(x0 + x, y0 + y));
+        if let Some(b @ (x0, y0, bw, bh)) = bounds {
+            let box_spots = crate::prepare::crop_plane(spots, b);
             for c in 0..3 {
                 let mut vals: Vec<f32> = (0..bh)
                     .flat_map(|y| (0..bw).map(move |x| (x, y)))
@@ -88,25 +91,19 @@ impl FeatureLayer {
                         }
                         // Δod = w · max(od − od_fill, 0) (module docs).
                         let d = wgt * (od.get(x, y) - fill.get(x, y)).max(0.0);
-                        let i = (y0 + y) * w + x0 + x;
-                        density[i][c] = d;
+                        density[y * bw + x][c] = d;
                         // The clean skin: v · exp(Δod).
-                        clean.pixels_mut()[i][c] *= d.exp();
+                        clean.pixels_mut()[(y0 + y) * w + x0 + x][c] *= d.exp();
                     }
                 }
             }
         }
-        (clean, FeatureLayer { width: w, height: h, density, spots: spots.clone() })
+        (clean, FeatureLayer { width: w, height: h, bounds, density, spots: spots.clone() })
     }
 
     /// The located spots this layer was taken from (soft, in [0, 1]).
     pub fn spots(&self) -> &Plane {
         &self.spots
-    }
-
-    /// The feature factor `m = exp(−Δod)` at pixel `i` and channel `c`.
-    pub fn factor(&self, i: usize, c: usize) -> f32 {
-        (-self.density[i][c]).exp()
     }
 
     /// `img` with the layer put back at `strength` K (module docs, "Strength").
@@ -116,7 +113,9 @@ impl FeatureLayer {
     pub fn apply(&self, img: &Image, strength: f32) -> Image {
         assert_eq!(img.dimensions(), (self.width, self.height), "layer must have the image's size");
         let mut out = img.clone();
-        for (p, d) in out.pixels_mut().iter_mut().zip(&self.density) {
+        let Some((x0, y0, bw, _)) = self.bounds else { return out };
+        for (j, d) in self.density.iter().enumerate() {
+            let p = &mut out.pixels_mut()[(y0 + j / bw) * self.width + x0 + j % bw];
             for c in 0..3 {
                 if d[c] != 0.0 {
                     p[c] *= strength_factor((-d[c]).exp(), strength);
@@ -177,7 +176,7 @@ mod tests {
         }
         // Off the spots nothing changes, bit for bit.
         assert_eq!(out.pixels()[2 * 40 + 2], img.pixels()[2 * 40 + 2]);
-        assert_eq!(layer.factor(2 * 40 + 2, 1), 1.0);
+        assert!(layer.bounds.is_some_and(|(x0, y0, _, _)| x0 > 2 && y0 > 2), "(2, 2) is off the layer");
         // Putting the layer back at strength 1 gives the image back.
         let back = layer.apply(&out, 1.0);
         for (a, b) in back.pixels().iter().zip(img.pixels()) {

@@ -471,6 +471,28 @@ pub fn masked_percentile_image(img: &Image, weight: &Plane, radius: usize, q: f3
     out
 }
 
+/// Square grey dilation (`pick = f32::max`, `init = 0` for weights ≥ 0) or erosion
+/// (`f32::min`, `init = 1` for weights ≤ 1) of half-width `r`, clipped at the borders:
+/// separable, rows in parallel (each output row is independent).
+pub fn square_extremum(p: &Plane, r: usize, init: f32, pick: fn(f32, f32) -> f32) -> Plane {
+    let (w, h) = (p.width(), p.height());
+    let mut rows = vec![0.0f32; w * h];
+    rows.par_chunks_mut(w.max(1)).zip(p.data().par_chunks(w.max(1))).for_each(|(out, row)| {
+        for (x, o) in out.iter_mut().enumerate() {
+            let (lo, hi) = (x.saturating_sub(r), (x + r).min(w - 1));
+            *o = row[lo..=hi].iter().copied().fold(init, pick);
+        }
+    });
+    let mut out = vec![0.0f32; w * h];
+    out.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, o)| {
+        let (lo, hi) = (y.saturating_sub(r), (y + r).min(h - 1));
+        for (x, v) in o.iter_mut().enumerate() {
+            *v = (lo..=hi).map(|yy| rows[yy * w + x]).fold(init, pick);
+        }
+    });
+    Plane::from_vec(w, h, out).expect("size")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

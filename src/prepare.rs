@@ -22,7 +22,6 @@ use crate::mesh::FaceMesh;
 use crate::skin::{skin_components, SkinComponents};
 use crate::specular::{specular_mask, SpecularSplit};
 use crate::warp::Warp;
-use rayon::prelude::*;
 use std::borrow::Cow;
 use std::path::Path;
 
@@ -354,7 +353,7 @@ pub(crate) fn support_box(mask: &Plane, margin: usize) -> Option<(usize, usize, 
     Some((x0, y0, x1 + 1 - x0, y1 + 1 - y0))
 }
 
-fn crop_plane(p: &Plane, (x0, y0, w, h): (usize, usize, usize, usize)) -> Plane {
+pub(crate) fn crop_plane(p: &Plane, (x0, y0, w, h): (usize, usize, usize, usize)) -> Plane {
     Plane::from_fn(w, h, |x, y| p.get(x0 + x, y0 + y))
 }
 
@@ -403,18 +402,15 @@ fn feature_holes_in_box(c: &SkinComponents, use_: SpotUse<'_>, radius: f32) -> P
     let Some(b) = support_box(md, margin) else {
         return Plane::zeros(md.width(), md.height());
     };
-    uncrop_plane(
-        &match use_ {
-            SpotUse::MapHoles => feature_holes(&crop_plane(md, b), SpotUse::MapHoles, radius),
-            SpotUse::TargetFeatures { skin } => feature_holes(
-                &crop_plane(md, b),
-                SpotUse::TargetFeatures { skin: &crop_plane(skin, b) },
-                radius,
-            ),
-        },
-        (b.0, b.1),
-        (md.width(), md.height()),
-    )
+    let skin_box;
+    let use_box = match use_ {
+        SpotUse::MapHoles => SpotUse::MapHoles,
+        SpotUse::TargetFeatures { skin } => {
+            skin_box = crop_plane(skin, b);
+            SpotUse::TargetFeatures { skin: &skin_box }
+        }
+    };
+    uncrop_plane(&feature_holes(&crop_plane(md, b), use_box, radius), (b.0, b.1), (md.width(), md.height()))
 }
 
 /// Where a face has moles and freckles (soft, in [0, 1]), from its melanin detail
@@ -471,24 +467,7 @@ pub fn feature_holes(melanin_detail: &Plane, use_: SpotUse<'_>, radius: f32) -> 
         SpotUse::TargetFeatures { skin } => compact_spots(&g, skin, radius),
         SpotUse::MapHoles => g,
     };
-    let r = (0.5 * radius).max(0.0).round() as usize;
-    let (w, h) = (g.width(), g.height());
-    // Separable square max filter, rows in parallel (each output row is independent).
-    let mut rows = vec![0.0f32; w * h];
-    rows.par_chunks_mut(w.max(1)).zip(g.data().par_chunks(w.max(1))).for_each(|(out, row)| {
-        for (x, o) in out.iter_mut().enumerate() {
-            let (lo, hi) = (x.saturating_sub(r), (x + r).min(w - 1));
-            *o = row[lo..=hi].iter().copied().fold(0.0, f32::max);
-        }
-    });
-    let mut out = vec![0.0f32; w * h];
-    out.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, o)| {
-        let (lo, hi) = (y.saturating_sub(r), (y + r).min(h - 1));
-        for (x, v) in o.iter_mut().enumerate() {
-            *v = (lo..=hi).map(|yy| rows[yy * w + x]).fold(0.0, f32::max);
-        }
-    });
-    Plane::from_vec(w, h, out).expect("size")
+    crate::filter::square_extremum(&g, (0.5 * radius).max(0.0).round() as usize, 0.0, f32::max)
 }
 
 /// What located spots are for; it sets how much evidence a spot needs.
@@ -536,21 +515,10 @@ const SPOT_MAX_ELONGATION: f32 = 2.5;
 fn compact_spots(g: &Plane, allowed: &Plane, radius: f32) -> Plane {
     let (w, h) = (g.width(), g.height());
     let inset = (0.5 * radius).ceil().max(1.0) as usize;
-    // Distance test to the skin's border: skin eroded by `inset` (separable min filter).
-    let mut rows = vec![0.0f32; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            let (lo, hi) = (x.saturating_sub(inset), (x + inset).min(w - 1));
-            rows[y * w + x] = (lo..=hi).map(|xx| allowed.data()[y * w + xx]).fold(1.0, f32::min);
-        }
-    }
+    // Distance test to the skin's border: the area eroded by `inset`.
+    let eroded = crate::filter::square_extremum(allowed, inset, 1.0, f32::min);
     let inside = |x: usize, y: usize| {
-        let (lo, hi) = (y.saturating_sub(inset), (y + inset).min(h - 1));
-        (lo..=hi).all(|yy| rows[yy * w + x] >= 0.5)
-            && y >= inset
-            && y + inset < h
-            && x >= inset
-            && x + inset < w
+        eroded.get(x, y) >= 0.5 && y >= inset && y + inset < h && x >= inset && x + inset < w
     };
     let mut out = g.clone();
     let mut seen = vec![false; w * h];
