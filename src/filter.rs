@@ -241,7 +241,7 @@ pub fn gaussian_plane(p: &Plane, sigma: f32) -> Plane {
 }
 
 /// How far (pixels) [`gaussian_plane`]'s filter reaches on each side, over all passes.
-fn gaussian_reach(sigma: f32) -> usize {
+pub(crate) fn gaussian_reach(sigma: f32) -> usize {
     if sigma > EXACT_SIGMA_MAX {
         box_radii_for_gaussian(sigma).iter().sum()
     } else {

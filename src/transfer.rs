@@ -3,8 +3,9 @@
 //! and the texture target g of the appearance correction (Eq. 2).
 
 use crate::error::{Error, Result};
-use crate::filter::gaussian_plane;
+use crate::filter::{gaussian_plane, gaussian_reach, masked_gaussian_plane_over};
 use crate::image::{Image, Plane};
+use crate::prepare::{crop_plane, support_box};
 use rayon::prelude::*;
 
 /// Amount, texture and cover of one region, validated.
@@ -117,20 +118,30 @@ pub fn smooth_on_skin(map: &Image, skin: &Plane, sigma_px: f32) -> Image {
     if sigma_px <= 0.0 {
         return map.clone();
     }
-    let den = gaussian_plane(skin, sigma_px);
+    // Only skin pixels change and only skin pixels feed them, so the filter runs on the
+    // skin's box grown by twice its reach: the whole frame's values (the argument of
+    // filter::gaussian_plane_of_support), on the face alone when the frame is larger.
+    let Some(b) = support_box(skin, 2 * gaussian_reach(sigma_px) + 1) else {
+        return map.clone();
+    };
+    let skin_b = crop_plane(skin, b);
+    let den = gaussian_plane(&skin_b, sigma_px);
     let mut out = map.clone();
+    let (x0, y0, bw, _) = b;
     for c in 0..3 {
-        let ch = map.channel(c);
-        let smooth = crate::filter::masked_gaussian_plane_over(&ch, skin, &den, sigma_px);
-        let mixed: Vec<f32> = ch
-            .data()
-            .par_iter()
-            .zip(smooth.data().par_iter())
-            .zip(skin.data().par_iter())
-            // w · G(wC)/G(w) + (1 − w) · C (doc above).
-            .map(|((v, sm), w)| if *w > 0.0 { w * sm + (1.0 - w) * v } else { *v })
-            .collect();
-        out.set_channel(c, &Plane::from_vec(ch.width(), ch.height(), mixed).expect("size"));
+        let ch = crop_plane(&map.channel(c), b);
+        let smooth = masked_gaussian_plane_over(&ch, &skin_b, &den, sigma_px);
+        let rows = out.pixels_mut().par_chunks_mut(map.width()).skip(y0);
+        rows.zip(smooth.data().par_chunks(bw).zip(skin_b.data().par_chunks(bw))).for_each(
+            |(row, (s_row, w_row))| {
+                for ((px, sm), w) in row[x0..x0 + bw].iter_mut().zip(s_row).zip(w_row) {
+                    if *w > 0.0 {
+                        // w · G(wC)/G(w) + (1 − w) · C (doc above).
+                        px[c] = w * sm + (1.0 - w) * px[c];
+                    }
+                }
+            },
+        );
     }
     out
 }
@@ -277,4 +288,46 @@ pub fn apply(
         }),
     }
     Transferred { colour, texture }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::colour::ColourSpace;
+
+    /// The skin's box gives the whole frame's values (`w · G(wC)/G(w) + (1 − w) · C`
+    /// computed here on the full frame) and leaves every pixel off the skin as it was.
+    #[test]
+    fn smoothing_on_the_skin_box_matches_the_whole_frame() {
+        let (w, h) = (90, 70);
+        let map = Image::from_fn(w, h, ColourSpace::LinRec709, |x, y| {
+            let t = ((x * 7 + y * 13) % 11) as f32 / 11.0;
+            [1.0 + 0.3 * t, 0.8 + 0.01 * x as f32, 1.2 - 0.005 * y as f32]
+        });
+        // Soft skin weight in one corner: its box grown by the reach stays inside the frame.
+        let skin = Plane::from_fn(w, h, |x, y| {
+            let d = ((x as f32 - 60.0).powi(2) + (y as f32 - 45.0).powi(2)).sqrt();
+            (1.0 - (d - 8.0) / 4.0).clamp(0.0, 1.0)
+        });
+        let sigma = 2.0;
+        let out = smooth_on_skin(&map, &skin, sigma);
+        let den = gaussian_plane(&skin, sigma);
+        for c in 0..3 {
+            let ch = map.channel(c);
+            let sm = masked_gaussian_plane_over(&ch, &skin, &den, sigma);
+            for i in 0..w * h {
+                let wt = skin.data()[i];
+                let expect =
+                    if wt > 0.0 { wt * sm.data()[i] + (1.0 - wt) * ch.data()[i] } else { ch.data()[i] };
+                let got = out.pixels()[i][c];
+                if wt > 0.0 {
+                    assert!((got - expect).abs() < 1e-5, "pixel {i} channel {c}: {got} vs {expect}");
+                } else {
+                    assert_eq!(got.to_bits(), expect.to_bits(), "off the skin pixel {i} changed");
+                }
+            }
+        }
+        // A skin weight that is zero everywhere leaves the map as it is.
+        assert_eq!(smooth_on_skin(&map, &Plane::zeros(w, h), sigma).pixels(), map.pixels());
+    }
 }
