@@ -162,6 +162,28 @@ fn image_nan_pixels_refused_or_repaired() {
 }
 
 #[test]
+fn image_nan_pixels_in_a_compared_result() {
+    let s = Scratch::new();
+    let mut img = read_image(&s.path("a.exr"), &Default::default()).unwrap();
+    img.set(100, 120, [0.2, f32::NAN, 0.3]);
+    write_image(&s.path("nan.exr"), &img, &WriteOptions::default()).unwrap();
+    img.set(100, 120, [0.2, f32::INFINITY, 0.3]);
+    write_image(&s.path("inf.exr"), &img, &WriteOptions::default()).unwrap();
+    // A NaN would drop out of the means (a false score), an Inf make the JSON invalid.
+    for bad in ["nan.exr", "inf.exr"] {
+        let run = cosmetic(&["compare", &s.p(bad), &s.p("a.exr"), "--landmarks", &s.p("a.pts")]);
+        refused(
+            &s,
+            &run,
+            4,
+            &[bad, "pixel (100, 120) channel G", "finite images only"],
+            &["nan.exr", "inf.exr"],
+        );
+        assert!(run.stdout.is_empty(), "a score was printed: {}", run.stdout);
+    }
+}
+
+#[test]
 fn image_inf_pixels_in_the_target() {
     let s = Scratch::new();
     let mut img = target();
@@ -297,6 +319,18 @@ fn limits_max_pixels_flag() {
     let s = Scratch::new();
     let run = s.transfer(&[], &["--max-pixels", "10000"]);
     refused(&s, &run, 6, &["a.exr", "exceeds the limit of 10000", "--max-pixels"], &[]);
+}
+
+#[test]
+fn parameter_texture_without_a_solver() {
+    let s = Scratch::new();
+    for flag in ["--texture", "--lips-texture"] {
+        let run = s.transfer(&[], &["--solver", "off", flag, "0.5"]);
+        refused(&s, &run, 2, &["--solver off", "texture", "--solver multigrid"], &[]);
+    }
+    // β = 1 is what --solver off computes: accepted.
+    let run = s.transfer(&[], &["--solver", "off", "--texture", "1"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
 }
 
 #[test]
@@ -613,6 +647,42 @@ fn path_output_folder_missing() {
     let s = Scratch::new();
     let run = s.transfer(&[("-o", &s.p("no/such/dir/out.exr"))], &[]);
     refused(&s, &run, 3, &["out.exr", "folder does not exist"], &[]);
+    // Checked before any work: with a broken target too, the folder is what is named.
+    std::fs::write(s.path("junk.png"), b"not a png").unwrap();
+    let run = s.transfer(&[("-o", &s.p("no/such/dir/out.exr")), ("--target", &s.p("junk.png"))], &[]);
+    refused(&s, &run, 3, &["out.exr", "folder does not exist"], &["junk.png"]);
+    // The same for a batch: before the first frame is read.
+    let (plates, out) = (s.p("junk.####.png"), s.p("no/such/dir/out.####.exr"));
+    let run = s.batch(&[("--target", &plates), ("-o", &out)], &["--frames", "1-2"]);
+    refused(&s, &run, 3, &["out.0001.exr", "folder does not exist"], &["junk.png"]);
+}
+
+#[test]
+fn path_inspect_would_overwrite_an_input() {
+    let s = Scratch::new();
+    // B sits in the inspection folder under the name of an inspection image.
+    std::fs::create_dir(s.path("look")).unwrap();
+    std::fs::copy(s.path("b.png"), s.path("look/cosmetic_map.png")).unwrap();
+    let before = std::fs::read(s.path("look/cosmetic_map.png")).unwrap();
+    let run = s.inspect(&[("--target", &s.p("look/cosmetic_map.png"))], &[]);
+    refused(&s, &run, 2, &["look/cosmetic_map.png", "over an input", "another inspection folder"], &["look"]);
+    assert_eq!(std::fs::read(s.path("look/cosmetic_map.png")).unwrap(), before, "B was overwritten");
+    let left: Vec<_> = std::fs::read_dir(s.path("look")).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, ["cosmetic_map.png"], "inspection files written before the refusal");
+    // `transfer --inspect` refuses before its own output is written.
+    let run = s.transfer(&[("--target", &s.p("look/cosmetic_map.png"))], &["--inspect", &s.p("look")]);
+    refused(&s, &run, 2, &["look/cosmetic_map.png", "never overwritten"], &["look"]);
+    assert_eq!(std::fs::read(s.path("look/cosmetic_map.png")).unwrap(), before, "B was overwritten");
+}
+
+#[test]
+fn path_transfer_inspect_folder_is_a_file() {
+    let s = Scratch::new();
+    std::fs::write(s.path("taken"), b"x").unwrap();
+    let run = s.transfer(&[], &["--inspect", &s.p("taken")]);
+    // Refused before the transfer: no out.exr.
+    refused(&s, &run, 2, &["taken", "is a file", "folder"], &["taken"]);
+    assert_eq!(std::fs::read(s.path("taken")).unwrap(), b"x");
 }
 
 #[test]

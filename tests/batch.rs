@@ -114,18 +114,28 @@ fn a_corrupt_frame_is_reported_and_the_batch_carries_on_then_resumes() {
     );
     assert!(attr("cosmetic/parameters").is_some() && attr("cosmetic/version").is_some());
 
-    // Repair the frame and resume: only 1003 is computed, the others are left alone.
+    // Repair the frame, damage another output (cut short) and resume: only 1003 and the
+    // damaged 1005 are computed, the others are left alone.
     let good = read_image(&shot.path("plates/b.1002.exr"), &ReadOptions::default()).unwrap();
     write_image(&shot.path("plates/b.1003.exr"), &good, &WriteOptions::default()).unwrap();
+    let whole = std::fs::read(shot.path("out/b.1005.exr")).unwrap();
+    std::fs::write(shot.path("out/b.1005.exr"), &whole[..whole.len() / 2]).unwrap();
     let mtime = |f: &str| std::fs::metadata(shot.path(f)).unwrap().modified().unwrap();
     let before: Vec<_> = ["out/b.1001.exr", "out/b.1006.exr"].iter().map(|f| mtime(f)).collect();
     std::thread::sleep(std::time::Duration::from_millis(20));
     let r = shot.batch("out", &["--style", &style, "--frames", "1001-1006", "--skip-existing"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    assert!(r.stderr.contains("1 written, 5 skipped (existing), 0 failed"), "{}", r.stderr);
+    assert!(r.stderr.contains("2 written, 4 skipped (existing), 0 failed"), "{}", r.stderr);
+    assert!(r.stderr.contains("frame 1005") && r.stderr.contains("does not pass --verify"), "{}", r.stderr);
     let after: Vec<_> = ["out/b.1001.exr", "out/b.1006.exr"].iter().map(|f| mtime(f)).collect();
     assert_eq!(before, after);
     assert_eq!(shot.outputs("out").len(), 6);
+    assert_eq!(std::fs::read(shot.path("out/b.1005.exr")).unwrap(), whole, "re-rendered frame differs");
+    // The style spelled another way is the same style: provenance paths are canonical.
+    let other_spelling = shot.p("plates/../evening.style.exr");
+    let v = shot.batch("out", &["--style", &other_spelling, "--frames", "1001-1006", "--verify"]);
+    assert_eq!(v.code, 0, "{}", v.stderr);
+    assert!(v.stderr.contains("6 frames: 6 complete"), "{}", v.stderr);
     // Plain progress lines when stderr is not a terminal.
     assert!(r.stderr.contains("frames/s") && r.stderr.contains("ETA"), "{}", r.stderr);
 }

@@ -74,7 +74,9 @@ pub struct BatchArgs {
     /// never more than --jobs (README "Batches").
     #[arg(long, value_name = "MIB")]
     pub memory_budget: Option<u64>,
-    /// Leave frames whose output already exists (resume an interrupted batch).
+    /// Leave frames whose output already exists and passes --verify's check (it decodes
+    /// and carries this batch's provenance): resumes an interrupted batch; a damaged or
+    /// foreign file is rendered again.
     #[arg(long)]
     pub skip_existing: bool,
     /// Smooth each frame's landmarks over up to N frames on each side (window clipped at
@@ -148,7 +150,7 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         let (b, lm) = (target.path(*f), target_lm.as_ref().map(|t| t.path(*f)));
         let mut inputs: Vec<&Path> = vec![&b];
         inputs.extend(lm.as_deref());
-        io::check_not_input(&output.path(*f), &inputs)?;
+        io::check_output(&output.path(*f), &inputs)?;
     }
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if jobs == 0 {
@@ -321,7 +323,18 @@ fn process(
 ) -> Result<Outcome> {
     let out = output.path(frame);
     if args.skip_existing && out.is_file() {
-        return Ok(Outcome::Skipped);
+        // Only a frame that `--verify` would pass is kept: it decodes and (EXR) carries
+        // this batch's provenance; a damaged or foreign file is rendered again.
+        let want = Format::from_path(&out)
+            .is_ok_and(super::verify::carries_attributes)
+            .then(|| frame_provenance(args, source, params, &target.path(frame), frame));
+        match super::verify::check_frame(&out, want.as_deref()) {
+            None => return Ok(Outcome::Skipped),
+            Some(problem) => eprintln!(
+                "cosmetic batch: frame {frame}: {} exists but does not pass --verify ({problem}): rendering it again",
+                out.display()
+            ),
+        }
     }
     let b_path = target.path(frame);
     let lm_path = match &target_lm {

@@ -42,7 +42,20 @@ fn load_linear(path: &Path, args: &CompareArgs) -> Result<Image> {
         max_memory: args.max_memory,
         ..ReadOptions::default()
     };
-    Ok(converted(&read_image(path, &options)?, ColourSpace::LinRec709))
+    let img = read_image(path, &options)?;
+    // A NaN would drop out of the means and an Inf make the JSON unreadable: refuse them.
+    if let Some((x, y, c)) = img.find_nonfinite() {
+        return Err(Error::pixels(
+            path,
+            format!(
+                "pixel ({x}, {y}) channel {} is {}: compare scores finite images only (transfer's \
+                 --fix-nonfinite repairs an input)",
+                ["R", "G", "B"][c],
+                img.get(x, y)[c]
+            ),
+        ));
+    }
+    Ok(converted(&img, ColourSpace::LinRec709))
 }
 
 pub fn run(args: &CompareArgs) -> Result<()> {

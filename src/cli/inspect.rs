@@ -154,30 +154,65 @@ fn preview(it: &Item) -> Image {
     Image::from_rgb(w, h, px, ColourSpace::Raw).expect("size")
 }
 
+/// Refuses an inspection folder that is a file, before any work.
+pub fn check_folder(dir: &Path) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::parameter(format!(
+            "{} is a file: the inspection output names a folder to write into",
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The two files of an item in `dir`: `NAME.exr` (data) and `NAME.png` (preview).
+fn item_paths(dir: &Path, name: &str) -> [PathBuf; 2] {
+    [dir.join(format!("{name}.exr")), dir.join(format!("{name}.png"))]
+}
+
 /// Writes `items` into `dir` (created): `NAME.exr` (float, ZIP) and `NAME.png` (8-bit).
-fn write_items(dir: &Path, items: &[Item]) -> Result<()> {
+/// Refuses, before writing anything, when one of those files is one of `inputs`
+/// (DESIGN.md "Interfaces": an input is never overwritten).
+fn write_items(dir: &Path, items: &[Item], inputs: &[&Path]) -> Result<()> {
+    for it in items {
+        for p in item_paths(dir, &it.name) {
+            io::check_not_input(&p, inputs).map_err(|_| {
+                Error::parameter(format!(
+                    "the inspection would write {} over an input: choose another inspection folder",
+                    p.display()
+                ))
+            })?;
+        }
+    }
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let png = WriteOptions { eight_bit: true, ..WriteOptions::default() };
     for it in items {
-        io::write_image(&dir.join(format!("{}.exr", it.name)), &it.image, &WriteOptions::default())?;
-        io::write_image(&dir.join(format!("{}.png", it.name)), &preview(it), &png)?;
+        let [exr, png_path] = item_paths(dir, &it.name);
+        io::write_image(&exr, &it.image, &WriteOptions::default())?;
+        io::write_image(&png_path, &preview(it), &png)?;
     }
     Ok(())
 }
 
 /// `transfer --inspect DIR`: the items in B's frame.
-pub fn write_detailed(dir: &Path, d: &Detailed) -> Result<()> {
-    write_items(dir, &detailed_items(d))
+pub fn write_detailed(dir: &Path, d: &Detailed, inputs: &[&Path]) -> Result<()> {
+    write_items(dir, &detailed_items(d), inputs)
+}
+
+/// Checks that `transfer --inspect DIR` would write no input over, before the transfer's
+/// own output is written.
+pub fn check_detailed(dir: &Path, d: &Detailed, inputs: &[&Path]) -> Result<()> {
+    for it in detailed_items(d) {
+        for p in item_paths(dir, &it.name) {
+            io::check_not_input(&p, inputs)?;
+        }
+    }
+    Ok(())
 }
 
 pub fn run(args: &InspectArgs) -> Result<()> {
     let dir = &args.output;
-    if dir.exists() && !dir.is_dir() {
-        return Err(Error::parameter(format!(
-            "{} is a file: `cosmetic inspect -o` names a folder to write into",
-            dir.display()
-        )));
-    }
+    check_folder(dir)?;
     let c = compute(&args.inputs)?;
     // B's own items come below with A's and A*'s (`target_*`): not twice.
     let of_b = ["specular_target", "hair_alpha", "features_target", "melanin", "hemoglobin"];
@@ -193,7 +228,7 @@ pub fn run(args: &InspectArgs) -> Result<()> {
         items.extend(prepared_items(label, p));
     }
     items.push(item("result", converted(&c.detailed.image, ws), Kind::Colour));
-    write_items(dir, &items)?;
+    write_items(dir, &items, &args.inputs.files())?;
     eprintln!(
         "cosmetic: wrote {} inspection images (EXR data, PNG previews) into {}",
         items.len(),

@@ -150,7 +150,7 @@ pub fn run(args: &LandmarksArgs) -> Result<()> {
     let outputs: Vec<&Path> =
         [&args.output, &args.overlay, &args.dense].into_iter().flatten().map(PathBuf::as_path).collect();
     for o in &outputs {
-        crate::io::check_not_input(o, &[&args.image])?;
+        crate::io::check_output(o, &[&args.image])?;
     }
     let image = args.io.read(&args.image, "image")?;
     let det = detector(args.io.models.as_deref())?;

@@ -176,7 +176,7 @@ pub fn run(args: &SheetArgs) -> Result<()> {
     outputs.push("index.html".to_string());
     outputs.push(sheet_name.clone());
     for o in &outputs {
-        io::check_not_input(&dest.join(o), &inputs)?;
+        io::check_output(&dest.join(o), &inputs)?;
     }
 
     let b = args.io.read(&args.target, "target image (B)")?;

@@ -114,10 +114,13 @@ impl Resolved {
         let mut v = Vec::new();
         for (k, region) in Region::ALL.iter().enumerate() {
             let p = &self.paths[self.index[k]];
-            v.push((format!("cosmetic/style/{}", region.name()), AttrValue::Text(p.display().to_string())));
+            v.push((
+                format!("cosmetic/style/{}", region.name()),
+                AttrValue::Text(super::transfer::provenance_path(p)),
+            ));
         }
         if let Some(p) = &self.preset {
-            v.push(("cosmetic/preset".to_string(), AttrValue::Text(p.display().to_string())));
+            v.push(("cosmetic/preset".to_string(), AttrValue::Text(super::transfer::provenance_path(p))));
         }
         v
     }
@@ -242,7 +245,7 @@ pub fn run(args: &StyleArgs) -> Result<()> {
 fn extract(args: &ExtractArgs) -> Result<()> {
     let after_lm = args.after_landmarks.clone().unwrap_or_else(|| args.before_landmarks.clone());
     let inputs: Vec<&Path> = vec![&args.before, &args.after, &args.before_landmarks, &after_lm];
-    io::check_not_input(&args.output, &inputs)?;
+    io::check_output(&args.output, &inputs)?;
     let a = args.io.read(&args.before, "before image (A)")?;
     let a_star = args.io.read(&args.after, "after image (A*)")?;
     let la = args.io.read_landmarks(&args.before_landmarks, &a)?;
@@ -273,7 +276,7 @@ fn apply(args: &ApplyArgs) -> Result<()> {
     let mut inputs: Vec<&Path> = vec![&args.target];
     inputs.extend(args.target_landmarks.as_deref());
     inputs.extend(resolved.inputs());
-    io::check_not_input(&args.output, &inputs)?;
+    io::check_output(&args.output, &inputs)?;
     Format::from_path(&args.output)?;
     let b = args.io.read(&args.target, "target image (B)")?;
     let lb = super::landmarks::resolve_checked(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;

@@ -158,6 +158,13 @@ impl LookArgs {
         if self.iterations.is_some() && !matches!(self.solver, SolverArg::GaussSeidel) {
             return Err(Error::parameter("--iterations only applies to --solver gauss-seidel"));
         }
+        let textures = [self.texture, self.skin_texture, self.eyes_texture, self.lips_texture];
+        if matches!(self.solver, SolverArg::Off) && textures.iter().flatten().any(|t| *t != 1.0) {
+            return Err(Error::parameter(
+                "--solver off skips the appearance correction (Eq. 2), where texture (β) acts: \
+                 drop --texture / --REGION-texture, or use --solver multigrid",
+            ));
+        }
         let params = Params {
             skin: region(self.skin_amount, self.skin_texture, self.skin_cover),
             eyes: region(self.eyes_amount, self.eyes_texture, self.eyes_cover),
@@ -504,9 +511,24 @@ pub fn provenance(params: &Params, sources: &[(&str, &Path)]) -> Vec<(String, At
         ("cosmetic/parameters".to_string(), AttrValue::Text(format!("{params:?}"))),
     ];
     for (k, p) in sources {
-        v.push((format!("cosmetic/{k}"), AttrValue::Text(p.display().to_string())));
+        v.push((format!("cosmetic/{k}"), AttrValue::Text(provenance_path(p))));
     }
     v
+}
+
+/// A path as provenance records it: absolute and canonical (so that `batch --verify` and
+/// `--skip-existing` from another folder, or with the path spelled another way, find
+/// the same value), through its folder when the file itself is gone, else as given.
+pub fn provenance_path(p: &Path) -> String {
+    let resolved = std::fs::canonicalize(p).ok().or_else(|| {
+        let name = p.file_name()?;
+        let dir = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        Some(std::fs::canonicalize(dir).ok()?.join(name))
+    });
+    resolved.unwrap_or_else(|| p.to_path_buf()).display().to_string()
 }
 
 /// What drives the warp A→B (`--mesh`).
@@ -552,9 +574,15 @@ impl TransferInputs {
 pub fn run(args: &TransferArgs) -> Result<()> {
     let inputs = args.inputs.files();
     // Refuse to overwrite inputs before any work.
-    io::check_not_input(&args.output, &inputs)?;
+    io::check_output(&args.output, &inputs)?;
     Format::from_path(&args.output)?;
+    if let Some(dir) = &args.inspect {
+        super::inspect::check_folder(dir)?;
+    }
     let c = compute(&args.inputs)?;
+    if let Some(dir) = &args.inspect {
+        super::inspect::check_detailed(dir, &c.detailed, &inputs)?;
+    }
     let args_in = &args.inputs;
     let prov = provenance(
         &c.params,
@@ -562,7 +590,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     );
     args_in.io.write(&args.output, &c.detailed.image, &inputs, prov)?;
     if let Some(dir) = &args.inspect {
-        super::inspect::write_detailed(dir, &c.detailed)?;
+        super::inspect::write_detailed(dir, &c.detailed, &inputs)?;
     }
     Ok(())
 }

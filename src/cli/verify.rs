@@ -80,7 +80,7 @@ pub fn check_frame(path: &Path, expected: Option<&[(String, AttrValue)]>) -> Opt
 /// Whether the provenance of files of `format` can be checked: EXR headers keep it
 /// (both writers); the built-in PNG/TIFF/JPEG writers do not write it, and what other
 /// formats keep through OpenImageIO (names, integer types) is not pinned down.
-fn carries_attributes(format: Format) -> bool {
+pub(crate) fn carries_attributes(format: Format) -> bool {
     format == Format::Exr
 }
 
@@ -143,7 +143,8 @@ pub fn run(
     let redo: Vec<i64> = bad.iter().map(|(f, _, _)| *f).collect();
     let list = format_frames(&redo);
     eprintln!(
-        "cosmetic batch --verify: render again with --frames {list} (add --skip-existing to keep the others)"
+        "cosmetic batch --verify: render again with --frames {list} (or the whole range with --skip-existing: \
+         it keeps only the frames that pass this check)"
     );
     let first = &bad[0];
     let message = format!(

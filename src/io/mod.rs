@@ -354,15 +354,50 @@ pub fn check_not_input(output: &Path, inputs: &[&Path]) -> Result<()> {
     Ok(())
 }
 
+/// Checks an output path before any work: not one of `inputs` ([`check_not_input`]), not
+/// a folder, and in a folder that exists (so that a long render does not end in "no
+/// such file or directory").
+pub fn check_output(output: &Path, inputs: &[&Path]) -> Result<()> {
+    check_not_input(output, inputs)?;
+    if output.is_dir() {
+        return Err(Error::io(
+            output,
+            std::io::Error::other(format!(
+                "is a directory: the output names a file (e.g. {})",
+                output.join("out.exr").display()
+            )),
+        ));
+    }
+    let dir = output_folder(output);
+    if !dir.is_dir() {
+        return Err(Error::io(
+            output,
+            std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!(
+                    "the output folder does not exist ({}): create it or choose another output",
+                    dir.display()
+                ),
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The folder an output file goes into (`.` for a bare name).
+fn output_folder(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
 /// A temporary name beside `path` (same folder, so the rename is atomic).
 fn temporary_path(path: &Path) -> Result<PathBuf> {
     let name = path
         .file_name()
         .ok_or_else(|| Error::parameter(format!("output path {} has no file name", path.display())))?;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
+    let dir = output_folder(path);
     if !dir.is_dir() {
         return Err(Error::io(
             path,
@@ -384,10 +419,7 @@ pub fn stale_temporaries(path: &Path) -> Vec<PathBuf> {
     let Some(name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else {
         return Vec::new();
     };
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
+    let dir = output_folder(path);
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("tmp");
     let (head, tail) = (format!(".{name}."), format!(".tmp.{ext}"));
     let Ok(entries) = std::fs::read_dir(&dir) else {

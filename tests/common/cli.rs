@@ -61,6 +61,11 @@ impl Scratch {
     pub fn transfer(&self, over: &[(&str, &str)], extra: &[&str]) -> Run {
         self.run("transfer", over, extra)
     }
+    /// `batch` with the inputs of [`Scratch::transfer`] (`--target` and `-o` are
+    /// patterns to give in `over`).
+    pub fn batch(&self, over: &[(&str, &str)], extra: &[&str]) -> Run {
+        self.run("batch", over, extra)
+    }
     /// `inspect` with the inputs of [`Scratch::transfer`] and `-o` the folder `look`.
     pub fn inspect(&self, over: &[(&str, &str)], extra: &[&str]) -> Run {
         let look = self.p("look");
