@@ -334,6 +334,30 @@ fn parameter_texture_without_a_solver() {
 }
 
 #[test]
+fn parameter_style_extract_output() {
+    let s = Scratch::new();
+    let extract = |out: &str, extra: &[&str]| {
+        let mut args =
+            vec!["style", "extract", "--before", "", "--after", "", "--before-landmarks", "", "-o", out];
+        let (a, astar, pts) = (s.p("a.exr"), s.p("astar.exr"), s.p("a.pts"));
+        args[3] = &a;
+        args[5] = &astar;
+        args[7] = &pts;
+        let mut args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+        args.extend(extra.iter().map(|a| a.to_string()));
+        cosmetic(&args.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    // A style is an EXR, whatever the name says.
+    let run = extract(&s.p("look.png"), &[]);
+    refused(&s, &run, 2, &["look.png", "NAME.style.exr"], &[]);
+    // Output flags that a style does not take are refused, not ignored.
+    for flag in [&["--half"][..], &["--compression", "none"], &["--output-space", "acescg"]] {
+        let run = extract(&s.p("look.style.exr"), flag);
+        refused(&s, &run, 2, &["32-bit float", "do not apply to style extract"], &[]);
+    }
+}
+
+#[test]
 fn limits_max_memory_flag() {
     let s = Scratch::new();
     let run = s.transfer(&[], &["--max-memory", "0.001"]);

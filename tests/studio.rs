@@ -154,6 +154,8 @@ fn plate(space: ColourSpace) -> Image {
         ("aperture".into(), AttrValue::Float(2.8)),
         ("isoSpeed".into(), AttrValue::Float(800.0)),
         ("utcOffset".into(), AttrValue::Float(3600.0)),
+        // 01:02:03:04 (SMPTE 12M TV60 packing), read by both backends as `timecode`.
+        ("timeCode".into(), AttrValue::Ints { type_name: "timecode".into(), values: vec![0x0102_0304, 0] }),
     ];
     img
 }

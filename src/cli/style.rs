@@ -246,6 +246,21 @@ fn extract(args: &ExtractArgs) -> Result<()> {
     let after_lm = args.after_landmarks.clone().unwrap_or_else(|| args.before_landmarks.clone());
     let inputs: Vec<&Path> = vec![&args.before, &args.after, &args.before_landmarks, &after_lm];
     io::check_output(&args.output, &inputs)?;
+    let is_exr = args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    if !is_exr {
+        return Err(Error::parameter(format!(
+            "{}: a style is a multi-layer EXR: name it NAME.style.exr",
+            args.output.display()
+        )));
+    }
+    // DESIGN.md "Styles": the map and the examples are kept at full precision.
+    let io = &args.io;
+    if io.half || io.output_space.is_some() || io.compression != io::ExrCompression::Zip || io.depth != 16 {
+        return Err(Error::parameter(
+            "a style is always written as 32-bit float, ZIP, in its working space (--working-space): \
+             --half, --compression, --depth and --output-space do not apply to style extract",
+        ));
+    }
     let a = args.io.read(&args.before, "before image (A)")?;
     let a_star = args.io.read(&args.after, "after image (A*)")?;
     let la = args.io.read_landmarks(&args.before_landmarks, &a)?;

@@ -431,6 +431,7 @@ impl IoArgs {
             };
             let mut out = image.clone();
             cfg.from_working(&mut out, &dst)?;
+            note_half_range(path, &out, &options, format);
             return io::write_image(path, &out, &options);
         }
         let space = match &self.output_space {
@@ -443,7 +444,22 @@ impl IoArgs {
         };
         // Already in the output space (the usual linear EXR): written as it is, no copy.
         let out = crate::colour::in_space(image, space);
+        note_half_range(path, &out, &options, format);
         io::write_image(path, &out, &options)
+    }
+}
+
+/// Says when a half EXR clamps samples to the half range (`io::HALF_MAX`).
+fn note_half_range(path: &Path, image: &Image, options: &WriteOptions, format: Format) {
+    if options.half && format == Format::Exr {
+        let n = io::beyond_half(image);
+        if n > 0 {
+            eprintln!(
+                "cosmetic: {}: {n} samples beyond the half-float range written as ±{} (drop --half for 32-bit float)",
+                path.display(),
+                io::HALF_MAX
+            );
+        }
     }
 }
 

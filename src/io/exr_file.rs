@@ -213,6 +213,40 @@ fn attr_to_exr(v: &AttrValue) -> Option<AttributeValue> {
     })
 }
 
+/// SMPTE time code as OpenImageIO keeps it (`timecode`: the TV60-packed time and the
+/// user data, SMPTE 12M), so that both I/O backends carry it the same way.
+fn time_code_attr(t: &x::attribute::TimeCode) -> Option<AttrValue> {
+    let time = t.pack_time_as_tv60_u32().ok()?;
+    Some(AttrValue::Ints {
+        type_name: "timecode".into(),
+        values: vec![time.into(), t.pack_user_data_as_u32().into()],
+    })
+}
+
+fn time_code_from(v: &AttrValue) -> Option<x::attribute::TimeCode> {
+    match v {
+        AttrValue::Ints { values, .. } if values.len() == 2 => {
+            let (time, user) = (u32::try_from(values[0]).ok()?, u32::try_from(values[1]).ok()?);
+            Some(x::attribute::TimeCode::from_tv60_time(time, user))
+        }
+        _ => None,
+    }
+}
+
+/// Film key code as OpenImageIO keeps it (`keycode`: seven integers in the EXR order).
+fn key_code_attr(k: &x::attribute::KeyCode) -> AttrValue {
+    let v = [
+        k.film_manufacturer_code,
+        k.film_type,
+        k.film_roll_prefix,
+        k.count,
+        k.perforation_offset,
+        k.perforations_per_frame,
+        k.perforations_per_count,
+    ];
+    AttrValue::Ints { type_name: "keycode".into(), values: v.iter().map(|&i| i.into()).collect() }
+}
+
 /// Header attributes worth carrying: custom ones plus the common named ones.
 fn collect_attributes(shared: &x::ImageAttributes, own: &x::LayerAttributes) -> Attributes {
     let mut out: Attributes = Vec::new();
@@ -244,6 +278,29 @@ fn collect_attributes(shared: &x::ImageAttributes, own: &x::LayerAttributes) -> 
             "worldToNDC",
             own.world_to_normalized_device.map(|m| AttrValue::Floats(m.iter().map(|f| *f as f64).collect())),
         ),
+        ("whiteLuminance", float(&own.white_luminance)),
+        ("adoptedNeutral", own.adopted_neutral.map(|v| AttrValue::Floats(vec![v.x() as f64, v.y() as f64]))),
+        ("renderingTransform", text(&own.rendering_transform_name)),
+        ("lookModTransform", text(&own.look_modification_transform_name)),
+        ("xDensity", float(&own.horizontal_density)),
+        ("longitude", float(&own.longitude)),
+        ("latitude", float(&own.latitude)),
+        ("altitude", float(&own.altitude)),
+        ("focus", float(&own.focus)),
+        ("wrapmodes", text(&own.wrap_mode_name)),
+        ("view", text(&own.view_name)),
+        ("near", float(&own.near_clip_plane)),
+        ("far", float(&own.far_clip_plane)),
+        ("fieldOfViewHorizontal", float(&own.horizontal_field_of_view)),
+        ("fieldOfViewVertical", float(&own.vertical_field_of_view)),
+        (
+            "multiView",
+            own.multi_view_names
+                .as_ref()
+                .map(|v| AttrValue::TextList(v.iter().map(|t| t.to_string()).collect())),
+        ),
+        ("keyCode", own.film_key_code.map(|k| key_code_attr(&k))),
+        ("timeCode", shared.time_code.and_then(|t| time_code_attr(&t))),
     ];
     out.extend(named.into_iter().filter_map(|(k, v)| Some((k.to_string(), v?))));
     out
@@ -278,7 +335,9 @@ fn encode(path: &Path, img: &Image, options: &WriteOptions) -> Result<Vec<u8>> {
     let (w, h) = img.dimensions();
     let samples = |values: Vec<f32>| {
         if options.half {
-            x::FlatSamples::F16(values.into_iter().map(half::f16::from_f32).collect())
+            x::FlatSamples::F16(
+                values.into_iter().map(|v| half::f16::from_f32(super::half_range(v))).collect(),
+            )
         } else {
             x::FlatSamples::F32(values)
         }
@@ -313,6 +372,7 @@ fn encode(path: &Path, img: &Image, options: &WriteOptions) -> Result<Vec<u8>> {
     let encoding =
         x::Encoding { compression, blocks: x::Blocks::ScanLines, line_order: x::LineOrder::Increasing };
     let mut layer_attrs = x::LayerAttributes::default();
+    let mut time_code = None;
     for (k, v) in img.attributes.iter().chain(options.extra_attributes.iter()) {
         let text = || match v {
             AttrValue::Text(t) => Text::new_or_none(t),
@@ -346,12 +406,43 @@ fn encode(path: &Path, img: &Image, options: &WriteOptions) -> Result<Vec<u8>> {
                     }
                 }
             }
+            "whiteLuminance" => layer_attrs.white_luminance = float(),
+            "adoptedNeutral" => {
+                layer_attrs.adopted_neutral = match v {
+                    AttrValue::Floats(f) if f.len() == 2 => Some(x::Vec2(f[0] as f32, f[1] as f32)),
+                    _ => None,
+                }
+            }
+            "renderingTransform" => layer_attrs.rendering_transform_name = text(),
+            "lookModTransform" => layer_attrs.look_modification_transform_name = text(),
+            "xDensity" => layer_attrs.horizontal_density = float(),
+            "longitude" => layer_attrs.longitude = float(),
+            "latitude" => layer_attrs.latitude = float(),
+            "altitude" => layer_attrs.altitude = float(),
+            "focus" => layer_attrs.focus = float(),
+            "wrapmodes" => layer_attrs.wrap_mode_name = text(),
+            "view" => layer_attrs.view_name = text(),
+            "near" => layer_attrs.near_clip_plane = float(),
+            "far" => layer_attrs.far_clip_plane = float(),
+            "fieldOfViewHorizontal" => layer_attrs.horizontal_field_of_view = float(),
+            "fieldOfViewVertical" => layer_attrs.vertical_field_of_view = float(),
+            "multiView" => {
+                if let AttrValue::TextList(l) = v {
+                    layer_attrs.multi_view_names = Some(l.iter().filter_map(Text::new_or_none).collect());
+                }
+            }
+            // OpenImageIO spells it `smpte:TimeCode`.
+            "timeCode" | "smpte:TimeCode" => time_code = time_code_from(v).or(time_code),
+            // The `exr` crate (1.74) writes 6 of a key code's 7 integers (it leaves out
+            // perforationsPerFrame) and then cannot read its own file: not written here
+            // (read, and written through OpenImageIO, `--io oiio`).
+            "keyCode" | "smpte:KeyCode" => {}
             // Written from the image's own fields.
             "chromaticities" | "displayWindow" | "dataWindow" | "channels" | "compression" | "lineOrder"
             | "pixelAspectRatio" | "screenWindowCenter" | "screenWindowWidth" | "name" | "type"
             | "version" | "chunkCount" | "tiles" => {}
-            // Other standard names the crate types itself (timeCode, keyCode, ...): the
-            // crate refuses them as custom attributes ("reserved"), so they are dropped.
+            // The rest of the standard names (envmap, preview, deepImageState, ...) describe
+            // the file's own layout; the crate refuses them as custom attributes.
             _ if exr::meta::header::standard_names::ALL.contains(&k.as_bytes()) => {}
             _ => {
                 if let (Some(name), Some(value)) = (Text::new_or_none(k), attr_to_exr(v)) {
@@ -367,6 +458,7 @@ fn encode(path: &Path, img: &Image, options: &WriteOptions) -> Result<Vec<u8>> {
     let d = windows.display;
     image.attributes.display_window =
         x::IntegerBounds::new((d[0], d[1]), (d[2].max(1) as usize, d[3].max(1) as usize));
+    image.attributes.time_code = time_code;
     image.attributes.chromaticities = img.space.chromaticities().filter(|_| img.space.is_linear()).map(|c| {
         let v = |p: [f64; 2]| x::Vec2(p[0] as f32, p[1] as f32);
         x::attribute::Chromaticities { red: v(c.red), green: v(c.green), blue: v(c.blue), white: v(c.white) }
@@ -533,5 +625,83 @@ mod tests {
             assert!(back.attributes.iter().any(|(k, v)| k == "custom/k7" && *v == AttrValue::Int(7)));
         }
         assert!(files.windows(2).all(|w| w[0] == w[1]));
+    }
+
+    /// The standard header attributes a plate carries through a pipeline (SMPTE time and
+    /// key codes, white luminance, camera and view data) come back as they went in.
+    #[test]
+    fn standard_attributes_round_trip() {
+        let mut img = Image::from_fn(8, 4, ColourSpace::LinRec709, |x, y| [x as f32, y as f32, 0.5]);
+        // 01:02:03:04 in TV60 packing (BCD digits), drop-frame bit 6 set; user data.
+        let tc = (0x04 | 0x40) | (0x03 << 8) | (0x02 << 16) | (0x01 << 24);
+        img.attributes = vec![
+            (
+                "timeCode".into(),
+                AttrValue::Ints { type_name: "timecode".into(), values: vec![tc, 0x1234_5678] },
+            ),
+            ("whiteLuminance".into(), AttrValue::Float(100.0)),
+            ("adoptedNeutral".into(), AttrValue::Floats(vec![0.3127, 0.329])),
+            ("renderingTransform".into(), AttrValue::Text("RRT".into())),
+            ("lookModTransform".into(), AttrValue::Text("LMT".into())),
+            ("xDensity".into(), AttrValue::Float(72.0)),
+            ("longitude".into(), AttrValue::Float(-122.5)),
+            ("latitude".into(), AttrValue::Float(37.75)),
+            ("altitude".into(), AttrValue::Float(12.0)),
+            ("focus".into(), AttrValue::Float(3.5)),
+            ("wrapmodes".into(), AttrValue::Text("clamp".into())),
+            ("view".into(), AttrValue::Text("left".into())),
+            ("multiView".into(), AttrValue::TextList(vec!["left".into(), "right".into()])),
+            ("near".into(), AttrValue::Float(0.1)),
+            ("far".into(), AttrValue::Float(1000.0)),
+            ("fieldOfViewHorizontal".into(), AttrValue::Float(40.0)),
+            ("fieldOfViewVertical".into(), AttrValue::Float(22.5)),
+        ];
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("plate.exr");
+        write(&p, &img, &WriteOptions::default()).unwrap();
+        let back = read(&p, &Limits::default()).unwrap();
+        for (k, v) in &img.attributes {
+            let got = back.attributes.iter().find(|(n, _)| n == k).map(|(_, v)| v);
+            let same = match (v, got) {
+                (AttrValue::Float(a), Some(AttrValue::Float(b))) => (*a as f32) == (*b as f32),
+                (AttrValue::Floats(a), Some(AttrValue::Floats(b))) => {
+                    a.len() == b.len() && a.iter().zip(b).all(|(p, q)| (*p as f32) == (*q as f32))
+                }
+                (a, b) => Some(a) == b,
+            };
+            assert!(same, "{k}: wrote {v:?}, read {got:?}");
+        }
+        // A key code (read from OpenEXR files) is left out, so the file stays readable.
+        let mut keyed = img.clone();
+        let key = AttrValue::Ints { type_name: "keycode".into(), values: vec![1, 2, 3, 4, 5, 6, 7] };
+        keyed.attributes.push(("keyCode".into(), key));
+        let q = dir.path().join("keyed.exr");
+        write(&q, &keyed, &WriteOptions::default()).unwrap();
+        let back_keyed = read(&q, &Limits::default()).unwrap();
+        assert!(back_keyed.attributes.iter().all(|(k, _)| k != "keyCode"));
+        // The time code is the one the crate decodes: 01:02:03:04, drop frame.
+        let meta = x::MetaData::read_from_file(&p, false).unwrap();
+        let t = meta.headers[0].shared_attributes.time_code.expect("timeCode in the header");
+        assert_eq!((t.hours, t.minutes, t.seconds, t.frame, t.drop_frame), (1, 2, 3, 4, true));
+    }
+
+    /// Half EXRs clamp samples beyond the half range to ±65504, never ±Inf (a plate that
+    /// `cosmetic` would then refuse as input); in range they round as half floats do.
+    #[test]
+    fn half_output_clamps_to_the_half_range() {
+        let mut img = Image::from_fn(4, 2, ColourSpace::LinRec709, |x, _| [1.0e6, -7.0e4, 0.25 * x as f32]);
+        img.set_alpha(Some(vec![1.0e9; 8])).unwrap();
+        assert_eq!(super::super::beyond_half(&img), 4 * 2 * 3);
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("half.exr");
+        write(&p, &img, &WriteOptions { half: true, ..WriteOptions::default() }).unwrap();
+        let back = read(&p, &Limits::default()).unwrap();
+        assert!(back.find_nonfinite().is_none());
+        for (x, px) in back.pixels().iter().enumerate() {
+            assert_eq!(px[0], 65504.0);
+            assert_eq!(px[1], -65504.0);
+            assert_eq!(px[2], 0.25 * (x % 4) as f32);
+        }
+        assert!(back.alpha().unwrap().iter().all(|a| *a == 65504.0));
     }
 }

@@ -335,6 +335,24 @@ fn auto_writes_with_oiio(_: &Image, _: &WriteOptions) -> bool {
     false
 }
 
+/// The largest finite half float: a half EXR stores samples beyond it as the largest
+/// half of their sign (not as ±Inf, which no reader of the plate wants and which
+/// `cosmetic` itself refuses as input).
+pub const HALF_MAX: f32 = 65504.0;
+
+/// `v` as it is stored in a half EXR: clamped to ±[`HALF_MAX`] (NaN stays NaN).
+#[inline]
+pub(crate) fn half_range(v: f32) -> f32 {
+    v.clamp(-HALF_MAX, HALF_MAX)
+}
+
+/// How many samples of `img` (RGB and alpha) are beyond the half-float range.
+pub fn beyond_half(img: &Image) -> usize {
+    let over = |v: &f32| v.abs() > HALF_MAX;
+    img.pixels().iter().flatten().filter(|v| over(v)).count()
+        + img.alpha().map_or(0, |a| a.iter().filter(|v| over(v)).count())
+}
+
 /// Checks that `output` is not one of `inputs` (same file, by canonical path).
 pub fn check_not_input(output: &Path, inputs: &[&Path]) -> Result<()> {
     let out = std::fs::canonicalize(output).ok();

@@ -378,7 +378,7 @@ pub fn write(tmp: &Path, dest: &Path, img: &Image, options: &WriteOptions) -> Re
     // A half EXR gets half samples (converted here, in parallel), so OpenImageIO writes
     // them as they are; everything else gets f32 and OpenImageIO's conversion.
     if format == super::Format::Exr && options.half {
-        let d = interleaved::<half::f16>(img, alpha, names, |v| v);
+        let d = interleaved::<half::f16>(img, alpha, names, super::half_range);
         o::write_image(tmp, &with_metadata(d, img, options, float_file), &opts).map_err(map_error)
     } else {
         let q = |v: f32| if float_file { v } else { quantise(v, max) };
