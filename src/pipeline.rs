@@ -841,24 +841,31 @@ fn finish_image(
     let t = timings::stage("amount and cover (Eq. 1, 3)", || {
         apply(b, &map, &example.after, &example.illumination, &fields, solve)
     });
-    let mut result = match (t.texture, params.appearance) {
+    let solved = match (&t.texture, params.appearance) {
         (Some(texture), Appearance::Screened { scale, solver }) => {
-            timings::stage("appearance solve (Eq. 2)", || {
+            Some(timings::stage("appearance solve (Eq. 2)", || {
                 let lambda = screened_lambda(scale, iod);
                 let unknown = unknowns(&fields.amount, w, h);
                 match memo {
-                    Some(m) => m.solve(&t.colour, &texture, &unknown, lambda, solver).map(|(x, _)| x),
-                    None => solve_correction(&t.colour, &texture, &unknown, lambda, solver),
+                    Some(m) => m.solve(&t.colour, texture, &unknown, lambda, solver).map(|(x, _)| x),
+                    None => solve_correction(&t.colour, texture, &unknown, lambda, solver),
                 }
-            })?
+            })?)
         }
         (Some(texture), Appearance::PaperGaussSeidel { iterations }) => {
-            timings::stage("appearance solve (Gauss-Seidel)", || {
+            Some(timings::stage("appearance solve (Gauss-Seidel)", || {
                 let unknown = unknowns(&fields.amount, w, h);
-                solve_rgb(&t.colour, &texture, &unknown, 0.0, Solver::GaussSeidel { iterations })
-            })?
+                solve_rgb(&t.colour, texture, &unknown, 0.0, Solver::GaussSeidel { iterations })
+            })?)
         }
-        _ => t.colour,
+        _ => None,
+    };
+    let mut result = match solved {
+        Some(mut x) => {
+            no_new_negatives(&mut x, &t.colour);
+            x
+        }
+        None => t.colour,
     };
     result.space = b.space;
     if let Some(p) = prepared {
@@ -880,6 +887,18 @@ fn finish_image(
     out.attributes = original.attributes.clone();
     out.windows = original.windows;
     Ok((out, fields.amount))
+}
+
+/// Floors the appearance correction's result at `min(0, Eq. 1 result)` per sample: Eq. 2
+/// moves texture (gradients), and next to strong edges (lashes, the lip line, hair at the
+/// face border) a β far from 1 can overshoot below zero, light that no surface sends. A
+/// sample that Eq. 1 left negative (a negative plate value) is floored at that value.
+fn no_new_negatives(x: &mut Image, eq1: &Image) {
+    x.pixels_mut().par_iter_mut().zip(eq1.pixels().par_iter()).for_each(|(p, e)| {
+        for c in 0..3 {
+            p[c] = p[c].max(e[c].min(0.0));
+        }
+    });
 }
 
 /// λ of the screened Poisson correction (DESIGN.md "Mapping and appearance") for a detail

@@ -102,6 +102,22 @@ fn exposure_invariance() {
     assert!(rel < 1e-4, "A, A* x4: relative difference {rel}");
 }
 
+/// β far from 1 (Eq. 2 extrapolating texture) overshoots next to lashes and the lip line:
+/// without the floor (pipeline::no_new_negatives) this case gave 24 550 negative samples,
+/// down to −0.50, from a plate with none; β = 0 gave 423.
+#[test]
+fn the_appearance_correction_makes_no_negative_light() {
+    let a = face("obama_official_2012");
+    let a_star = painted(&a, &Look::EVENING);
+    let b = face("biden_blue_room_2010");
+    assert!(b.image.pixels().iter().flatten().all(|v| *v >= 0.0));
+    for texture in [4.0, 0.0] {
+        let out = transfer(&a, &a_star, &b, &params(1.0, texture, 0.0)).unwrap();
+        let min = out.pixels().iter().flatten().copied().fold(f32::INFINITY, f32::min);
+        assert!(min >= 0.0, "β = {texture}: min {min}");
+    }
+}
+
 #[test]
 fn hdr_values_are_not_clamped() {
     let a = face("eileen_collins_nasa");
