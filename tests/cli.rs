@@ -23,6 +23,37 @@ fn a_transfer_writes_a_float_exr_with_provenance() {
     assert_eq!(s.transfer(&[("-o", &s.p("half.exr"))], &["--half", "--compression", "piz"]).code, 0);
 }
 
+/// An EXR written in sRGB (`--output-space srgb`) says so, and is read back as sRGB (the
+/// same light as the linear EXR), not as linear light; a linear EXR made from it says
+/// linear again.
+#[test]
+fn an_srgb_exr_is_tagged_and_read_back_as_srgb() {
+    let s = Scratch::new();
+    assert_eq!(s.transfer(&[], &[]).code, 0);
+    let run = s.transfer(&[("-o", &s.p("srgb.exr"))], &["--output-space", "srgb"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let read = |n: &str| cosmetic::io::read_image(&s.path(n), &Default::default()).unwrap();
+    let (lin, enc) = (read("out.exr"), read("srgb.exr"));
+    assert_eq!(lin.space, ColourSpace::LinRec709);
+    assert_eq!(enc.space, ColourSpace::Srgb);
+    let back = cosmetic::colour::converted(&enc, ColourSpace::LinRec709);
+    let worst = back
+        .pixels()
+        .iter()
+        .flatten()
+        .zip(lin.pixels().iter().flatten())
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-5, "sRGB EXR read back differs from the linear one by {worst}");
+    // The sRGB EXR as a plate: the transfer's output is linear and tagged so.
+    let run = s.transfer(&[("--target", &s.p("srgb.exr")), ("-o", &s.p("again.exr"))], &[]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let again = read("again.exr");
+    assert_eq!(again.space, ColourSpace::LinRec709);
+    let tag = again.attributes.iter().find(|(k, _)| k == cosmetic::colour::SPACE_ATTRIBUTE);
+    assert_eq!(tag.map(|(_, v)| v.clone()), Some(cosmetic::image::AttrValue::Text("lin_rec709".into())));
+}
+
 #[test]
 fn compare_prints_statistics() {
     let s = Scratch::new();

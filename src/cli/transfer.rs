@@ -444,6 +444,15 @@ impl IoArgs {
         };
         // Already in the output space (the usual linear EXR): written as it is, no copy.
         let out = crate::colour::in_space(image, space);
+        let mut options = options;
+        if format == Format::Exr {
+            // The space written in, over any tag the plate carried: an sRGB EXR is then not
+            // taken for linear light when read back (io::read_image), and a linear one
+            // does not keep a stale "srgb".
+            let tag = AttrValue::Text(out.space.name().to_string());
+            options.extra_attributes.retain(|(k, _)| k != crate::colour::SPACE_ATTRIBUTE);
+            options.extra_attributes.push((crate::colour::SPACE_ATTRIBUTE.to_string(), tag));
+        }
         note_half_range(path, &out, &options, format);
         io::write_image(path, &out, &options)
     }

@@ -14,6 +14,12 @@ pub mod ocio;
 
 use std::borrow::Cow;
 
+/// Attribute naming the colour space of an image's pixels: with OCIO the config's space
+/// read from or written in; without, the built-in space of an EXR written in a
+/// non-linear space (`--output-space srgb`), which an EXR reader would otherwise take
+/// for linear light.
+pub const SPACE_ATTRIBUTE: &str = "cosmetic/colour_space";
+
 use crate::error::{Error, Result};
 use crate::image::Image;
 use glam::{DMat3, DVec3};

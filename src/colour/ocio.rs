@@ -46,9 +46,7 @@ pub use cosmetic_ocio::Optimization;
 /// The tag of images already in the config's `scene_linear` (see the module header).
 pub const WORKING_TAG: ColourSpace = ColourSpace::Raw;
 
-/// Attribute naming the OCIO colour space of an image's pixels (input: the space read
-/// from; output: the space written in).
-pub const SPACE_ATTRIBUTE: &str = "cosmetic/colour_space";
+pub use super::SPACE_ATTRIBUTE;
 
 /// Pixels per rayon task (16 Ki pixels = 192 KiB of RGB f32: large enough to amortise
 /// a task, small enough to balance a 2K plate over many cores).

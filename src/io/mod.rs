@@ -249,8 +249,21 @@ pub fn read_image(path: &Path, options: &ReadOptions) -> Result<Image> {
         Format::Other => unreachable!("Format::Other always goes to OpenImageIO"),
         _ => raster::read(path, format, &limits)?,
     };
-    if let Some(space) = options.space {
-        image.space = space;
+    match options.space {
+        Some(space) => image.space = space,
+        // An EXR that says it holds non-linear values (written with `--output-space
+        // srgb`) is read as such; linear spaces are named by `chromaticities`.
+        None if format == Format::Exr => {
+            let tag = image.attributes.iter().find(|(k, _)| k == crate::colour::SPACE_ATTRIBUTE);
+            if let Some((_, crate::image::AttrValue::Text(name))) = tag {
+                if let Ok(space) = ColourSpace::from_name(name) {
+                    if !space.is_linear() && space != ColourSpace::Raw {
+                        image.space = space;
+                    }
+                }
+            }
+        }
+        None => {}
     }
     Ok(image)
 }
