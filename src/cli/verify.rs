@@ -37,10 +37,40 @@ impl std::fmt::Display for Problem {
                 write!(f, "no {name} attribute (expected '{expected}'): not written by this batch")
             }
             Problem::Provenance { name, expected, found: Some(v) } => {
+                let (v, expected) = (difference(v, expected), difference(expected, v));
                 write!(f, "{name} is '{v}', this batch writes '{expected}'")
             }
         }
     }
+}
+
+/// Values longer than this are shown around where they differ (the parameters are a
+/// few hundred characters).
+const SHOWN: usize = 100;
+/// Characters kept before and after the differing part.
+const CONTEXT: usize = 30;
+
+/// `a` shortened to where it differs from `b`, with `…` for what is left out: the
+/// common start and end of the two, beyond [`CONTEXT`] characters, are dropped.
+fn difference(a: &str, b: &str) -> String {
+    let (ac, bc): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    if ac.len() <= SHOWN && bc.len() <= SHOWN {
+        return a.to_string();
+    }
+    let prefix = ac.iter().zip(&bc).take_while(|(x, y)| x == y).count();
+    let rest = ac.len().min(bc.len()) - prefix;
+    let suffix = ac.iter().rev().zip(bc.iter().rev()).take(rest).take_while(|(x, y)| x == y).count();
+    let start = prefix.saturating_sub(CONTEXT);
+    let end = (ac.len() - suffix + CONTEXT).min(ac.len());
+    let mut out = String::new();
+    if start > 0 {
+        out.push('…');
+    }
+    out.extend(&ac[start..end]);
+    if end < ac.len() {
+        out.push('…');
+    }
+    out
 }
 
 fn show(v: &AttrValue) -> String {
@@ -209,5 +239,17 @@ mod tests {
             Some(Problem::Provenance { found: None, .. })
         ));
         assert!(!carries_attributes(Format::Png) && carries_attributes(Format::Exr));
+    }
+
+    #[test]
+    fn long_values_are_shown_where_they_differ() {
+        let a = format!("Params {{ skin: {{ amount: 1.0, texture: 0.8 }}, {} }}", "x: 1, ".repeat(40));
+        let b = a.replace("texture: 0.8", "texture: 1.0");
+        let p = Problem::Provenance { name: "cosmetic/parameters".into(), expected: b, found: Some(a) };
+        let text = p.to_string();
+        assert!(text.contains("texture: 0.8") && text.contains("texture: 1.0"), "{text}");
+        assert!(text.chars().count() < 220 && text.matches('…').count() == 4, "{text}");
+        // Short values are shown whole.
+        assert_eq!(difference("abc", "abd"), "abc");
     }
 }
