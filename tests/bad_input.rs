@@ -334,6 +334,24 @@ fn parameter_texture_without_a_solver() {
 }
 
 #[test]
+fn parameter_output_flags_that_do_not_apply() {
+    let s = Scratch::new();
+    let cases: [(&str, &[&str], &str); 4] = [
+        ("out.png", &["--half"], "--half writes half-float EXR"),
+        ("out.png", &["--compression", "piz"], "--compression is EXR compression"),
+        ("out.exr", &["--depth", "8"], "--depth sets PNG/TIFF bits"),
+        ("out.exr", &["--compression", "b44"], "B44 compresses half samples only"),
+    ];
+    for (out, flags, needle) in cases {
+        let run = s.transfer(&[("-o", &s.p(out))], flags);
+        refused(&s, &run, 2, &[out, needle], &[]);
+    }
+    // B44 with half samples is what it is for.
+    let run = s.transfer(&[], &["--compression", "b44", "--half"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+}
+
+#[test]
 fn parameter_style_extract_output() {
     let s = Scratch::new();
     let extract = |out: &str, extra: &[&str]| {

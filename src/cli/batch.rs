@@ -130,7 +130,7 @@ pub fn run(args: &BatchArgs) -> Result<()> {
             args.output
         )));
     }
-    Format::from_path(&output.path(0))?;
+    args.io.output_format(&output.path(0))?;
     let all_frames = parse_frames(&args.frames)?;
     let range = match &args.chunk {
         Some(c) => Chunk::parse(c)?.range(all_frames.len()),

@@ -6,7 +6,7 @@ use super::transfer::{provenance, InterpArg, IoArgs, LookArgs};
 use crate::colour::ColourSpace;
 use crate::error::{Error, Result};
 use crate::image::AttrValue;
-use crate::io::{self, Format};
+use crate::io;
 use crate::masks::Region;
 use crate::mesh::FaceMesh;
 use crate::pipeline::{Face, Params};
@@ -292,7 +292,7 @@ fn apply(args: &ApplyArgs) -> Result<()> {
     inputs.extend(args.target_landmarks.as_deref());
     inputs.extend(resolved.inputs());
     io::check_output(&args.output, &inputs)?;
-    Format::from_path(&args.output)?;
+    args.io.output_format(&args.output)?;
     let b = args.io.read(&args.target, "target image (B)")?;
     let lb = super::landmarks::resolve_checked(&args.io, args.target_landmarks.as_deref(), &b, &args.target)?;
     // γ = 0 everywhere leaves B unchanged bit for bit (DESIGN.md "Tests": γ = 0 ⇒ B

@@ -303,6 +303,31 @@ impl IoArgs {
         io::Backend::Native
     }
 
+    /// The format of an output file, refusing output flags that do not apply to it
+    /// (they would otherwise be ignored without a word): `--half` and `--compression`
+    /// are EXR's, `--depth` is PNG's and TIFF's, and B44 compresses half samples only.
+    pub fn output_format(&self, path: &Path) -> Result<Format> {
+        let format = Format::from_path(path)?;
+        let exr = format == Format::Exr;
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        let refuse = |what: &str| Err(Error::parameter(format!("{}: {what}", path.display())));
+        if self.half && !exr {
+            return refuse("--half writes half-float EXR samples; this output is not an EXR");
+        }
+        if self.compression != ExrCompression::Zip && !exr {
+            return refuse("--compression is EXR compression; this output is not an EXR");
+        }
+        if self.depth != 16 && (exr || matches!(ext.as_str(), "jpg" | "jpeg")) {
+            return refuse(
+                "--depth sets PNG/TIFF bits per channel; EXR is float (--half for 16-bit) and JPEG is 8-bit",
+            );
+        }
+        if matches!(self.compression, ExrCompression::B44 | ExrCompression::B44a) && !self.half {
+            return refuse("B44 compresses half samples only (float channels are stored raw): add --half, or choose zip/piz");
+        }
+        Ok(format)
+    }
+
     /// The OCIO config in effect (`--ocio` > `$OCIO`), if any.
     #[cfg(feature = "ocio")]
     pub fn colour_config(&self) -> Result<Option<std::sync::Arc<crate::colour::ocio::OcioColour>>> {
@@ -600,7 +625,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     let inputs = args.inputs.files();
     // Refuse to overwrite inputs before any work.
     io::check_output(&args.output, &inputs)?;
-    Format::from_path(&args.output)?;
+    args.inputs.io.output_format(&args.output)?;
     if let Some(dir) = &args.inspect {
         super::inspect::check_folder(dir)?;
     }
