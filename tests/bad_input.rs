@@ -399,6 +399,15 @@ fn limits_compare_has_max_pixels_too() {
     refused(&s, &run, 6, &["a.exr", "--max-pixels"], &[]);
 }
 
+#[test]
+fn limits_compare_sizes_differ() {
+    let s = Scratch::new();
+    let small = cosmetic::Image::new(40, 30, cosmetic::colour::ColourSpace::LinRec709);
+    write_image(&s.path("small.exr"), &small, &WriteOptions::default()).unwrap();
+    let run = cosmetic(&["compare", &s.p("small.exr"), &s.p("b.png"), "--landmarks", &s.p("b.pts")]);
+    refused(&s, &run, 2, &["small.exr", "b.png", "40x30", "one size"], &["small.exr"]);
+}
+
 // ---------------------------------------------------------------------------
 // Landmarks
 // ---------------------------------------------------------------------------
@@ -565,6 +574,8 @@ fn parameter_batch_frames_and_chunk() {
     let base = ["batch", "--style", "x.style.exr", "--target", "b.####.exr", "--target-landmarks", "b.pts"];
     for (extra, needle) in [
         (&["--frames", "10-1", "-o", "o.####.exr"][..], "--frames '10-1'"),
+        // Negative frames need no `=`: the value reaches the frame parser.
+        (&["--frames", "-3--5", "-o", "o.####.exr"][..], "--frames '-3--5'"),
         (&["--frames", "1-9223372036854775807x2", "-o", "o.####.exr"][..], "--frames"),
         (&["--frames", "1-5", "--chunk", "4/3", "-o", "o.####.exr"][..], "--chunk '4/3'"),
         (&["--frames", "1-5", "-o", "same.exr"][..], "no frame token"),

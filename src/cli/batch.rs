@@ -56,8 +56,9 @@ pub struct BatchArgs {
     /// the face is lost; every other frame's crop comes from the last frame's points).
     #[arg(long)]
     pub target_landmarks: Option<String>,
-    /// Frames: FIRST-LAST[xSTEP], a frame, or a comma-separated list (e.g. 1001-1100x2).
-    #[arg(long)]
+    /// Frames: FIRST-LAST[xSTEP], a frame, or a comma-separated list (e.g. 1001-1100x2;
+    /// negative frames as written, `--frames -5--3`).
+    #[arg(long, allow_hyphen_values = true)]
     pub frames: String,
     /// Only chunk I of N (1-based) of the frame list, cut into N contiguous chunks whose
     /// sizes differ by at most one: for render-farm fan-out (a job array runs 1/N … N/N).

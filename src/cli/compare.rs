@@ -88,6 +88,17 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         ),
     };
     let truth = load_linear(&truth_path, args)?;
+    if result.dimensions() != truth.dimensions() {
+        return Err(Error::parameter(format!(
+            "{} is {}x{} but the reference {} is {}x{}: compare images of one size",
+            args.result.display(),
+            result.width(),
+            result.height(),
+            truth_path.display(),
+            truth.width(),
+            truth.height()
+        )));
+    }
     check_exists(&lm_path, "landmark file")?;
     let lm = read_landmarks(&lm_path, args.landmark_origin, Some(truth.dimensions()))?;
     let stats = score(&result, &truth, &lm, b.as_ref(), case.as_ref())?;
