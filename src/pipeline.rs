@@ -17,7 +17,9 @@ use crate::limits::Limits;
 use crate::masks::{region_masks, RegionMasks};
 use crate::mesh::FaceMesh;
 use crate::poisson::{solve_correction, solve_screened_rgb, Route, SolveMemo, Solver};
-use crate::prepare::{finish_target, prepare_pair, prepare_target, PrepParams, Prepared, Trimaps};
+use crate::prepare::{
+    finish_target, prepare_pair, prepare_target, PrepParams, Prepared, PreparedPair, Trimaps,
+};
 use crate::specular::membrane_fill;
 use crate::timings;
 use crate::transfer::{apply, cosmetic_map, illumination_ratio, Fields, MapParams, RegionParams};
@@ -236,6 +238,58 @@ pub fn transfer_dense(
 pub fn max_plane(a: &Plane, b: &Plane) -> Plane {
     let data = a.data().iter().zip(b.data()).map(|(x, y)| x.max(*y)).collect();
     Plane::from_vec(a.width(), a.height(), data).expect("size")
+}
+
+/// An example pair (A, A*) checked and pre-processed once (DESIGN.md "Pre-processing"),
+/// to stage transfers onto any number of targets ([`Staged::from_prepared`]): a batch of
+/// frames with one before/after pair prepares it once, not once per frame.
+pub struct PreparedExample {
+    pair: PreparedPair,
+    mesh_a: FaceMesh,
+    mesh_as: FaceMesh,
+    before_landmarks: Landmarks,
+    after_landmarks: Landmarks,
+}
+
+impl PreparedExample {
+    /// Checks A and A* (same size, finite pixels, unfolded meshes) and pre-processes them
+    /// with `params.prep` (and the before/after trimaps of `trimaps`).
+    pub fn new(before: &Face, after: &Face, params: &Params, trimaps: &Trimaps) -> Result<PreparedExample> {
+        if before.image.dimensions() != after.image.dimensions() {
+            return Err(Error::pixels(
+                ASTAR_NAME,
+                format!(
+                    "is {}x{} but the before image (A) is {}x{}: A and A* must be the same photo size",
+                    after.image.width(),
+                    after.image.height(),
+                    before.image.width(),
+                    before.image.height()
+                ),
+            ));
+        }
+        check_pixels(&before.image, A_NAME)?;
+        check_pixels(&after.image, ASTAR_NAME)?;
+        let ws = params.working_space;
+        let a = in_space(&before.image, ws);
+        let a_star = in_space(&after.image, ws);
+        let mesh_a = FaceMesh::new(&before.landmarks, Path::new("before landmarks (A)"))?;
+        let mesh_as = FaceMesh::new(&after.landmarks, Path::new("after landmarks (A*)"))?;
+        let pair = timings::stage("A, A*: pre-processing", || {
+            prepare_pair(&a, &before.landmarks, &a_star, &after.landmarks, &params.prep, trimaps)
+        })?;
+        Ok(PreparedExample {
+            pair,
+            mesh_a,
+            mesh_as,
+            before_landmarks: before.landmarks.clone(),
+            after_landmarks: after.landmarks.clone(),
+        })
+    }
+
+    /// The exposure gain of A* over A removed before mapping (1 when matching is off).
+    pub fn gain(&self) -> [f32; 3] {
+        self.pair.gain
+    }
 }
 
 /// B prepared for the downstream steps (DESIGN.md "Warp": B is never resampled): in the
@@ -466,44 +520,34 @@ impl Staged {
         dense: Option<&DenseMeshes>,
     ) -> Result<Staged> {
         params.validate()?;
-        if before.image.dimensions() != after.image.dimensions() {
-            return Err(Error::pixels(
-                ASTAR_NAME,
-                format!(
-                    "is {}x{} but the before image (A) is {}x{}: A and A* must be the same photo size",
-                    after.image.width(),
-                    after.image.height(),
-                    before.image.width(),
-                    before.image.height()
-                ),
-            ));
-        }
-        check_pixels(&before.image, A_NAME)?;
-        check_pixels(&after.image, ASTAR_NAME)?;
-        let ws = params.working_space;
-        let a = in_space(&before.image, ws);
-        let a_star = in_space(&after.image, ws);
-        let mesh_a = FaceMesh::new(&before.landmarks, Path::new("before landmarks (A)"))?;
-        let mesh_as = FaceMesh::new(&after.landmarks, Path::new("after landmarks (A*)"))?;
         // A/A*'s pre-processing and B's masks and pre-processing are independent: on
         // two threads (each stage is a pure function of its inputs, so the same result).
-        let (pair, target_frame) = timings::join(
-            || {
-                timings::stage("A, A*: pre-processing", || {
-                    prepare_pair(&a, &before.landmarks, &a_star, &after.landmarks, &params.prep, trimaps)
-                })
-            },
+        let (example, target_frame) = timings::join(
+            || PreparedExample::new(before, after, params, trimaps),
             || TargetFrame::with_trimap(target, params, trimaps.target.as_ref()),
         );
-        let (pair, target_frame) = (pair?, target_frame?);
+        Self::from_prepared(&example?, target_frame?, target, params, dense)
+    }
+
+    /// Stages a transfer from an example pair prepared once ([`PreparedExample`]) onto
+    /// B's frame (`target` is the face `frame` was made from): the warp, the map and its
+    /// holes. A batch prepares the pair once and stages every frame with it.
+    pub fn from_prepared(
+        example: &PreparedExample,
+        target_frame: TargetFrame<'_>,
+        target: &Face,
+        params: &Params,
+        dense: Option<&DenseMeshes>,
+    ) -> Result<Staged> {
+        let pair = &example.pair;
         let (w, h) = target_frame.b.dimensions();
         // The warp's triangulation and the three point sets it maps between.
         let (tris, points_b, points_a, points_as) = match dense {
             None => (
                 crate::mesh::triangles(),
                 target_frame.mesh.points.clone(),
-                mesh_a.points.clone(),
-                mesh_as.points.clone(),
+                example.mesh_a.points.clone(),
+                example.mesh_as.points.clone(),
             ),
             Some(d) => {
                 let m = |pts: &[glam::Vec2], lm: &Landmarks, what: &str| {
@@ -512,8 +556,8 @@ impl Staged {
                 (
                     crate::dense_mesh::triangles(),
                     m(&d.target, &target.landmarks, "target dense mesh (B)")?,
-                    m(&d.before, &before.landmarks, "before dense mesh (A)")?,
-                    m(&d.after, &after.landmarks, "after dense mesh (A*)")?,
+                    m(&d.before, &example.before_landmarks, "before dense mesh (A)")?,
+                    m(&d.after, &example.after_landmarks, "after dense mesh (A*)")?,
                 )
             }
         };
@@ -526,8 +570,8 @@ impl Staged {
         });
         // A's and A*'s highlights and A's features in B's frame: the map is filled there.
         let holes = pair.holes(&warp_a, &warp_as);
-        let example = Example::in_target(&target_frame, a_w, as_w, params).with_holes(holes);
-        let mut staged = Staged::from_frame(target_frame, example, params);
+        let mapped = Example::in_target(&target_frame, a_w, as_w, params).with_holes(holes);
+        let mut staged = Staged::from_frame(target_frame, mapped, params);
         staged.gain = pair.gain;
         staged.notes = pair.before.notes.iter().chain(&pair.after.notes).cloned().collect();
         Ok(staged)

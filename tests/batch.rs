@@ -196,6 +196,8 @@ fn an_example_pair_works_like_transfer_per_frame() {
         ],
     );
     assert_eq!(r.code, 0, "{}", r.stderr);
+    // The pair is prepared once for the batch: its exposure gain is said once.
+    assert_eq!(r.stderr.matches("exposure of A* relative to A").count(), 1, "{}", r.stderr);
     let t = shot.p("t.exr");
     let r = cosmetic(&[
         "transfer",

@@ -108,6 +108,8 @@ struct Pair {
     before: Face,
     after: Face,
     paths: Vec<PathBuf>,
+    /// The pair pre-processed once for every frame (set when the parameters are known).
+    prepared: Option<pipeline::PreparedExample>,
 }
 
 enum Outcome {
@@ -158,7 +160,7 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         return Err(Error::parameter("--jobs must be at least 1"));
     }
     let workers = frames_at_once(args, &target, frames, jobs);
-    let source = load_source(args)?;
+    let mut source = load_source(args)?;
     let params = match &source {
         Source::Styles(r) => r.params.clone(),
         Source::Pair(_) => args.look.params()?,
@@ -166,6 +168,19 @@ pub fn run(args: &BatchArgs) -> Result<()> {
     if args.verify {
         let expected = |f: i64| frame_provenance(args, &source, &params, &target.path(f), f);
         return super::verify::run(frames, &output, jobs, expected);
+    }
+    // One before/after pair for every frame: checked and pre-processed once, not per frame.
+    if let Source::Pair(p) = &mut source {
+        params.validate()?;
+        let ex = pipeline::PreparedExample::new(&p.before, &p.after, &params, &Default::default())?;
+        if params.prep.match_exposure {
+            let g = ex.gain();
+            eprintln!(
+                "cosmetic batch: exposure of A* relative to A: R {:.4} G {:.4} B {:.4} (removed before mapping)",
+                g[0], g[1], g[2]
+            );
+        }
+        p.prepared = Some(ex);
     }
     // Issue 7: SIGINT/SIGTERM stop the batch cleanly.
     let interrupt = super::interrupt::Interrupt::install()?;
@@ -302,6 +317,7 @@ fn load_source(args: &BatchArgs) -> Result<Source> {
         before: Face { image: a, landmarks: la },
         after: Face { image: a_star, landmarks: las },
         paths: vec![before.clone(), after.clone(), before_lm.clone(), after_lm],
+        prepared: None,
     })))
 }
 
@@ -364,7 +380,11 @@ fn process(
     let face = Face { image: b, landmarks: lb };
     let image: Image = match source {
         Source::Styles(r) => apply_mixed_boxed(&r.region_styles(), face, params)?,
-        Source::Pair(p) => pipeline::transfer(&p.before, &p.after, &face, params)?,
+        Source::Pair(p) => {
+            let ex = p.prepared.as_ref().expect("the pair is prepared before the frames");
+            let frame = pipeline::TargetFrame::new(&face, params)?;
+            pipeline::Staged::from_prepared(ex, frame, &face, params, None)?.finish_detailed(params)?.image
+        }
     };
     // A writer killed mid-write (a farm task cancelled or preempted) left its temporary
     // file; this run owns the frame now.
