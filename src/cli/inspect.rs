@@ -170,20 +170,27 @@ fn item_paths(dir: &Path, name: &str) -> [PathBuf; 2] {
     [dir.join(format!("{name}.exr")), dir.join(format!("{name}.png"))]
 }
 
-/// Writes `items` into `dir` (created): `NAME.exr` (float, ZIP) and `NAME.png` (8-bit).
-/// Refuses, before writing anything, when one of those files is one of `inputs`
-/// (DESIGN.md "Interfaces": an input is never overwritten).
-fn write_items(dir: &Path, items: &[Item], inputs: &[&Path]) -> Result<()> {
+/// Refuses, before anything is written, when one of the files `items` would make in
+/// `dir` is one of `inputs` (DESIGN.md "Interfaces": an input is never overwritten).
+fn check_items(dir: &Path, items: &[Item], inputs: &[&Path]) -> Result<()> {
     for it in items {
         for p in item_paths(dir, &it.name) {
             io::check_not_input(&p, inputs).map_err(|_| {
                 Error::parameter(format!(
-                    "the inspection would write {} over an input: choose another inspection folder",
+                    "the inspection would write {} over an input (an input is never overwritten): \
+                     choose another inspection folder",
                     p.display()
                 ))
             })?;
         }
     }
+    Ok(())
+}
+
+/// Writes `items` into `dir` (created): `NAME.exr` (float, ZIP) and `NAME.png` (8-bit),
+/// after [`check_items`].
+fn write_items(dir: &Path, items: &[Item], inputs: &[&Path]) -> Result<()> {
+    check_items(dir, items, inputs)?;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let png = WriteOptions { eight_bit: true, ..WriteOptions::default() };
     for it in items {
@@ -194,20 +201,22 @@ fn write_items(dir: &Path, items: &[Item], inputs: &[&Path]) -> Result<()> {
     Ok(())
 }
 
-/// `transfer --inspect DIR`: the items in B's frame.
-pub fn write_detailed(dir: &Path, d: &Detailed, inputs: &[&Path]) -> Result<()> {
-    write_items(dir, &detailed_items(d), inputs)
-}
+/// What `transfer --inspect DIR` writes: the items in B's frame, made once, checked
+/// against the inputs before the transfer's own output is written.
+pub struct DetailedInspection(Vec<Item>);
 
-/// Checks that `transfer --inspect DIR` would write no input over, before the transfer's
-/// own output is written.
-pub fn check_detailed(dir: &Path, d: &Detailed, inputs: &[&Path]) -> Result<()> {
-    for it in detailed_items(d) {
-        for p in item_paths(dir, &it.name) {
-            io::check_not_input(&p, inputs)?;
-        }
+impl DetailedInspection {
+    /// The items of `d`, refused when one would overwrite an input in `dir`.
+    pub fn checked(dir: &Path, d: &Detailed, inputs: &[&Path]) -> Result<DetailedInspection> {
+        let items = detailed_items(d);
+        check_items(dir, &items, inputs)?;
+        Ok(DetailedInspection(items))
     }
-    Ok(())
+
+    /// Writes the items into `dir`.
+    pub fn write(&self, dir: &Path, inputs: &[&Path]) -> Result<()> {
+        write_items(dir, &self.0, inputs)
+    }
 }
 
 pub fn run(args: &InspectArgs) -> Result<()> {

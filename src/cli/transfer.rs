@@ -630,17 +630,18 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         super::inspect::check_folder(dir)?;
     }
     let c = compute(&args.inputs)?;
-    if let Some(dir) = &args.inspect {
-        super::inspect::check_detailed(dir, &c.detailed, &inputs)?;
-    }
+    let inspection = match &args.inspect {
+        Some(dir) => Some((dir, super::inspect::DetailedInspection::checked(dir, &c.detailed, &inputs)?)),
+        None => None,
+    };
     let args_in = &args.inputs;
     let prov = provenance(
         &c.params,
         &[("before", &args_in.before), ("after", &args_in.after), ("target", &args_in.target)],
     );
     args_in.io.write(&args.output, &c.detailed.image, &inputs, prov)?;
-    if let Some(dir) = &args.inspect {
-        super::inspect::write_detailed(dir, &c.detailed, &inputs)?;
+    if let Some((dir, items)) = &inspection {
+        items.write(dir, &inputs)?;
     }
     Ok(())
 }
