@@ -2,7 +2,9 @@
 # Issue 8 quality item: on every case of ../shared/data/synthetic/, `transfer` with the
 # detected landmarks against `transfer` with the given ones (A.pts, B.pts), both scored
 # by `cosmetic compare --case` (mean ΔE2000 over the face against truth.exr). Goal:
-# detected ≤ given + 0.3 per case. The `dense` column is `transfer --mesh dense` (the
+# detected ≤ given + 0.3 per case. Each case runs with its own parameters (case.json
+# "params", as scripts/eval_cases.sh: the truth was made with them); PARAMS=default runs
+# every case on the built-in defaults instead. The `dense` column is `transfer --mesh dense` (the
 # detected 468-point meshes drive the warp). Outputs in SCRATCH (deleted unless KEEP=1).
 #
 #   benches/landmarks_delta_e.sh [SCRATCH]     (default /tmp/cosmetic-landmarks-de)
@@ -18,14 +20,20 @@ CASES=${CASES:-../shared/data/synthetic}
 [[ -d $CASES ]] || { echo "skipped: $CASES is absent"; exit 0; }
 mkdir -p "$S"
 echo "load: $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "parameters: ${PARAMS:-case}"
 printf '%-24s %9s %9s %9s %7s %7s\n' case given detected dense det-giv den-giv
 for d in "$CASES"/c*; do
   n=$(basename "$d")
-  "$C" transfer --before "$d/A.exr" --after "$d/Astar.exr" --target "$d/B.exr" \
+  flags=()
+  if [[ ${PARAMS:-case} == case ]]; then
+    command -v jq >/dev/null || { echo "jq is needed to read case.json (or PARAMS=default)" >&2; exit 2; }
+    mapfile -t flags < <(jq -r '.params | to_entries[] | "--\(.key | gsub("_"; "-"))\n\(.value)"' "$d/case.json")
+  fi
+  "$C" transfer --before "$d/A.exr" --after "$d/Astar.exr" --target "$d/B.exr" "${flags[@]}" \
     --before-landmarks "$d/A.pts" --target-landmarks "$d/B.pts" -o "$S/$n.given.exr" 2>/dev/null
-  "$C" transfer --before "$d/A.exr" --after "$d/Astar.exr" --target "$d/B.exr" \
+  "$C" transfer --before "$d/A.exr" --after "$d/Astar.exr" --target "$d/B.exr" "${flags[@]}" \
     -o "$S/$n.detected.exr" 2>/dev/null
-  "$C" transfer --before "$d/A.exr" --after "$d/Astar.exr" --target "$d/B.exr" \
+  "$C" transfer --before "$d/A.exr" --after "$d/Astar.exr" --target "$d/B.exr" "${flags[@]}" \
     --mesh dense -o "$S/$n.dense.exr" 2>/dev/null
   g=$("$C" compare "$S/$n.given.exr" --case "$d" | sed -n 's/.*"face_mean": \([0-9.]*\).*/\1/p')
   t=$("$C" compare "$S/$n.detected.exr" --case "$d" | sed -n 's/.*"face_mean": \([0-9.]*\).*/\1/p')

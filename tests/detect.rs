@@ -35,14 +35,11 @@ fn mean_err(a: &[glam::Vec2], b: &[glam::Vec2], idx: impl Iterator<Item = usize>
 
 /// Issue 8 acceptance: mean error of the 51 inner points ≤ 4 % of the IOD on every face
 /// of `shared/data/faces/` (dlib's landmarks, an independent detector); per group and jaw
-/// reported. The table was fitted to these faces, so this is in-sample (2.2–4.9 %); the
-/// honest leave-one-out numbers (2.6–5.9 %) come from `scripts/fit-mesh68.py`.
-/// vfa_sample1_a fails on eyes and lips: dlib's lower lids there lie on the painted
-/// teardrops below the eyes, about 5 px (7 % IOD) under the visible lid margin the mesh
-/// follows; and the mesh's lips move by 1–3 % IOD between crops a few percent apart
-/// (`examples/landmark_crop_sensitivity.rs`: 3.4–6.4 % inner over 8 such crops).
+/// reported. The table was fitted to these faces, so this is in-sample (2.0–3.6 %); the
+/// honest leave-one-out numbers (2.4–4.6 %) come from `scripts/fit-mesh68.py`. Before the
+/// final pass ran on a 1.4 × crop with its mirror (`detect::mirror`), vfa_sample1_a failed
+/// here at 4.9 % (lips 5.8 %: one run on a smirk; now 2.4 %).
 #[test]
-#[ignore = "fails: vfa_sample1_a is 4.9 % in-sample (5.9 % leave-one-out; dlib's lower lids sit on painted make-up there); cargo test --features detect --test detect -- --ignored"]
 fn inner_points_within_4_percent_iod_of_dlib_on_every_shared_face() {
     let (Some(det), Some(dir)) = (detector(), common::shared_data("faces")) else { return };
     let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
@@ -74,6 +71,40 @@ fn inner_points_within_4_percent_iod_of_dlib_on_every_shared_face() {
         worst = worst.max(inner);
     }
     assert!(worst <= 0.04, "worst inner error {:.2} % IOD > 4 %", 100.0 * worst);
+}
+
+/// The mirror run, reflected back and relabelled by `MESH_MIRROR`, lands on the direct
+/// run (a wrong table or a wrong reflection would put vertices on the other side of the
+/// face); with the labels left as they are it does not.
+#[test]
+fn the_mirror_run_relabelled_agrees_with_the_direct_run() {
+    use cosmetic::detect::mirror::MESH_MIRROR;
+    let Some(det) = detector() else { return };
+    let png = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/obama_official_2012.png");
+    let img = read_image(&png, &ReadOptions::default()).unwrap();
+    let fit = det.face(&img, None, &png).unwrap();
+    let direct = det.mesh_in(&img, fit.roi).unwrap().mesh;
+    let mirror = det.mesh_in_mirror_raw(&img, fit.roi).unwrap().mesh;
+    let iod = fit.landmarks().iod();
+    let mean = |f: &dyn Fn(usize) -> usize| {
+        direct.iter().enumerate().map(|(i, p)| p.distance(mirror[f(i)])).sum::<f32>()
+            / direct.len() as f32
+            / iod
+    };
+    let relabelled = mean(&|i| usize::from(MESH_MIRROR[i]));
+    let as_labelled = mean(&|i| i);
+    eprintln!(
+        "mean distance, % of the IOD: relabelled {:.2}, as labelled {:.2}",
+        100.0 * relabelled,
+        100.0 * as_labelled
+    );
+    assert!(relabelled < 0.03, "{relabelled}");
+    assert!(as_labelled > 0.15, "{as_labelled}");
+    // The fit's mesh is the mean of the two runs on its crop.
+    for (i, p) in fit.mesh.iter().enumerate() {
+        let m = (direct[i] + mirror[usize::from(MESH_MIRROR[i])]) * 0.5;
+        assert!(p.distance(m) < 1e-3, "{i}: {p} vs {m}");
+    }
 }
 
 #[test]

@@ -77,6 +77,20 @@ impl Crop {
     }
 }
 
+/// Reverses the columns of an `n`×`n` RGB tensor (HWC, row-major): the crop in a mirror.
+pub fn mirror_columns(t: &mut [f32], n: usize) {
+    for row in t.chunks_exact_mut(3 * n) {
+        let (mut i, mut j) = (0, n - 1);
+        while i < j {
+            for ch in 0..3 {
+                row.swap(3 * i + ch, 3 * j + ch);
+            }
+            i += 1;
+            j -= 1;
+        }
+    }
+}
+
 /// The output lattice of [`Crop::sample`]: `n`×`n` pixels, each the mean of k×k taps.
 struct Grid<'a> {
     n: usize,
@@ -363,6 +377,28 @@ mod tests {
         assert!((c.to_image(Vec2::splat(0.5)) - c.centre).length() < 1e-5);
         let d = c.to_image(Vec2::new(1.0, 0.5)) - c.centre;
         assert!((d.y.atan2(d.x) - 0.3).abs() < 1e-5);
+    }
+
+    #[test]
+    fn mirroring_reverses_each_row_and_twice_is_identity() {
+        for n in [1usize, 2, 3, 5] {
+            let t: Vec<f32> = (0..n * n * 3).map(|v| v as f32).collect();
+            let mut m = t.clone();
+            mirror_columns(&mut m, n);
+            for y in 0..n {
+                for x in 0..n {
+                    for c in 0..3 {
+                        assert_eq!(
+                            m[(y * n + x) * 3 + c],
+                            t[(y * n + n - 1 - x) * 3 + c],
+                            "n {n} ({x}, {y}) {c}"
+                        );
+                    }
+                }
+            }
+            mirror_columns(&mut m, n);
+            assert_eq!(m, t);
+        }
     }
 
     #[test]

@@ -14,6 +14,13 @@ pub const INPUT: usize = 192;
 pub const N_MESH: usize = 468;
 /// Crop side relative to the long side of the face box (MediaPipe ROI scale 1.5).
 pub const ROI_SCALE: f32 = 1.5;
+/// Crop side relative to the long side of a previous mesh's box ([`roi_from_mesh`]).
+/// MediaPipe uses 1.5 here too; 1.4 puts the face on more of the model's input, and on
+/// `shared/data/faces/` the inner-51 error against dlib's points, leave-one-face-out
+/// (`scripts/fit-mesh68.py`), is 3.51 % of the IOD at 1.4 against 3.68 % at 1.5, 3.57 %
+/// at 1.3, 3.96 % at 1.6 (one pass, no mirror; the jaw, nearer the crop's edge, goes
+/// 10.2 → 11.6 %).
+pub const MESH_ROI_SCALE: f32 = 1.4;
 /// Mesh vertices at the outer eye corners (subject's right, left) that level the crop
 /// when tracking from a previous mesh (MediaPipe `face_landmark_landmarks_to_roi`).
 pub const EYE_CORNERS: [usize; 2] = [33, 263];
@@ -44,7 +51,7 @@ pub fn roi_from_box(b: &FaceBox) -> Crop {
 }
 
 /// The crop for the next pass from a previous mesh: level by the outer eye corners,
-/// centred on the mesh's box in that frame, side 1.5 × its long side.
+/// centred on the mesh's box in that frame, side [`MESH_ROI_SCALE`] × its long side.
 pub fn roi_from_mesh(points: &[Vec2]) -> Crop {
     let d = points[EYE_CORNERS[1]] - points[EYE_CORNERS[0]];
     let angle = d.y.atan2(d.x);
@@ -60,14 +67,17 @@ pub fn roi_from_mesh(points: &[Vec2]) -> Crop {
     let m = (lo + hi) / 2.0;
     let centre = Vec2::new(c * m.x - s * m.y, s * m.x + c * m.y);
     let size = hi - lo;
-    Crop { centre, side: ROI_SCALE * size.x.max(size.y), angle }
+    Crop { centre, side: MESH_ROI_SCALE * size.x.max(size.y), angle }
 }
 
-/// Decodes the mesh model's outputs: 468 × (x, y, z) in input pixels and the presence
-/// logit, mapped through `roi` to image points.
-pub fn decode(raw: &[f32], presence_logit: f32, roi: &Crop) -> (Vec<Vec2>, f32) {
+/// Decodes the mesh model's outputs: 468 × (x, y, z) in input pixels (continuous: the
+/// input's left edge is x = 0, its right edge x = 192) and the presence logit, mapped
+/// through `roi` to image points. `mirrored`: the input was the crop's columns reversed,
+/// so a point at `x` there is at `192 − x` in the crop (its label is the mirror image's).
+pub fn decode(raw: &[f32], presence_logit: f32, roi: &Crop, mirrored: bool) -> (Vec<Vec2>, f32) {
     let n = INPUT as f32;
-    let pts = raw.chunks_exact(3).take(N_MESH).map(|p| roi.to_image(Vec2::new(p[0] / n, p[1] / n))).collect();
+    let x = |v: f32| if mirrored { 1.0 - v / n } else { v / n };
+    let pts = raw.chunks_exact(3).take(N_MESH).map(|p| roi.to_image(Vec2::new(x(p[0]), p[1] / n))).collect();
     (pts, super::blazeface::sigmoid(presence_logit))
 }
 
@@ -109,6 +119,6 @@ mod tests {
         let r = roi_from_mesh(&pts);
         assert!((r.angle - a).abs() < 1e-5);
         assert!((r.centre - Vec2::new(50.0, 60.0)).length() < 0.6, "{:?}", r.centre);
-        assert!((r.side - 30.0).abs() < 0.1, "{}", r.side);
+        assert!((r.side - 28.0).abs() < 0.1, "{}", r.side);
     }
 }

@@ -2,12 +2,14 @@
 //! 300-W layout ([`crate::landmarks::groups`]).
 //!
 //! [`MESH_TO_68`] (generated into `mesh68/table.rs` by `scripts/fit-mesh68.py`) gives each
-//! iBUG point as an affine combination (weights summing to 1) of 4 (inner points) or 8
+//! iBUG point as an affine combination (weights summing to 1) of 6 (inner points) or 8
 //! (jaw) nearby mesh vertices, fitted by ridge least squares to dlib's points on
 //! `shared/data/faces/` and checked leave-one-face-out (the script's docstring gives the
-//! model and how K and the ridge were chosen). Mean inner-51 error, leave-one-out, 3.7 %
-//! of the IOD (worst face 5.9 %); jaw 10.2 %; the seed below: 5.3 % and 23.8 %. The seed
-//! also sat 1.7 px too high on average, which the fit removes. [`SEED_68`] is the
+//! model and how K and the ridge were chosen), on the meshes the detector makes (final
+//! pass with its mirror, [`super::mirror`]). Mean inner-51 error, leave-one-out, 3.29 %
+//! of the IOD (worst face 4.60 %), fitted 2.61 % (worst 3.57 %); jaw 10.8 %; the seed
+//! below: 5.2 % and 25.6 %. The seed also sat 2.0 px too high on average, which the fit
+//! removes. [`SEED_68`] is the
 //! single-vertex table it replaced, chosen from the mesh's topology:
 //! - Eyes (36–47): the mesh's eye contours. Corners are the contour's ends (33, 133 for
 //!   the subject's right eye; 362, 263 for the left); the two upper and two lower lid

@@ -4,17 +4,19 @@
 //!
 //! Pipeline ([`Detector::faces`]): the image letterboxed to 128² in [−1, 1] → BlazeFace
 //! boxes ([`blazeface`]); a crop 1.5 × the box's long side, turned level with the eyes,
-//! at 192² in [0, 1] → 468 mesh points mapped back ([`facemesh`]); a second pass from
-//! the first pass's mesh; 68 iBUG points by our table ([`mesh68`]). When the whole image
+//! at 192² in [0, 1] → 468 mesh points mapped back ([`facemesh`]); a second pass on a
+//! crop 1.4 × the first pass's mesh, averaged with the same crop seen in a mirror
+//! ([`mirror`]); 68 iBUG points by our table ([`mesh68`]). When the whole image
 //! gives no face (the short-range detector misses faces under ~12 px of its 128 input)
-//! it runs on overlapping tiles. [`Detector::track`] runs only the mesh, from the last
-//! frame's points, for sequences.
+//! it runs on overlapping tiles. [`Detector::track`] runs only the mirrored pair of
+//! mesh passes, from the last frame's points, for sequences.
 
 pub mod blazeface;
 pub mod crop;
 pub mod facemesh;
 pub mod graph;
 pub mod mesh68;
+pub mod mirror;
 pub mod models;
 pub mod pool;
 pub mod prelu;
@@ -52,11 +54,11 @@ impl FaceFit {
         Landmarks::new(mesh68::points_68(&self.mesh)).expect("68 finite points")
     }
 
-    /// Size of the face: the long side of its detector box, or of its mesh crop / 1.5.
+    /// Size of the face: the long side of its detector box, or of its mesh crop / [`facemesh::MESH_ROI_SCALE`].
     pub fn size(&self) -> f32 {
         match &self.face_box {
             Some(b) => b.long_side(),
-            None => self.roi.side / facemesh::ROI_SCALE,
+            None => self.roi.side / facemesh::MESH_ROI_SCALE,
         }
     }
 }
@@ -173,7 +175,42 @@ impl Detector {
 
     /// One mesh pass on `roi`.
     pub fn mesh_in(&self, image: &Image, roi: Crop) -> Result<FaceFit> {
+        self.run_mesh(roi.sample(image, facemesh::INPUT, 0.0, 1.0), roi, false)
+    }
+
+    /// The mesh on `roi` averaged with the mesh of the crop seen in a mirror: one sampling,
+    /// the model run on it and on its columns reversed, the mirror run's points reflected
+    /// back (`x → 1 − x` in the crop) and relabelled by [`mirror::MESH_MIRROR`] (its vertex
+    /// `j` is the face's vertex `MESH_MIRROR[j]`). The model's errors on a face and on its
+    /// mirror image are not the same, so their mean is the better estimate (module docs of
+    /// [`mirror`]: the inner-51 error, leave-one-face-out, 3.51 → 3.29 % of the IOD).
+    /// Presence is the lower of the two runs'.
+    pub fn mesh_with_mirror(&self, image: &Image, roi: Crop) -> Result<FaceFit> {
         let input = roi.sample(image, facemesh::INPUT, 0.0, 1.0);
+        let mut mirrored = input.clone();
+        crop::mirror_columns(&mut mirrored, facemesh::INPUT);
+        let direct = self.run_mesh(input, roi, false)?;
+        let seen = self.run_mesh(mirrored, roi, true)?;
+        let mesh = direct
+            .mesh
+            .iter()
+            .zip(mirror::MESH_MIRROR)
+            .map(|(p, j)| (*p + seen.mesh[usize::from(j)]) * 0.5)
+            .collect();
+        Ok(FaceFit { face_box: None, roi, mesh, presence: direct.presence.min(seen.presence) })
+    }
+
+    /// The mirror run of [`Detector::mesh_with_mirror`] alone, its points reflected back but
+    /// labelled as the model labelled them in the mirror image: what
+    /// `examples/mesh_mirror_pairs.rs` pairs the vertices from.
+    pub fn mesh_in_mirror_raw(&self, image: &Image, roi: Crop) -> Result<FaceFit> {
+        let mut input = roi.sample(image, facemesh::INPUT, 0.0, 1.0);
+        crop::mirror_columns(&mut input, facemesh::INPUT);
+        self.run_mesh(input, roi, true)
+    }
+
+    /// The mesh model on a sampled crop `input` of `roi` (`mirrored`: its columns reversed).
+    fn run_mesh(&self, input: Vec<f32>, roi: Crop, mirrored: bool) -> Result<FaceFit> {
         let out = self.mesh.run(input).map_err(run_err(models::MESH.name))?;
         let pts = out.iter().find(|o| o.len() == facemesh::N_MESH * 3);
         let flag = out.iter().find(|o| o.len() == 1);
@@ -183,14 +220,15 @@ impl Detector {
                 "mesh outputs are not 468×3 points and a score",
             ));
         };
-        let (mesh, presence) = facemesh::decode(pts, flag[0], &roi);
+        let (mesh, presence) = facemesh::decode(pts, flag[0], &roi, mirrored);
         Ok(FaceFit { face_box: None, roi, mesh, presence })
     }
 
-    /// Mesh from a detector box: one pass on the box's crop, a second from its points.
+    /// Mesh from a detector box: one pass on the box's crop, then the pass with its mirror
+    /// ([`Detector::mesh_with_mirror`]) on the crop from the first pass's points.
     pub fn fit_box(&self, image: &Image, b: &FaceBox) -> Result<FaceFit> {
         let first = self.mesh_in(image, facemesh::roi_from_box(b))?;
-        let mut second = self.mesh_in(image, facemesh::roi_from_mesh(&first.mesh))?;
+        let mut second = self.mesh_with_mirror(image, facemesh::roi_from_mesh(&first.mesh))?;
         if second.presence < first.presence.min(facemesh::PRESENCE_THRESHOLD) {
             second = first;
         }
@@ -217,7 +255,7 @@ impl Detector {
     /// Tracking: the mesh from the previous frame's points, without the detector; `None`
     /// when the mesh model says the face is lost (presence under the threshold).
     pub fn track(&self, image: &Image, previous: &[Vec2]) -> Result<Option<FaceFit>> {
-        let fit = self.mesh_in(image, facemesh::roi_from_mesh(previous))?;
+        let fit = self.mesh_with_mirror(image, facemesh::roi_from_mesh(previous))?;
         Ok((fit.presence >= facemesh::PRESENCE_THRESHOLD).then_some(fit))
     }
 }
