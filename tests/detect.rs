@@ -35,8 +35,8 @@ fn mean_err(a: &[glam::Vec2], b: &[glam::Vec2], idx: impl Iterator<Item = usize>
 
 /// Issue 8 acceptance: mean error of the 51 inner points ≤ 4 % of the IOD on every face
 /// of `shared/data/faces/` (dlib's landmarks, an independent detector); per group and jaw
-/// reported. The table was fitted to these faces, so this is in-sample (2.0–3.6 %); the
-/// honest leave-one-out numbers (2.4–4.6 %) come from `scripts/fit-mesh68.py`. Before the
+/// reported. The table was fitted to these faces, so this is in-sample (2.0–3.8 %); the
+/// honest leave-one-out numbers (2.5–4.8 %) come from `scripts/fit-mesh68.py`. Before the
 /// final pass ran on a 1.4 × crop with its mirror (`detect::mirror`), vfa_sample1_a failed
 /// here at 4.9 % (lips 5.8 %: one run on a smirk; now 2.4 %).
 #[test]

@@ -55,9 +55,29 @@ impl Crop {
     /// taps, whatever the ratio. For `r < 2` the taps read the image itself (2×2 for
     /// `r ≥ 1.5`, one tap below).
     pub fn sample(&self, image: &Image, n: usize, lo: f32, hi: f32) -> Vec<f32> {
+        self.sample_with(image, n, lo, hi, false)
+    }
+
+    /// A cheaper, blurrier [`Crop::sample`] for a pass whose points only place the next
+    /// crop (the first mesh pass of [`super::Detector::fit_box`]): the copy is box-reduced
+    /// by `f = 2^⌈log2 r⌉` instead of `2^⌊log2 r⌋` (an output pixel spans `r / f ∈ (½, 1]`
+    /// reduced pixels, so it is never less filtered than `sample`'s), and each output pixel
+    /// is one bilinear tap at its centre instead of 2×2. At 1080p (a ~490 px face, r ≈ 3.8)
+    /// that is about 16 M of a face fit's 238 M instructions.
+    pub fn sample_coarse(&self, image: &Image, n: usize, lo: f32, hi: f32) -> Vec<f32> {
+        self.sample_with(image, n, lo, hi, true)
+    }
+
+    fn sample_with(&self, image: &Image, n: usize, lo: f32, hi: f32, coarse: bool) -> Vec<f32> {
         let ratio = self.side / n as f32;
-        let f = if ratio >= 2.0 { 1usize << (ratio.log2().floor() as u32).min(8) } else { 1 };
-        let k = if ratio >= 1.5 { 2 } else { 1 };
+        let f = if coarse && ratio > 1.0 {
+            1usize << (ratio.log2().ceil() as u32).min(8)
+        } else if ratio >= 2.0 {
+            1usize << (ratio.log2().floor() as u32).min(8)
+        } else {
+            1
+        };
+        let k = if ratio >= 1.5 && !coarse { 2 } else { 1 };
         let (s, c) = self.angle.sin_cos();
         // Image position of crop pixel (i, j)'s corner: linear in i, j (one step is `ratio`).
         let ex = Vec2::new(c, s) * ratio;
@@ -448,6 +468,28 @@ mod tests {
             crate::simd::BASELINE_ONLY.store(false, Ordering::Relaxed);
             let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
             assert_eq!(bits(&wide), bits(&base), "side {side}");
+        }
+    }
+
+    #[test]
+    fn the_coarse_sampling_matches_the_fine_one_on_smooth_images() {
+        // Coarse: a box of 2^⌈log2 r⌉ and one tap; fine: 2^⌊log2 r⌋ and 2×2 taps. On a
+        // smooth image both are the local mean, so they agree closely; on a constant one
+        // exactly (up to the encoding).
+        let (iw, ih) = (900, 700);
+        let img = Image::from_fn(iw, ih, ColourSpace::LinRec709, |x, y| {
+            let (x, y) = (x as f32, y as f32);
+            [0.3 + 0.2 * (x * 0.01).sin(), 0.4 + 0.2 * (y * 0.015).cos(), 0.2 + 0.1 * ((x + y) * 0.005).sin()]
+        });
+        let flat = Image::from_fn(iw, ih, ColourSpace::LinRec709, |_, _| [0.25, 0.5, 0.125]);
+        for side in [60.0, 150.0, 400.0] {
+            let crop = Crop { centre: Vec2::new(450.0, 350.0), side, angle: -0.3 };
+            let (fine, coarse) = (crop.sample(&img, 48, 0.0, 1.0), crop.sample_coarse(&img, 48, 0.0, 1.0));
+            let worst = fine.iter().zip(&coarse).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+            assert!(worst < 5e-3, "side {side}: {worst}");
+            let (fine, coarse) = (crop.sample(&flat, 48, 0.0, 1.0), crop.sample_coarse(&flat, 48, 0.0, 1.0));
+            let worst = fine.iter().zip(&coarse).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+            assert!(worst < 1e-5, "flat, side {side}: {worst}");
         }
     }
 

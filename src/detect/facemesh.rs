@@ -18,8 +18,8 @@ pub const ROI_SCALE: f32 = 1.5;
 /// MediaPipe uses 1.5 here too; 1.4 puts the face on more of the model's input, and on
 /// `shared/data/faces/` the inner-51 error against dlib's points, leave-one-face-out
 /// (`scripts/fit-mesh68.py`), is 3.51 % of the IOD at 1.4 against 3.68 % at 1.5, 3.57 %
-/// at 1.3, 3.96 % at 1.6 (one pass, no mirror; the jaw, nearer the crop's edge, goes
-/// 10.2 → 11.6 %).
+/// at 1.3, 3.96 % at 1.6 (final pass without the mirror, first pass sampled as the final
+/// one; the jaw, nearer the crop's edge, goes 10.2 → 11.6 %).
 pub const MESH_ROI_SCALE: f32 = 1.4;
 /// Mesh vertices at the outer eye corners (subject's right, left) that level the crop
 /// when tracking from a previous mesh (MediaPipe `face_landmark_landmarks_to_roi`).

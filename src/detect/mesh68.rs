@@ -6,9 +6,9 @@
 //! (jaw) nearby mesh vertices, fitted by ridge least squares to dlib's points on
 //! `shared/data/faces/` and checked leave-one-face-out (the script's docstring gives the
 //! model and how K and the ridge were chosen), on the meshes the detector makes (final
-//! pass with its mirror, [`super::mirror`]). Mean inner-51 error, leave-one-out, 3.29 %
-//! of the IOD (worst face 4.60 %), fitted 2.61 % (worst 3.57 %); jaw 10.8 %; the seed
-//! below: 5.2 % and 25.6 %. The seed also sat 2.0 px too high on average, which the fit
+//! pass with its mirror, [`super::mirror`]). Mean inner-51 error, leave-one-out, 3.36 %
+//! of the IOD (worst face 4.78 %), fitted 2.67 % (worst 3.73 %); jaw 10.9 %; the seed
+//! below: 5.3 % and 25.6 %. The seed also sat 2.0 px too high on average, which the fit
 //! removes. [`SEED_68`] is the
 //! single-vertex table it replaced, chosen from the mesh's topology:
 //! - Eyes (36–47): the mesh's eye contours. Corners are the contour's ends (33, 133 for

@@ -6,7 +6,9 @@
 //! `shared/data/faces/`, final pass on the 1.4 × crop ([`super::facemesh::MESH_ROI_SCALE`]),
 //! inner-51 error against dlib's points in % of the IOD, `scripts/fit-mesh68.py`: the
 //! direct run alone 3.51 leave-one-face-out (worst face 4.92) and 2.95 fitted (worst
-//! 4.10); the mean of both runs 3.29 (worst 4.60) and 2.61 (worst 3.57). The two runs
+//! 4.10); the mean of both runs 3.29 (worst 4.60) and 2.61 (worst 3.57); and as shipped,
+//! with the first pass on the coarser [`super::crop::Crop::sample_coarse`] (which places
+//! the final crop a little differently), 3.36 (worst 4.78) and 2.67 (worst 3.73). The two runs
 //! also differ by a left-right shift of a few tenths of an input pixel on average (the
 //! script reports it); the mean cancels any such one-sided bias.
 //!

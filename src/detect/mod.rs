@@ -224,10 +224,13 @@ impl Detector {
         Ok(FaceFit { face_box: None, roi, mesh, presence })
     }
 
-    /// Mesh from a detector box: one pass on the box's crop, then the pass with its mirror
-    /// ([`Detector::mesh_with_mirror`]) on the crop from the first pass's points.
+    /// Mesh from a detector box: one pass on the box's crop, sampled coarsely
+    /// ([`Crop::sample_coarse`]: its points only place the next crop; 0.8 ms of ~20 here),
+    /// then the pass with its mirror ([`Detector::mesh_with_mirror`]) on the crop from the
+    /// first pass's points.
     pub fn fit_box(&self, image: &Image, b: &FaceBox) -> Result<FaceFit> {
-        let first = self.mesh_in(image, facemesh::roi_from_box(b))?;
+        let roi = facemesh::roi_from_box(b);
+        let first = self.run_mesh(roi.sample_coarse(image, facemesh::INPUT, 0.0, 1.0), roi, false)?;
         let mut second = self.mesh_with_mirror(image, facemesh::roi_from_mesh(&first.mesh))?;
         if second.presence < first.presence.min(facemesh::PRESENCE_THRESHOLD) {
             second = first;
