@@ -54,12 +54,13 @@ fn bench(c: &mut Criterion) {
     g.bench_function("sample_mesh_input", |b| b.iter(|| face.roi.sample(&img, facemesh::INPUT, 0.0, 1.0)));
     g.bench_function("detector_only", |b| b.iter(|| det.detect(&img).unwrap()));
     // Every face found fitted (the frame holds the portrait and its two mirror images).
-    g.bench_function("detect_and_two_mesh_passes", |b| b.iter(|| det.faces(&img).unwrap()));
+    g.bench_function("detect_and_fit_every_face", |b| b.iter(|| det.faces(&img).unwrap()));
     // The chosen face only: what transfer, batch (on loss) and the plugin run.
     g.bench_function("detect_and_fit_chosen_face", |b| {
         b.iter(|| det.face(&img, Some(0), Path::new("bench")).unwrap())
     });
-    g.bench_function("track_one_mesh_pass", |b| b.iter(|| det.track(&img, &face.mesh).unwrap()));
+    // The mirrored pass from the last frame's points: two runs of the mesh model, one sampling.
+    g.bench_function("track_mirrored_pass", |b| b.iter(|| det.track(&img, &face.mesh).unwrap()));
     g.finish();
 }
 

@@ -246,8 +246,8 @@ impl Detector {
 
     /// The face to use in `image`, as [`choose`] picks it (`path` names the image in
     /// errors), with only that face fitted: the detector's boxes are chosen from, so a
-    /// frame with several faces costs the detector and two mesh passes, not two passes
-    /// per face. The same fit as `choose(self.faces(image)?, ..)`: a fit's size is its box's.
+    /// frame with several faces costs the detector and one fit ([`Detector::fit_box`]), not
+    /// one fit per face. The same fit as `choose(self.faces(image)?, ..)`: a fit's size is its box's.
     pub fn face(&self, image: &Image, choice: Option<usize>, path: &Path) -> Result<FaceFit> {
         let boxes = self.detect(image)?;
         let sizes: Vec<f32> = boxes.iter().map(FaceBox::long_side).collect();
