@@ -4,8 +4,8 @@
 # by `cosmetic compare --case` (mean ΔE2000 over the face against truth.exr). Goal:
 # detected ≤ given + 0.3 per case. Each case runs with its own parameters (case.json
 # "params", as scripts/eval_cases.sh: the truth was made with them); PARAMS=default runs
-# every case on the built-in defaults instead. The `dense` column is `transfer --mesh dense` (the
-# detected 468-point meshes drive the warp). Outputs in SCRATCH (deleted unless KEEP=1).
+# every case on the built-in defaults instead. The `dense` column is `transfer --mesh
+# dense` (the detected 468-point meshes drive the warp). Outputs in SCRATCH (deleted unless KEEP=1).
 #
 #   benches/landmarks_delta_e.sh [SCRATCH]     (default /tmp/cosmetic-landmarks-de)
 #   PROFILE=test benches/landmarks_delta_e.sh  (reuse the test build instead of release)
@@ -21,12 +21,15 @@ CASES=${CASES:-../shared/data/synthetic}
 mkdir -p "$S"
 echo "load: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "parameters: ${PARAMS:-case}"
+if [[ ${PARAMS:-case} == case ]] && ! command -v jq >/dev/null; then
+  echo "jq is needed to read case.json (or PARAMS=default)" >&2
+  exit 2
+fi
 printf '%-24s %9s %9s %9s %7s %7s\n' case given detected dense det-giv den-giv
 for d in "$CASES"/c*; do
   n=$(basename "$d")
   flags=()
   if [[ ${PARAMS:-case} == case ]]; then
-    command -v jq >/dev/null || { echo "jq is needed to read case.json (or PARAMS=default)" >&2; exit 2; }
     mapfile -t flags < <(jq -r '.params | to_entries[] | "--\(.key | gsub("_"; "-"))\n\(.value)"' "$d/case.json")
   fi
   "$C" transfer --before "$d/A.exr" --after "$d/Astar.exr" --target "$d/B.exr" "${flags[@]}" \

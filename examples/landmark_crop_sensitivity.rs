@@ -2,8 +2,8 @@
 //! accuracy). For each FACE.png with a reference FACE.pts (0-based, e.g. dlib's points
 //! in `shared/data/faces/`): the error of the detected 68 points per group (issue 8's
 //! measure, as `tests/detect.rs`: mean point distance in % of the reference's IOD), then
-//! the inner-51 error again with the final mesh pass (with its mirror) run on slightly different crops —
-//! the side × 0.9 and × 1.1, the centre moved by 5 % of the side along each crop axis,
+//! the inner-51 error again with the final mesh pass (with its mirror) run on slightly
+//! different crops — the side × 0.9 and × 1.1, the centre moved by 5 % of the side along each crop axis,
 //! the angle turned by ±0.1 rad — and the min / mean / max over those 8 crops. A spread
 //! of a percent or more says a single face's number is partly the luck of one crop.
 //!

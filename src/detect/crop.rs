@@ -97,18 +97,9 @@ impl Crop {
     }
 }
 
-/// Reverses the columns of an `n`×`n` RGB tensor (HWC, row-major): the crop in a mirror.
-pub fn mirror_columns(t: &mut [f32], n: usize) {
-    for row in t.chunks_exact_mut(3 * n) {
-        let (mut i, mut j) = (0, n - 1);
-        while i < j {
-            for ch in 0..3 {
-                row.swap(3 * i + ch, 3 * j + ch);
-            }
-            i += 1;
-            j -= 1;
-        }
-    }
+/// An `n`×`n` RGB tensor (HWC, row-major) with its columns reversed: the crop in a mirror.
+pub fn mirrored(t: &[f32], n: usize) -> Vec<f32> {
+    t.chunks_exact(3 * n).flat_map(|row| row.chunks_exact(3).rev().flatten().copied()).collect()
 }
 
 /// The output lattice of [`Crop::sample`]: `n`×`n` pixels, each the mean of k×k taps.
@@ -403,8 +394,7 @@ mod tests {
     fn mirroring_reverses_each_row_and_twice_is_identity() {
         for n in [1usize, 2, 3, 5] {
             let t: Vec<f32> = (0..n * n * 3).map(|v| v as f32).collect();
-            let mut m = t.clone();
-            mirror_columns(&mut m, n);
+            let m = mirrored(&t, n);
             for y in 0..n {
                 for x in 0..n {
                     for c in 0..3 {
@@ -416,8 +406,7 @@ mod tests {
                     }
                 }
             }
-            mirror_columns(&mut m, n);
-            assert_eq!(m, t);
+            assert_eq!(mirrored(&m, n), t);
         }
     }
 
@@ -471,16 +460,21 @@ mod tests {
         }
     }
 
+    /// A smooth linear image of sines whose frequencies scale with `k`.
+    fn smooth_image(iw: usize, ih: usize, k: f32) -> Image {
+        Image::from_fn(iw, ih, ColourSpace::LinRec709, |x, y| {
+            let (x, y) = (x as f32 * k, y as f32 * k);
+            [0.3 + 0.2 * (x * 0.02).sin(), 0.4 + 0.2 * (y * 0.03).cos(), 0.2 + 0.1 * ((x + y) * 0.01).sin()]
+        })
+    }
+
     #[test]
     fn the_coarse_sampling_matches_the_fine_one_on_smooth_images() {
         // Coarse: a box of 2^⌈log2 r⌉ and one tap; fine: 2^⌊log2 r⌋ and 2×2 taps. On a
         // smooth image both are the local mean, so they agree closely; on a constant one
         // exactly (up to the encoding).
         let (iw, ih) = (900, 700);
-        let img = Image::from_fn(iw, ih, ColourSpace::LinRec709, |x, y| {
-            let (x, y) = (x as f32, y as f32);
-            [0.3 + 0.2 * (x * 0.01).sin(), 0.4 + 0.2 * (y * 0.015).cos(), 0.2 + 0.1 * ((x + y) * 0.005).sin()]
-        });
+        let img = smooth_image(iw, ih, 0.5);
         let flat = Image::from_fn(iw, ih, ColourSpace::LinRec709, |_, _| [0.25, 0.5, 0.125]);
         for side in [60.0, 150.0, 400.0] {
             let crop = Crop { centre: Vec2::new(450.0, 350.0), side, angle: -0.3 };
@@ -500,10 +494,7 @@ mod tests {
         // and 8.3× (an 8× box reading 4 of its 8 rows), against the 4×4 bilinear average
         // of the full-resolution image over the same footprint.
         let (iw, ih) = (900, 700);
-        let img = Image::from_fn(iw, ih, ColourSpace::LinRec709, |x, y| {
-            let (x, y) = (x as f32, y as f32);
-            [0.3 + 0.2 * (x * 0.02).sin(), 0.4 + 0.2 * (y * 0.03).cos(), 0.2 + 0.1 * ((x + y) * 0.01).sin()]
-        });
+        let img = smooth_image(iw, ih, 1.0);
         for side in [192.0, 400.0] {
             let crop = Crop { centre: Vec2::new(450.0, 350.0), side, angle: 0.2 };
             let n = 48;

@@ -54,7 +54,8 @@ impl FaceFit {
         Landmarks::new(mesh68::points_68(&self.mesh)).expect("68 finite points")
     }
 
-    /// Size of the face: the long side of its detector box, or of its mesh crop / [`facemesh::MESH_ROI_SCALE`].
+    /// Size of the face: the long side of its detector box, or of its mesh crop /
+    /// [`facemesh::MESH_ROI_SCALE`].
     pub fn size(&self) -> f32 {
         match &self.face_box {
             Some(b) => b.long_side(),
@@ -187,8 +188,7 @@ impl Detector {
     /// Presence is the lower of the two runs'.
     pub fn mesh_with_mirror(&self, image: &Image, roi: Crop) -> Result<FaceFit> {
         let input = roi.sample(image, facemesh::INPUT, 0.0, 1.0);
-        let mut mirrored = input.clone();
-        crop::mirror_columns(&mut mirrored, facemesh::INPUT);
+        let mirrored = crop::mirrored(&input, facemesh::INPUT);
         let direct = self.run_mesh(input, roi, false)?;
         let seen = self.run_mesh(mirrored, roi, true)?;
         let mesh = direct
@@ -204,9 +204,8 @@ impl Detector {
     /// labelled as the model labelled them in the mirror image: what
     /// `examples/mesh_mirror_pairs.rs` pairs the vertices from.
     pub fn mesh_in_mirror_raw(&self, image: &Image, roi: Crop) -> Result<FaceFit> {
-        let mut input = roi.sample(image, facemesh::INPUT, 0.0, 1.0);
-        crop::mirror_columns(&mut input, facemesh::INPUT);
-        self.run_mesh(input, roi, true)
+        let input = roi.sample(image, facemesh::INPUT, 0.0, 1.0);
+        self.run_mesh(crop::mirrored(&input, facemesh::INPUT), roi, true)
     }
 
     /// The mesh model on a sampled crop `input` of `roi` (`mirrored`: its columns reversed).
@@ -247,7 +246,8 @@ impl Detector {
     /// The face to use in `image`, as [`choose`] picks it (`path` names the image in
     /// errors), with only that face fitted: the detector's boxes are chosen from, so a
     /// frame with several faces costs the detector and one fit ([`Detector::fit_box`]), not
-    /// one fit per face. The same fit as `choose(self.faces(image)?, ..)`: a fit's size is its box's.
+    /// one fit per face. The same fit as `choose(self.faces(image)?, ..)`: a fit's size is
+    /// its box's.
     pub fn face(&self, image: &Image, choice: Option<usize>, path: &Path) -> Result<FaceFit> {
         let boxes = self.detect(image)?;
         let sizes: Vec<f32> = boxes.iter().map(FaceBox::long_side).collect();
