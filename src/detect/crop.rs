@@ -44,7 +44,8 @@ impl Crop {
         Vec2::new(c * d.x + s * d.y, -s * d.x + c * d.y) / self.side + Vec2::splat(0.5)
     }
 
-    /// Samples the crop into an `n`×`n` RGB tensor (HWC, row-major) of sRGB-encoded
+    /// Samples the crop into an `n`×`n` RGB tensor (CHW: three row-major planes, the
+    /// layout the nets run in, [`super::graph`]) of sRGB-encoded
     /// values mapped linearly from [0, 1] to [lo, hi]; outside the image is black.
     /// An output pixel spans `r = side / n` image pixels. For `r ≥ 2` the samples come
     /// from a box-filtered copy of the crop's region reduced by `f = 2^⌊log2 r⌋`
@@ -97,12 +98,13 @@ impl Crop {
     }
 }
 
-/// An `n`×`n` RGB tensor (HWC, row-major) with its columns reversed: the crop in a mirror.
+/// An `n`×`n` RGB tensor (CHW, as [`Crop::sample`] gives) with its columns reversed: the
+/// crop in a mirror.
 pub fn mirrored(t: &[f32], n: usize) -> Vec<f32> {
-    t.chunks_exact(3 * n).flat_map(|row| row.chunks_exact(3).rev().flatten().copied()).collect()
+    t.chunks_exact(n).flat_map(|row| row.iter().rev().copied()).collect()
 }
 
-/// The output lattice of [`Crop::sample`]: `n`×`n` pixels, each the mean of k×k taps.
+/// The output lattice of [`Crop::sample`]: `n`×`n` pixels (CHW), each the mean of k×k taps.
 struct Grid<'a> {
     n: usize,
     k: usize,
@@ -139,14 +141,17 @@ impl Grid<'_> {
         let hi = Vec2::new(w as f32 - 1.5, h as f32 - 1.5);
         let inside = |q: Vec2| q.cmpge(Vec2::ZERO).all() && q.cmplt(hi).all();
         let mut out = vec![0.0f32; n * n * 3];
-        for (j, row) in out.chunks_exact_mut(n * 3).enumerate() {
+        let (r, gb) = out.split_at_mut(n * n);
+        let (g, b) = gb.split_at_mut(n * n);
+        let rows = r.chunks_exact_mut(n).zip(g.chunks_exact_mut(n)).zip(b.chunks_exact_mut(n));
+        for (j, ((r, g), b)) in rows.enumerate() {
             let start = origin + ey * j as f32;
             let last = start + ex * (n - 1) as f32;
             let fast = sub.iter().all(|d| inside(start + *d) && inside(last + *d));
             wide(
                 #[inline(always)]
                 || {
-                    for (i, o) in row.chunks_exact_mut(3).enumerate() {
+                    for (i, ((r, g), b)) in r.iter_mut().zip(g.iter_mut()).zip(b.iter_mut()).enumerate() {
                         let corner = start + ex * i as f32;
                         let acc = if fast {
                             sub.iter()
@@ -156,8 +161,8 @@ impl Grid<'_> {
                                 .fold(Vec4::ZERO, |acc, d| acc + bilinear_by(px, w, h, corner + *d, load))
                         } * inv;
                         let e = self.encode.apply([acc.x, acc.y, acc.z]);
-                        for ch in 0..3 {
-                            o[ch] = self.lo + (self.hi - self.lo) * e[ch].clamp(0.0, 1.0);
+                        for (o, e) in [r, g, b].into_iter().zip(e) {
+                            *o = self.lo + (self.hi - self.lo) * e.clamp(0.0, 1.0);
                         }
                     }
                 },
@@ -399,8 +404,8 @@ mod tests {
                 for x in 0..n {
                     for c in 0..3 {
                         assert_eq!(
-                            m[(y * n + x) * 3 + c],
-                            t[(y * n + n - 1 - x) * 3 + c],
+                            m[(c * n + y) * n + x],
+                            t[(c * n + y) * n + n - 1 - x],
                             "n {n} ({x}, {y}) {c}"
                         );
                     }
@@ -415,15 +420,17 @@ mod tests {
         // A 4×4 sRGB image whose red channel is x/3; a crop equal to the image.
         let img = Image::from_fn(4, 4, ColourSpace::Srgb, |x, _| [x as f32 / 3.0, 0.0, 1.0]);
         let t = Crop::whole(4, 4).sample(&img, 4, 0.0, 1.0);
+        // CHW: red is plane 0, blue plane 2 (16 values on).
         for i in 0..4 {
-            assert!((t[i * 3] - i as f32 / 3.0).abs() < 1e-5, "{i}: {}", t[i * 3]);
-            assert!((t[i * 3 + 2] - 1.0).abs() < 1e-5);
+            assert!((t[i] - i as f32 / 3.0).abs() < 1e-5, "{i}: {}", t[i]);
+            assert!((t[32 + i] - 1.0).abs() < 1e-5);
+            assert!(t[16 + i].abs() < 1e-5);
         }
         // Letterboxed: a 4×2 image in a 4×4 square has black rows above and below.
         let wide = Image::from_fn(4, 2, ColourSpace::Srgb, |_, _| [1.0, 1.0, 1.0]);
         let t = Crop::whole(4, 2).sample(&wide, 4, -1.0, 1.0);
         assert_eq!(t[0], -1.0);
-        assert!((t[(4 + 1) * 3] - 1.0).abs() < 1e-5, "{}", t[(4 + 1) * 3]);
+        assert!((t[4 + 1] - 1.0).abs() < 1e-5, "{}", t[4 + 1]);
     }
 
     #[test]
@@ -522,7 +529,7 @@ mod tests {
                         }
                     }
                     for ch in 0..3 {
-                        worst = worst.max((fast[(j * n + i) * 3 + ch] - linear_to_srgb(acc[ch])).abs());
+                        worst = worst.max((fast[(ch * n + j) * n + i] - linear_to_srgb(acc[ch])).abs());
                     }
                 }
             }

@@ -11,7 +11,7 @@
 //! | --- | --- |
 //! | DEQUANTIZE (fp16 weights) | folded at load: the f16 constant becomes an f32 constant |
 //! | CONV_2D (OHWI kernel) | `cnn::Conv`, NCHW, `KernelFormat::OHWI`, group 1 |
-//! | DEPTHWISE_CONV_2D (1HWC kernel) | `cnn::Conv`, NCHW, OHWI, group = C (multiplier 1) |
+//! | DEPTHWISE_CONV_2D (1HWC kernel) | multiplier 1, no dilation (all the models have): our [`super::depthwise::Depthwise`]; else `cnn::Conv`, NCHW, OHWI, group = C |
 //! | MAX_POOL_2D | 2×2 at stride 2 (all the models have): our [`super::pool::MaxPool2x2`]; else `cnn::MaxPool`, NCHW |
 //! | PAD | `array::Pad`, constant 0 |
 //! | PRELU | one slope per channel (both models): our one-pass [`super::prelu::Prelu`]; else `max(x, 0) + α · min(x, 0)` |
@@ -22,15 +22,18 @@
 //! `SameUpper`.
 //!
 //! Layout: TFLite tensors are NHWC; the graph holds every rank-4 tensor as NCHW (the
-//! input is transposed once, rank-4 constants at load, and a tensor is transposed back
-//! before a RESHAPE and at an output). On x86-64, tract 0.23 has an AVX kernel for
-//! depthwise convolutions only along W of an NCHW tensor (`depthwise_w_f32`; its
-//! channel-last path is a plain loop) and builds its direct convolution only for NCHW.
-//! Measured per mesh pass (one core): depthwise 3.1 → 1.7 ms, matmul packing 1.1 → 0.4
-//! ms; tract's NCHW 2×2 max pool at stride 2 cost ~0.7 ms more per net than NHWC's,
-//! hence our own pool op ([`super::pool`]).
+//! input arrives so, as the crop sampler writes it; rank-4 constants are transposed at
+//! load, and a tensor is transposed back before a RESHAPE and at an output). On x86-64,
+//! tract 0.23 has an AVX kernel for depthwise convolutions only along W of an NCHW
+//! tensor (`depthwise_w_f32`; its channel-last path is a plain loop) and builds its
+//! direct convolution only for NCHW. Measured per mesh pass (one core): depthwise 3.1 →
+//! 1.7 ms, matmul packing 1.1 → 0.4 ms; tract's NCHW 2×2 max pool at stride 2 cost ~0.7
+//! ms more per net than NHWC's, hence our own pool op ([`super::pool`]). Session 13:
+//! our depthwise op (no border zones), the sampler writing NCHW (no input transpose) and
+//! PRELU in place took a face fit from ~20.2 to ~19.3 ms (fastest of 100, in turns).
 //! The outputs are bit-identical to the NHWC graph's on the test faces.
 
+use super::depthwise::Depthwise;
 use super::pool::MaxPool2x2;
 use super::prelu::Prelu;
 use super::tflite::{Activation, DType, Model, Op, Padding, Tensor as TfTensor};
@@ -40,10 +43,13 @@ use tract_core::ops::array::{Pad, PadMode, TypedConcat};
 use tract_core::ops::cnn::{Conv, KernelFormat, MaxPool, PaddingSpec, PoolSpec};
 use tract_core::ops::nn::DataFormat;
 
-/// A runnable optimised model with one f32 input of a fixed NHWC shape.
+/// A runnable optimised model with one f32 input of a fixed shape.
 pub struct Net {
     plan: Arc<TypedRunnableModel>,
+    /// The input shape the model declares (NHWC for an image).
     pub input_shape: Vec<usize>,
+    /// The input shape [`Net::run`] takes: `input_shape` with a rank-4 input as NCHW.
+    run_shape: Vec<usize>,
 }
 
 impl std::fmt::Debug for Net {
@@ -53,9 +59,11 @@ impl std::fmt::Debug for Net {
 }
 
 impl Net {
-    /// Runs the net on an NHWC f32 input; returns each output flattened (NHWC order).
-    pub fn run(&self, input: Vec<f32>) -> TractResult<Vec<Vec<f32>>> {
-        let t = Tensor::from_shape(&self.input_shape, &input)?;
+    /// Runs the net on an f32 input laid out as the graph holds it (a rank-4 input as
+    /// NCHW, module docs: what [`super::crop::Crop::sample`] gives); returns each output
+    /// flattened (in the model's NHWC order).
+    pub fn run(&self, input: &[f32]) -> TractResult<Vec<Vec<f32>>> {
+        let t = Tensor::from_shape(&self.run_shape, input)?;
         let out = self.plan.run(tvec!(t.into_tvalue()))?;
         out.iter().map(|o| Ok(o.to_plain_array_view::<f32>()?.iter().copied().collect())).collect()
     }
@@ -275,6 +283,16 @@ impl<'m> Builder<'m> {
                     Some(b) => self.constant(b)?,
                     None => Tensor::zero::<f32>(&[cout])?,
                 };
+                if depthwise && dilation == [1, 1] {
+                    // Every depthwise convolution of both models: our op (`depthwise` docs).
+                    let k = w.to_plain_array_view::<f32>()?.iter().copied().collect::<Vec<_>>();
+                    let b = bias.to_plain_array_view::<f32>()?.iter().copied().collect();
+                    let op = Depthwise::from_tflite(&k, [kh, kw], cin, b, stride, padding)?;
+                    let y = self.model.wire_node(&name, op, &[x])?[0];
+                    let y = self.activation(&name, y, act)?;
+                    self.wires.insert(out, y);
+                    return Ok(());
+                }
                 let wk = self.model.add_const(format!("{name}.kernel"), w)?;
                 let wb = self.model.add_const(format!("{name}.bias"), bias)?;
                 let conv = Conv {
@@ -396,12 +414,11 @@ pub fn build(src: &Model) -> TractResult<Net> {
     let input = &src.tensors[src.inputs[0]];
     ensure!(input.dtype == DType::F32, "model input is {:?}, expected f32", input.dtype);
     let mut b = Builder { src, model: TypedModel::default(), wires: HashMap::new(), consts: HashMap::new() };
-    let x = b.model.add_source("input", f32::fact(&input.shape))?;
-    let x = if input.shape.len() == 4 {
-        b.model.wire_node("input.nchw", AxisOp::Move(3, 1), &[x])?[0]
-    } else {
-        x
+    let run_shape = match input.shape[..] {
+        [n, h, w, c] => vec![n, c, h, w],
+        _ => input.shape.clone(),
     };
+    let x = b.model.add_source("input", f32::fact(&run_shape))?;
     b.wires.insert(src.inputs[0], x);
     for k in 0..src.operators.len() {
         b.operator(k)?;
@@ -417,5 +434,5 @@ pub fn build(src: &Model) -> TractResult<Net> {
     }
     b.model.select_output_outlets(&outs)?;
     let plan = b.model.into_optimized()?.into_runnable()?;
-    Ok(Net { plan, input_shape: input.shape.clone() })
+    Ok(Net { plan, input_shape: input.shape.clone(), run_shape })
 }

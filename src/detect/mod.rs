@@ -13,6 +13,7 @@
 
 pub mod blazeface;
 pub mod crop;
+pub mod depthwise;
 pub mod facemesh;
 pub mod graph;
 pub mod mesh68;
@@ -102,7 +103,7 @@ impl Detector {
     /// BlazeFace on one square crop; boxes in image pixels.
     fn detect_in(&self, image: &Image, crop: &Crop) -> Result<Vec<blazeface::Detection>> {
         let input = crop.sample(image, blazeface::INPUT, -1.0, 1.0);
-        let out = self.detector.run(input).map_err(run_err(models::DETECTOR.name))?;
+        let out = self.detector.run(&input).map_err(run_err(models::DETECTOR.name))?;
         let (reg, scores) = match (out.first(), out.get(1)) {
             (Some(a), Some(b))
                 if a.len() == blazeface::N_ANCHORS * blazeface::N_REG && b.len() == blazeface::N_ANCHORS =>
@@ -176,7 +177,7 @@ impl Detector {
 
     /// One mesh pass on `roi`.
     pub fn mesh_in(&self, image: &Image, roi: Crop) -> Result<FaceFit> {
-        self.run_mesh(roi.sample(image, facemesh::INPUT, 0.0, 1.0), roi, false)
+        self.run_mesh(&roi.sample(image, facemesh::INPUT, 0.0, 1.0), roi, false)
     }
 
     /// The mesh on `roi` averaged with the mesh of the crop seen in a mirror: one sampling,
@@ -189,8 +190,8 @@ impl Detector {
     pub fn mesh_with_mirror(&self, image: &Image, roi: Crop) -> Result<FaceFit> {
         let input = roi.sample(image, facemesh::INPUT, 0.0, 1.0);
         let mirrored = crop::mirrored(&input, facemesh::INPUT);
-        let direct = self.run_mesh(input, roi, false)?;
-        let seen = self.run_mesh(mirrored, roi, true)?;
+        let direct = self.run_mesh(&input, roi, false)?;
+        let seen = self.run_mesh(&mirrored, roi, true)?;
         let mesh = direct
             .mesh
             .iter()
@@ -205,11 +206,11 @@ impl Detector {
     /// `examples/mesh_mirror_pairs.rs` pairs the vertices from.
     pub fn mesh_in_mirror_raw(&self, image: &Image, roi: Crop) -> Result<FaceFit> {
         let input = roi.sample(image, facemesh::INPUT, 0.0, 1.0);
-        self.run_mesh(crop::mirrored(&input, facemesh::INPUT), roi, true)
+        self.run_mesh(&crop::mirrored(&input, facemesh::INPUT), roi, true)
     }
 
     /// The mesh model on a sampled crop `input` of `roi` (`mirrored`: its columns reversed).
-    fn run_mesh(&self, input: Vec<f32>, roi: Crop, mirrored: bool) -> Result<FaceFit> {
+    fn run_mesh(&self, input: &[f32], roi: Crop, mirrored: bool) -> Result<FaceFit> {
         let out = self.mesh.run(input).map_err(run_err(models::MESH.name))?;
         let pts = out.iter().find(|o| o.len() == facemesh::N_MESH * 3);
         let flag = out.iter().find(|o| o.len() == 1);
@@ -229,7 +230,7 @@ impl Detector {
     /// first pass's points.
     pub fn fit_box(&self, image: &Image, b: &FaceBox) -> Result<FaceFit> {
         let roi = facemesh::roi_from_box(b);
-        let first = self.run_mesh(roi.sample_coarse(image, facemesh::INPUT, 0.0, 1.0), roi, false)?;
+        let first = self.run_mesh(&roi.sample_coarse(image, facemesh::INPUT, 0.0, 1.0), roi, false)?;
         let mut second = self.mesh_with_mirror(image, facemesh::roi_from_mesh(&first.mesh))?;
         if second.presence < first.presence.min(facemesh::PRESENCE_THRESHOLD) {
             second = first;

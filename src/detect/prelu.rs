@@ -5,13 +5,13 @@
 //! second consumer (every block's output feeds its convolution and its residual add):
 //! per face fit, 34 M of 198 M instructions (callgrind) and ~18 MB of tensor copies.
 //! Here it is `x` where `x > 0`, else `α x`: the same values (for x > 0 the composition
-//! adds α · 0 = 0 to x; for x < 0 it adds α x to 0; both exact), read once, written once.
+//! adds α · 0 = 0 to x; for x < 0 it adds α x to 0; both exact), read once, written once,
+//! in place when the op is its input's only reader (tract hands over the buffer then).
 //!
 //! Layout as the graph holds it ([`super::graph`]): channels on axis 1 of a rank-4
 //! (NCHW) tensor, so one slope covers a run of H·W values; on other ranks the channels
 //! are the last axis.
 
-use super::graph::eval_f32;
 use tract_core::internal::*;
 
 /// PRELU of an f32 tensor with `alpha[c]` for channel c (module docs).
@@ -40,13 +40,14 @@ impl Prelu {
         }
     }
 
-    fn apply(&self, x: &[f32], run: usize, out: &mut [f32]) {
+    /// PRELU of `x` in place, `run` values a slope.
+    fn apply(&self, x: &mut [f32], run: usize) {
         let c = self.alpha.len();
-        for (k, (o, x)) in out.chunks_mut(run).zip(x.chunks(run)).enumerate() {
+        for (k, x) in x.chunks_mut(run).enumerate() {
             let a = self.alpha[k % c];
-            for (o, &x) in o.iter_mut().zip(x) {
+            for x in x {
                 // PRELU (TFLite definition, module docs).
-                *o = if x > 0.0 { x } else { a * x };
+                *x = if *x > 0.0 { *x } else { a * *x };
             }
         }
     }
@@ -72,12 +73,17 @@ impl EvalOp for Prelu {
             "PRELU: {} slopes for {c} channels (shape {shape:?})",
             self.alpha.len()
         );
-        eval_f32(&input, &shape, |x, o| {
+        // In place: the input's buffer when this op is its only reader, else a copy.
+        let mut t = input.into_tensor();
+        {
+            let mut data = t.try_as_plain_ram_mut()?;
+            let x = data.as_slice_mut::<f32>()?;
             crate::simd::wide(
                 #[inline(always)]
-                || self.apply(x, run.max(1), o),
-            )
-        })
+                || self.apply(x, run.max(1)),
+            );
+        }
+        Ok(tvec!(t.into_tvalue()))
     }
 }
 
