@@ -10,8 +10,8 @@
 //! | TFLite | tract-core |
 //! | --- | --- |
 //! | DEQUANTIZE (fp16 weights) | folded at load: the f16 constant becomes an f32 constant |
-//! | CONV_2D (OHWI kernel) | `cnn::Conv`, NCHW, `KernelFormat::OHWI`, group 1 |
-//! | DEPTHWISE_CONV_2D (1HWC kernel) | multiplier 1, no dilation (all the models have): our [`super::depthwise::Depthwise`]; else `cnn::Conv`, NCHW, OHWI, group = C |
+//! | CONV_2D (OHWI kernel) | `cnn::Conv`, NCHW, `KernelFormat::OHWI`, group 1; on a ≤ 4-channel input (the image) our [`super::direct::DirectConv`] |
+//! | DEPTHWISE_CONV_2D (1HWC kernel) | multiplier 1, no dilation (all the models have): our [`super::direct::DirectConv`]; else `cnn::Conv`, NCHW, OHWI, group = C |
 //! | MAX_POOL_2D | 2×2 at stride 2 (all the models have): our [`super::pool::MaxPool2x2`]; else `cnn::MaxPool`, NCHW |
 //! | PAD | `array::Pad`, constant 0 |
 //! | PRELU | one slope per channel (both models): our one-pass [`super::prelu::Prelu`]; else `max(x, 0) + α · min(x, 0)` |
@@ -29,11 +29,11 @@
 //! direct convolution only for NCHW. Measured per mesh pass (one core): depthwise 3.1 →
 //! 1.7 ms, matmul packing 1.1 → 0.4 ms; tract's NCHW 2×2 max pool at stride 2 cost ~0.7
 //! ms more per net than NHWC's, hence our own pool op ([`super::pool`]). Session 13:
-//! our depthwise op (no border zones), the sampler writing NCHW (no input transpose) and
-//! PRELU in place took a face fit from ~20.2 to ~19.3 ms (fastest of 100, in turns).
-//! The outputs are bit-identical to the NHWC graph's on the test faces.
+//! our direct convolution for the depthwise and first convolutions ([`super::direct`]),
+//! the sampler writing NCHW (no input transpose) and PRELU in place took a face fit from
+//! 19.8–21.4 to 17.4–18.7 ms (fastest of 100, in turns); landmarks moved ≤ 0.0008 px.
 
-use super::depthwise::Depthwise;
+use super::direct::DirectConv;
 use super::pool::MaxPool2x2;
 use super::prelu::Prelu;
 use super::tflite::{Activation, DType, Model, Op, Padding, Tensor as TfTensor};
@@ -283,11 +283,16 @@ impl<'m> Builder<'m> {
                     Some(b) => self.constant(b)?,
                     None => Tensor::zero::<f32>(&[cout])?,
                 };
-                if depthwise && dilation == [1, 1] {
-                    // Every depthwise convolution of both models: our op (`depthwise` docs).
+                // Every depthwise convolution of both models, and a convolution of a thin
+                // (≤ 4-channel) input: our direct op (`direct` docs).
+                if dilation == [1, 1] && (depthwise || (cin <= 4 && kh * kw > 1)) {
                     let k = w.to_plain_array_view::<f32>()?.iter().copied().collect::<Vec<_>>();
                     let b = bias.to_plain_array_view::<f32>()?.iter().copied().collect();
-                    let op = Depthwise::from_tflite(&k, [kh, kw], cin, b, stride, padding)?;
+                    let op = if depthwise {
+                        DirectConv::depthwise(&k, [kh, kw], cin, b, stride, padding)?
+                    } else {
+                        DirectConv::dense(&k, [kh, kw], cin, cout, b, stride, padding)?
+                    };
                     let y = self.model.wire_node(&name, op, &[x])?[0];
                     let y = self.activation(&name, y, act)?;
                     self.wires.insert(out, y);

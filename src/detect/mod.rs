@@ -13,7 +13,7 @@
 
 pub mod blazeface;
 pub mod crop;
-pub mod depthwise;
+pub mod direct;
 pub mod facemesh;
 pub mod graph;
 pub mod mesh68;
