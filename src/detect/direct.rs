@@ -1,7 +1,7 @@
 //! Direct convolutions on NCHW tensors, with the kernel and bias held by the op: every
 //! DEPTHWISE_CONV_2D of the two MediaPipe models (multiplier 1, 3×3, stride 1 or 2, SAME;
-//! 33 per mesh run) and their first CONV_2D, on the 3-channel image (3×3 stride 2 in the
-//! mesh, 5×5 stride 2 in the detector).
+//! 20 in the mesh, 16 in the detector) and their first CONV_2D, on the 3-channel image
+//! (3×3 stride 2 in the mesh, 5×5 stride 2 in the detector).
 //!
 //! Why our own op: tract-core 0.23 computes a depthwise convolution zone by zone, and
 //! only the zone whose taps are all inside the input runs its vector kernel; the border
