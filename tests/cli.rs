@@ -116,6 +116,7 @@ fn inspect_writes_exr_data_with_png_previews() {
         "before_prepared",
         "after_specular_mask",
         "target_specular",
+        "target_local_diffuse",
         "before_melanin",
         "target_hemoglobin",
         "before_feature_spots",

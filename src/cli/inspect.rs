@@ -10,7 +10,7 @@
 //! | `amount`, `mask_face`, `mask_skin`, `mask_eyes`, `mask_lips`, `mask_brows` | B's | value × 255 |
 //! | `specular_examples` | B's | where the map was filled: A's and A*'s highlights and A's features |
 //! | `{before,after,target}_prepared` | own | the image the mapping used: de-haired, diffuse, de-featured (sRGB) |
-//! | `{before,after,target}_specular_mask`, `_specular` | own | soft highlight mask; the specular layer split off (sRGB) |
+//! | `{before,after,target}_specular_mask`, `_specular`, `_local_diffuse` | own | soft highlight mask; the specular layer split off; the local diffuse colour the test measured against (sRGB) |
 //! | `{before,after,target}_hair_alpha`, `_hair_colour` | own | brow/lash α and hair colour F (`--hair auto`) |
 //! | `{before,after,target}_melanin`, `_hemoglobin` | own | pigment densities, previews stretched between their 1st and 99th percentiles |
 //! | `before_feature_spots` | A's | A's located moles and freckles (the map is filled there) |
@@ -106,6 +106,7 @@ fn prepared_items(label: &str, p: &Prepared) -> Vec<Item> {
     if let Some(s) = &p.specular {
         items.push(item(format!("{label}_specular_mask"), grey(&s.mask), Kind::Mask));
         items.push(item(format!("{label}_specular"), s.specular.clone(), Kind::Colour));
+        items.push(item(format!("{label}_local_diffuse"), s.local_diffuse.clone(), Kind::Colour));
     }
     if let Some(m) = &p.hair {
         items.push(item(format!("{label}_hair_alpha"), grey(&m.alpha), Kind::Mask));
