@@ -278,14 +278,21 @@ fn pad_plane(
             }
             continue;
         }
-        for q in 0..sw {
-            // Input columns x ≡ q − left (mod sw) land in phase q, one entry apart.
-            let x0 = (q + sw - left % sw) % sw;
-            let dst = &mut padded[(q * ph + py) * qw..][..qw];
-            let from = row.iter().skip(x0).step_by(sw);
-            for (d, v) in dst.iter_mut().skip((x0 + left) / sw).zip(from) {
-                *d = *v;
-            }
+        pad_row(row, py, left, [ph, qw], sw, padded);
+    }
+}
+
+/// Row `row` of a plane into padded row `py` of every phase, for any stride `sw`: the
+/// general case of [`pad_plane`], and the reference its `sw` = 1 and 2 paths are tested
+/// against.
+fn pad_row(row: &[f32], py: usize, left: usize, [ph, qw]: [usize; 2], sw: usize, padded: &mut [f32]) {
+    for q in 0..sw {
+        // Input columns x ≡ q − left (mod sw) land in phase q, one entry apart.
+        let x0 = (q + sw - left % sw) % sw;
+        let dst = &mut padded[(q * ph + py) * qw..][..qw];
+        let from = row.iter().skip(x0).step_by(sw);
+        for (d, v) in dst.iter_mut().skip((x0 + left) / sw).zip(from) {
+            *d = *v;
         }
     }
 }
@@ -378,6 +385,53 @@ impl TypedOp for DirectConv {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `pad_plane`'s copy paths for strides 1 and 2 against the general row loop
+    /// (`pad_row`), over every cell a tap reads, for both paddings, odd and even
+    /// widths and left borders 0–3 (kernels 1–7 wide).
+    #[test]
+    fn the_stride_1_and_2_pad_paths_fill_what_the_taps_read_as_the_general_loop_does() {
+        for sw in [1, 2] {
+            for w in [1, 2, 5, 8, 13, 16] {
+                for kw in 1..=7 {
+                    for same in [false, true] {
+                        let (h, kh, sh) = (3, 3, 1);
+                        let ((oh, top), (ow, left)) = (axis(h, kh, sh, same), axis(w, kw, sw, same));
+                        if oh == 0 || ow == 0 {
+                            continue;
+                        }
+                        let (ph, pw) = ((oh - 1) * sh + kh, (ow - 1) * sw + kw);
+                        let qw = pw.div_ceil(sw);
+                        let plane: Vec<f32> = (0..h * w).map(|i| 1.0 + i as f32).collect();
+                        let mut fast = vec![0.0f32; sw * ph * qw];
+                        pad_plane(&plane, w, top, left, [ph, qw], sw, &mut fast);
+                        let mut general = vec![0.0f32; sw * ph * qw];
+                        for (y, row) in plane.chunks_exact(w).enumerate().take(ph.saturating_sub(top)) {
+                            pad_row(row, y + top, left, [ph, qw], sw, &mut general);
+                        }
+                        // Padded column px of row py sits in phase px mod sw at entry px / sw;
+                        // output (y, x)'s tap (dy, dx) reads column x·sw + dx of row y·sh + dy.
+                        for (y, dy, x, dx) in (0..oh).flat_map(|y| {
+                            (0..kh).flat_map(move |dy| {
+                                (0..ow).flat_map(move |x| (0..kw).map(move |dx| (y, dy, x, dx)))
+                            })
+                        }) {
+                            let (py, px) = (y * sh + dy, x * sw + dx);
+                            let at = ((px % sw) * ph + py) * qw + px / sw;
+                            let case = format!("sw {sw} w {w} kw {kw} same {same}: row {py} column {px}");
+                            assert_eq!(fast[at], general[at], "{case}");
+                            // And both hold the input there (zero in the border).
+                            let want = match (py.checked_sub(top), px.checked_sub(left)) {
+                                (Some(iy), Some(ix)) if iy < h && ix < w => plane[iy * w + ix],
+                                _ => 0.0,
+                            };
+                            assert_eq!(fast[at], want, "{case}");
+                        }
+                    }
+                }
+            }
+        }
+    }
     use tract_core::ops::cnn::{Conv, KernelFormat, PaddingSpec, PoolSpec};
     use tract_core::ops::nn::DataFormat;
 
