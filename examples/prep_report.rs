@@ -17,12 +17,18 @@
 //!   truth known). Scores: PSNR over the hole (peak 1, as `inpaint.py`), and the hole's
 //!   high-frequency energy (mean squared luminance minus its σ = 1.5 px Gaussian) over
 //!   that of a 10 px ring of skin around it (1 = the same texture; a smooth fill ≈ 0).
+//!   The row "bound at HF 0.75" is no method: it is the best PSNR a fill can expect when
+//!   its texture is independent of the hidden skin and has 0.75 of the ring's texture
+//!   energy (the low end of issue 3's ±25 %), `−10 log10(HF(truth) + 0.75 HF(ring))` with
+//!   HF the mean squared σ = 1.5 px high-pass of each channel. Where Telea's PSNR is above
+//!   it, "PSNR ≥ Telea with the texture kept" asks for texture that matches the skin the
+//!   hole hides.
 //!
 //! Values are the PNGs' 0..1 code values ("raw"), identical for every method.
 use cosmetic::colour::ColourSpace;
 use cosmetic::filter::gaussian_plane;
 use cosmetic::image::{Image, Plane};
-use cosmetic::inpaint::inpaint;
+use cosmetic::inpaint::{inpaint, inpaint_with, InpaintOptions, Structure};
 use cosmetic::io::{read_image, write_image, ReadOptions, WriteOptions};
 use cosmetic::landmarks::{read_landmarks, Origin};
 use cosmetic::matting::{bayesian_matte, closed_form_matte, ClosedFormOptions, MattingOptions};
@@ -162,6 +168,34 @@ fn hf_energy(img: &Image, sel: &Plane) -> f64 {
     e / n.max(1) as f64
 }
 
+/// Mean squared high-pass (σ = 1.5 px) of each channel over `sel`, averaged over the
+/// channels: the part of an RGB squared error that lies in the texture band.
+fn hf_energy_rgb(img: &Image, sel: &Plane) -> f64 {
+    let (mut e, mut n) = (0.0f64, 0usize);
+    for c in 0..3 {
+        let ch = img.channel(c);
+        let lo = gaussian_plane(&ch, 1.5);
+        for ((v, low), m) in ch.data().iter().zip(lo.data()).zip(sel.data()) {
+            if *m > 0.5 {
+                e += ((v - low) as f64).powi(2);
+                n += 1;
+            }
+        }
+    }
+    e / n.max(1) as f64
+}
+
+/// The best PSNR over the hole that a fill can expect when its texture is independent of
+/// the hidden skin and carries at least `ratio` of the surrounding skin's texture energy
+/// (issue 3's ±25 %: 0.75). The high-pass passes at most all of an error's energy, so
+/// MSE ≥ E|HP(fill − truth)|² = HF(fill) + HF(truth) − 2⟨HP fill, HP truth⟩, whose cross
+/// term has mean 0 for independent texture; HF(fill) is taken with the ring's colour
+/// statistics (an exemplar fill copies skin from there).
+fn psnr_bound(truth: &Image, hole: &Plane, around: &Plane, ratio: f64) -> f64 {
+    let floor = hf_energy_rgb(truth, hole) + ratio * hf_energy_rgb(truth, around);
+    10.0 * (1.0 / floor.max(1e-20)).log10()
+}
+
 /// A ring of `r` px around the hole (outside it).
 fn ring(hole: &Plane, r: usize) -> Plane {
     let (w, h) = (hole.width(), hole.height());
@@ -298,13 +332,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let secs = t.elapsed().as_secs_f64();
         let around = ring(&hole, 10);
         let e_ring = hf_energy(&patch, &around);
-        let mut row = vec![(
-            "ours (exemplar)".to_string(),
-            psnr_in(&ours, &patch, &hole),
-            hf_energy(&ours, &hole) / e_ring,
-            secs,
-        )];
+        let t = Instant::now();
+        let patches =
+            InpaintOptions { seed: 0x636f_736d, structure: Structure::Exemplar, ..InpaintOptions::default() };
+        let ours_patches = inpaint_with(&cut, &hole, None, &patches);
+        let secs_patches = t.elapsed().as_secs_f64();
+        let mut row = vec![
+            ("ours".to_string(), psnr_in(&ours, &patch, &hole), hf_energy(&ours, &hole) / e_ring, secs),
+            (
+                "ours, patch shading".to_string(),
+                psnr_in(&ours_patches, &patch, &hole),
+                hf_energy(&ours_patches, &hole) / e_ring,
+                secs_patches,
+            ),
+        ];
         row.push(("truth".into(), f64::INFINITY, hf_energy(&patch, &hole) / e_ring, 0.0));
+        // Not a method: the ceiling any fill with independent texture at HF ratio 0.75 has.
+        row.push(("bound at HF 0.75".into(), psnr_bound(&patch, &hole, &around, 0.75), 0.75, 0.0));
         if have_peers {
             for method in ["telea", "biharmonic"] {
                 let p = |f: &str| out.join(format!("{hname}_{f}.exr")).to_string_lossy().to_string();
@@ -361,7 +405,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (stem, n, row) in hole_rows {
         println!("{stem} ({n} hole px)");
         for (m, psnr, hf, s) in row {
-            println!("  {m:<18} PSNR {psnr:>6.2}  HF ratio {hf:>5.2}  {s:>6.3} s");
+            println!("  {m:<20} PSNR {psnr:>6.2}  HF ratio {hf:>5.2}  {s:>6.3} s");
         }
     }
     Ok(())

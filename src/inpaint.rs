@@ -23,6 +23,14 @@
 //!    neighbours were copied coherently (one offset) the vote returns the copied
 //!    value exactly, so texture is kept; only the seams are blended.
 //!
+//! 5. Structure (by default, [`Structure::Membrane`]): the copied patches bring their
+//!    own shading, which need not continue the rim's (on real forehead skin this cost
+//!    1.5–4 dB of PSNR against a smooth fill). The fill is split as in Bertalmio,
+//!    Vese, Sapiro & Osher (IEEE TIP 2003): structure from a smooth PDE fill (the
+//!    membrane fill of the hole), texture from the synthesis — the exemplar fill minus
+//!    its Gaussian of σ = 2 px. [`Structure::Exemplar`] keeps the copied patches whole,
+//!    for holes that cut through oriented patterns (stripes, edges).
+//!
 //! Source patches lie entirely in the source region (given, or by default the
 //! non-hole pixels in a margin around the hole: "the skin around the hole"). Pixels
 //! outside the hole are returned bit-for-bit. Randomness comes from a seeded
@@ -30,12 +38,17 @@
 //! Scaling the image by a power of two scales the result exactly (every quantity is
 //! a ratio or an arg-min of scaled sums).
 //!
-//! Limits (measured on the peers' inputs, 1024², default source): PSNR in the hole
-//! is 26.5 dB on the smooth synthetic image and 16.6 dB on the astronaut's forehead
-//! (membrane fill 30.0 / 21.1 dB, biharmonic 30.1 / 24.4 dB): PSNR rewards the
-//! conditional mean, which a copied texture is not. The astronaut's hole straddles
-//! the hair line, and the fill copies a few eye-lash patches (with catch-lights)
-//! into it: pass a skin-only `source` mask, as the pipeline does for brows.
+//! Measured (`examples/prep_report.rs`: brow-sized holes cut from the forehead skin of
+//! four faces, PNG code values): PSNR in the hole 30.9–37.7 dB with the default
+//! structure against 29.4–34.6 dB with the patches' own, while the hole keeps
+//! 0.71–1.27× the surrounding skin's detail energy (0.73–1.61× with the patches' own).
+//! OpenCV's Telea fill scores 32.3–37.0 dB at 0.03–0.53× (a blur): PSNR rewards the
+//! conditional mean, and texture independent of the hidden skin adds its own energy to
+//! the error (the report prints the ceiling that leaves). Session-5 figures with the
+//! patches' structure on the peers' 1024² inputs: 26.5 dB on the smooth synthetic image
+//! and 16.6 dB on the astronaut's forehead, whose hole straddles the hair line so that
+//! the fill copied eye-lash patches (with catch-lights) into it: pass a skin-only
+//! `source` mask, as the pipeline does for brows.
 
 use crate::image::{Image, Plane};
 use crate::specular::membrane_fill;
@@ -54,6 +67,26 @@ pub struct InpaintOptions {
     pub source_margin: Option<usize>,
     /// Seed of the random generator.
     pub seed: u64,
+    /// Where the fill's structure (shading, tone) comes from; the texture always
+    /// comes from the copied patches.
+    pub structure: Structure,
+}
+
+/// Where [`inpaint_with`] takes a fill's structure from (module docs, step 5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Structure {
+    /// From the copied patches, like the texture: continues oriented patterns (stripes,
+    /// edges through the hole) that a smooth fill cannot.
+    Exemplar,
+    /// From a membrane fill of the hole (the smooth interpolant of its rim), with the
+    /// copied patches' detail above a Gaussian of this σ (pixels) added on top
+    /// (Bertalmio, Vese, Sapiro & Osher, IEEE TIP 2003: structure by a PDE, texture by
+    /// synthesis). For skin: the shading follows the rim instead of the copied patches'
+    /// own shading.
+    Membrane {
+        /// Scale (pixels) that splits structure from texture.
+        sigma: f32,
+    },
 }
 
 impl Default for InpaintOptions {
@@ -64,6 +97,9 @@ impl Default for InpaintOptions {
             refine_samples: 6,
             source_margin: None,
             seed: 0,
+            // σ = half the default patch radius: detail smaller than a patch is what
+            // the patches reproduce; the shading across the hole is the rim's.
+            structure: Structure::Membrane { sigma: 2.0 },
         }
     }
 }
@@ -248,6 +284,70 @@ pub fn inpaint_with(img: &Image, hole: &Plane, source: Option<&Plane>, opts: &In
         }
     }
     offset_vote(&mut out, img, &in_hole, &src_px, &came_from, w, h, VOTE_RADIUS);
+    match opts.structure {
+        Structure::Exemplar => out,
+        Structure::Membrane { sigma } => {
+            // The structure's boundary data is the source region's rim: pixels of the
+            // margin box outside Φ are unknowns of the membrane too (Neumann-like), so
+            // that, as for the texture, nothing outside Φ reaches the hole.
+            let unknown: Vec<bool> = (0..n)
+                .map(|i| {
+                    let (x, y) = (i % w, i / w);
+                    in_hole[i] || (!src_px[i] && (sx0..=sx1).contains(&x) && (sy0..=sy1).contains(&y))
+                })
+                .collect();
+            membrane_structure(&out, img, &in_hole, &unknown, (hx0, hy0, hx1, hy1), sigma)
+        }
+    }
+}
+
+/// Step 5 of the module docs: inside the hole, the membrane fill of `img` over the
+/// `unknown` pixels (the hole and what is not source around it) plus the detail of the
+/// exemplar fill `filled` above a Gaussian of `sigma` (Bertalmio et al. 2003). The
+/// detail is computed on the hole's box grown by 4σ, which is all the Gaussian reaches.
+fn membrane_structure(
+    filled: &Image,
+    img: &Image,
+    in_hole: &[bool],
+    unknown: &[bool],
+    (hx0, hy0, hx1, hy1): (usize, usize, usize, usize),
+    sigma: f32,
+) -> Image {
+    if !(sigma.is_finite() && sigma > 0.0) {
+        return filled.clone();
+    }
+    let (w, h) = img.dimensions();
+    let unknown = Plane::from_vec(w, h, unknown.iter().map(|v| *v as u8 as f32).collect()).expect("size");
+    let smooth = membrane_fill(img, &unknown);
+    let m = (4.0 * sigma).ceil() as usize + 1;
+    let (x0, y0) = (hx0.saturating_sub(m), hy0.saturating_sub(m));
+    let (x1, y1) = ((hx1 + m).min(w - 1), (hy1 + m).min(h - 1));
+    let (bw, bh) = (x1 - x0 + 1, y1 - y0 + 1);
+    let mut out = filled.clone();
+    for c in 0..3 {
+        // A non-finite pixel near the hole (only possible outside it) is read as the
+        // smooth fill's value, so that it cannot spread into the hole through the blur.
+        let crop = Plane::from_fn(bw, bh, |x, y| {
+            let v = filled.get(x0 + x, y0 + y)[c];
+            if v.is_finite() {
+                v
+            } else {
+                smooth.get(x0 + x, y0 + y)[c]
+            }
+        });
+        let low = crate::filter::gaussian_plane(&crop, sigma);
+        for y in 0..bh {
+            for x in 0..bw {
+                let (gx, gy) = (x0 + x, y0 + y);
+                if in_hole[gy * w + gx] {
+                    // Structure from the membrane, texture from the patches.
+                    let mut p = out.get(gx, gy);
+                    p[c] = smooth.get(gx, gy)[c] + (crop.get(x, y) - low.get(x, y));
+                    out.set(gx, gy, p);
+                }
+            }
+        }
+    }
     out
 }
 
@@ -554,7 +654,9 @@ mod tests {
                 *p = [5.0, 0.0, 5.0];
             }
         }
-        let filled = inpaint(&damaged, &hole, None, 7);
+        let exemplar =
+            InpaintOptions { seed: 7, structure: Structure::Exemplar, ..InpaintOptions::default() };
+        let filled = inpaint_with(&damaged, &hole, None, &exemplar);
         let smooth = membrane_fill(&damaged, &hole);
         let (e_fill, e_smooth) = (rms_in(&filled, &img, &hole), rms_in(&smooth, &img, &hole));
         eprintln!("stripes: rms in hole exemplar {e_fill:.4}, membrane {e_smooth:.4}");
