@@ -784,6 +784,8 @@ impl Staged {
                 })
                 + p.features.as_ref().map_or(0, |f| 7 * plane(&f.melanin))
                 + p.hair.as_ref().map_or(0, |h| plane(&h.alpha) + img(&h.foreground) + img(&h.background))
+                + p.dehaired.as_ref().map_or(0, img)
+                + p.skin_under_hair.as_ref().map_or(0, img)
                 + p.masks.as_ref().map_or(0, |_| 6 * plane(&m.face))
         });
         img(&self.original)

@@ -117,6 +117,13 @@ pub struct Prepared {
     pub masks: Option<RegionMasks>,
     /// Brows and lashes (α and hair colour F), when matted.
     pub hair: Option<Matte>,
+    /// The image with its brows and lashes replaced by repaired skin, when matted: what
+    /// the later stages started from. [`finish_target`] reads the transfer's change
+    /// against it.
+    pub dehaired: Option<Image>,
+    /// `I − α F`, the light of each pixel that is not the hair's (the skin seen through
+    /// it, `(1 − α) B` in the compositing equation), when matted.
+    pub skin_under_hair: Option<Image>,
     /// Diffuse/specular split, when specular masking ran.
     pub specular: Option<SpecularSplit>,
     /// Melanin/hemoglobin components, when features were analysed.
@@ -244,6 +251,8 @@ pub fn prepare_with_masks(
             image: img.clone(),
             masks,
             hair: None,
+            dehaired: None,
+            skin_under_hair: None,
             specular: None,
             features: None,
             feature_layer: None,
@@ -256,11 +265,16 @@ pub fn prepare_with_masks(
         None => masks_of(img, lm, label)?,
     };
     // Each stage makes a new image; until one does, `img` is read in place.
-    let (mut image, hair) = if params.hair {
+    let (mut image, hair, dehaired, skin_under_hair) = if params.hair {
         let (i, m) = dehair(img, lm, &masks, trimap, params.matting, label)?;
-        (Cow::Owned(i), Some(m))
+        let mut skin = img.clone();
+        for ((s, f), a) in skin.pixels_mut().iter_mut().zip(m.foreground.pixels()).zip(m.alpha.data()) {
+            // Compositing equation I = α F + (1 − α) B: the skin's part is I − α F.
+            *s = std::array::from_fn(|k| s[k] - a * f[k]);
+        }
+        (Cow::Owned(i.clone()), Some(m), Some(i), Some(skin))
     } else {
-        (Cow::Borrowed(img), None)
+        (Cow::Borrowed(img), None, None, None)
     };
     // Highlights on skin and lids; lips keep their gloss as part of the look.
     let specular = params.specular.map(|s| {
@@ -323,6 +337,8 @@ pub fn prepare_with_masks(
         image: image.into_owned(),
         masks: Some(masks),
         hair,
+        dehaired,
+        skin_under_hair,
         specular,
         features,
         feature_layer,
@@ -597,8 +613,9 @@ pub struct PreparedPair {
 
 impl PreparedPair {
     /// Where the cosmetic map is filled from its surroundings instead of taken from the
-    /// ratio, in B's frame: A's and A*'s highlights (DESIGN.md "Pre-processing" 1) and
-    /// A's own skin features (so they never transfer, "Pre-processing" 4).
+    /// ratio, in B's frame: A's and A*'s highlights (DESIGN.md "Pre-processing" 1), A's
+    /// own skin features (so they never transfer, "Pre-processing" 4) and, when matted,
+    /// A's and A*'s brows and lashes ("Pre-processing" 2).
     pub fn holes(&self, warp_a: &Warp, warp_as: &Warp) -> Option<Plane> {
         let mut holes: Option<Plane> = None;
         let mut add = |p: Plane| {
@@ -615,6 +632,19 @@ impl PreparedPair {
         }
         if let Some(f) = &self.before.feature_holes {
             add(warp_a.apply_plane(f));
+        }
+        // Under the hair, A and A* hold skin that each hole repair synthesised on its
+        // own: their ratio there is the quotient of two unrelated textures, not make-up.
+        for (p, warp) in [(&self.before, warp_a), (&self.after, warp_as)] {
+            if let Some(m) = &p.hair {
+                let hole = Plane::from_vec(
+                    m.alpha.width(),
+                    m.alpha.height(),
+                    m.alpha.data().iter().map(|a| if *a > HAIR_HOLE_ALPHA { 1.0 } else { 0.0 }).collect(),
+                )
+                .expect("size");
+                add(warp.apply_plane(&hole));
+            }
         }
         holes
     }
@@ -709,13 +739,25 @@ pub fn finish_target(result: Image, target: &Prepared, params: &PrepParams) -> I
             }
         }
     }
-    if let Some(m) = &target.hair {
+    if let (Some(m), Some(repaired), Some(skin)) = (&target.hair, &target.dehaired, &target.skin_under_hair) {
         for (i, p) in out.pixels_mut().iter_mut().enumerate() {
             let a = m.alpha.data()[i];
             if a > 0.0 {
-                let f = m.foreground.pixels()[i];
-                // Paper §3.4: B's brows and lashes composited back, α F + (1 − α) b*.
-                *p = std::array::from_fn(|k| a * f[k] + (1.0 - a) * p[k]);
+                let (f, s, r) = (m.foreground.pixels()[i], skin.pixels()[i], repaired.pixels()[i]);
+                // Paper §3.4: B's brows and lashes composited back, α F + (1 − α) b*. The
+                // skin under the hair in b* is B's own, (1 − α) B = I − α F, carried
+                // through the transfer's change at the pixel (b* over its repaired input),
+                // not the hole repair's synthesised skin, which would show through at
+                // 1 − α: a transfer that changes nothing gives I back exactly.
+                *p = std::array::from_fn(|k| {
+                    let change = p[k] / r[k];
+                    if r[k] > 0.0 && change.is_finite() {
+                        a * f[k] + s[k] * change
+                    } else {
+                        // No light to take a ratio of: the change as a difference.
+                        a * f[k] + s[k] + (p[k] - r[k])
+                    }
+                });
             }
         }
     }

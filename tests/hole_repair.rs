@@ -97,3 +97,34 @@ fn membrane_structure_beats_the_patches_own_and_keeps_the_skin_texture() {
         );
     }
 }
+
+/// A transfer that changes nothing gives B back under its brows and lashes: the
+/// composite `α F + (1 − α) b*` takes the skin under the hair from B's own pixels
+/// (`I − α F`), carried through the transfer's change, so the repaired (synthesised)
+/// skin does not show through where α < 1.
+#[test]
+fn an_unchanged_transfer_gives_back_the_hair_and_the_skin_under_it() {
+    use cosmetic::prepare::{finish_target, prepare_target, PrepParams};
+    let b = face("biden_blue_room_2010");
+    let params = PrepParams { hair: true, ..PrepParams::default() };
+    let prepared = prepare_target(&b.image, &b.landmarks, &params, None, None).unwrap();
+    let out = finish_target(prepared.image.clone(), &prepared, &params);
+    let (matte, repaired) = (prepared.hair.as_ref().unwrap(), prepared.dehaired.as_ref().unwrap());
+    // Mean |difference| to B, relative to B's luminance, where the hair is partly see-through.
+    let (mut ours, mut synthesised, mut n) = (0.0f64, 0.0f64, 0usize);
+    for (i, a) in matte.alpha.data().iter().enumerate() {
+        if *a > 0.05 && *a < 0.95 {
+            let (o, r, t) = (out.pixels()[i], repaired.pixels()[i], b.image.pixels()[i]);
+            let (f, l) = (matte.foreground.pixels()[i], cosmetic::colour::luminance(t).max(1e-4) as f64);
+            let old: [f32; 3] = std::array::from_fn(|k| a * f[k] + (1.0 - a) * r[k]);
+            ours += (0..3).map(|k| (o[k] - t[k]).abs() as f64).sum::<f64>() / (3.0 * l);
+            synthesised += (0..3).map(|k| (old[k] - t[k]).abs() as f64).sum::<f64>() / (3.0 * l);
+            n += 1;
+        }
+    }
+    let (ours, synthesised) = (ours / n as f64, synthesised / n as f64);
+    eprintln!("{n} see-through hair pixels: mean |B* − B| / L {ours:.2e}; with the repaired skin under the hair {synthesised:.4}");
+    assert!(n > 500, "{n}");
+    // B's highlights are split off and added back around the composite, so not exact.
+    assert!(ours < 1e-4, "{ours:.6} (repaired skin under the hair: {synthesised:.4})");
+}

@@ -8,7 +8,7 @@
 //! | `cosmetic_map` | B's | `127 + 128 (C − 1)` per channel: 1 is mid-grey, as the paper's Fig. 3 offsets its maps by +127 |
 //! | `before_warped`, `after_warped` | B's | sRGB |
 //! | `amount`, `mask_face`, `mask_skin`, `mask_eyes`, `mask_lips`, `mask_brows` | B's | value × 255 |
-//! | `specular_examples` | B's | where the map was filled: A's and A*'s highlights and A's features |
+//! | `specular_examples` | B's | where the map was filled: A's and A*'s highlights, A's features, and A's and A*'s brows and lashes (`--hair auto`) |
 //! | `{before,after,target}_prepared` | own | the image the mapping used: de-haired, diffuse, de-featured (sRGB) |
 //! | `{before,after,target}_specular_mask`, `_specular`, `_local_diffuse` | own | soft highlight mask; the specular layer split off; the local diffuse colour the test measured against (sRGB) |
 //! | `{before,after,target}_hair_alpha`, `_hair_colour` | own | brow/lash α and hair colour F (`--hair auto`) |
