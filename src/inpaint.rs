@@ -28,8 +28,10 @@
 //!    1.5–4 dB of PSNR against a smooth fill). The fill is split as in Bertalmio,
 //!    Vese, Sapiro & Osher (IEEE TIP 2003): structure from a smooth PDE fill (the
 //!    membrane fill of the hole), texture from the synthesis — the exemplar fill minus
-//!    its Gaussian of σ = 2 px. [`Structure::Exemplar`] keeps the copied patches whole,
-//!    for holes that cut through oriented patterns (stripes, edges).
+//!    its Gaussian of σ = 2 px, scaled per channel so that its mean square matches the
+//!    same detail of the source skin around the hole (copied patches can come from
+//!    smoother or rougher skin). [`Structure::Exemplar`] keeps the copied patches
+//!    whole, for holes that cut through oriented patterns (stripes, edges).
 //!
 //! Source patches lie entirely in the source region (given, or by default the
 //! non-hole pixels in a margin around the hole: "the skin around the hole"). Pixels
@@ -39,9 +41,9 @@
 //! a ratio or an arg-min of scaled sums).
 //!
 //! Measured (`examples/prep_report.rs`: brow-sized holes cut from the forehead skin of
-//! four faces, PNG code values): PSNR in the hole 30.9–37.7 dB with the default
+//! four faces, PNG code values): PSNR in the hole 30.6–38.3 dB with the default
 //! structure against 29.4–34.6 dB with the patches' own, while the hole keeps
-//! 0.71–1.27× the surrounding skin's detail energy (0.73–1.61× with the patches' own).
+//! 0.85–0.94× the surrounding skin's detail energy (0.73–1.61× with the patches' own).
 //! OpenCV's Telea fill scores 32.3–37.0 dB at 0.03–0.53× (a blur): PSNR rewards the
 //! conditional mean, and texture independent of the hidden skin adds its own energy to
 //! the error (the report prints the ceiling that leaves). Session-5 figures with the
@@ -79,7 +81,8 @@ pub enum Structure {
     /// edges through the hole) that a smooth fill cannot.
     Exemplar,
     /// From a membrane fill of the hole (the smooth interpolant of its rim), with the
-    /// copied patches' detail above a Gaussian of this σ (pixels) added on top
+    /// copied patches' detail above a Gaussian of this σ (pixels), at the contrast of
+    /// the same detail in the skin around the hole, added on top
     /// (Bertalmio, Vese, Sapiro & Osher, IEEE TIP 2003: structure by a PDE, texture by
     /// synthesis). For skin: the shading follows the rim instead of the copied patches'
     /// own shading.
@@ -303,7 +306,8 @@ pub fn inpaint_with(img: &Image, hole: &Plane, source: Option<&Plane>, opts: &In
 
 /// Step 5 of the module docs: inside the hole, the membrane fill of `img` over the
 /// `unknown` pixels (the hole and what is not source around it) plus the detail of the
-/// exemplar fill `filled` above a Gaussian of `sigma` (Bertalmio et al. 2003). The
+/// exemplar fill `filled` above a Gaussian of `sigma` (Bertalmio et al. 2003), its gain
+/// (clamped to [0.5, 2]) matching its mean square to the known source pixels'. The
 /// detail is computed on the hole's box grown by 4σ, which is all the Gaussian reaches.
 fn membrane_structure(
     filled: &Image,
@@ -336,13 +340,32 @@ fn membrane_structure(
             }
         });
         let low = crate::filter::gaussian_plane(&crop, sigma);
+        // The copied detail's contrast is matched to the skin around the hole (the
+        // source pixels of the box): mean squared detail inside over outside.
+        let (mut e_in, mut n_in, mut e_out, mut n_out) = (0.0f64, 0usize, 0.0f64, 0usize);
+        for y in 0..bh {
+            for x in 0..bw {
+                let i = (y0 + y) * w + x0 + x;
+                let d = (crop.get(x, y) - low.get(x, y)) as f64;
+                if in_hole[i] {
+                    (e_in, n_in) = (e_in + d * d, n_in + 1);
+                } else if unknown.data()[i] == 0.0 {
+                    (e_out, n_out) = (e_out + d * d, n_out + 1);
+                }
+            }
+        }
+        let gain = if e_in > 0.0 && e_out > 0.0 && n_in > 0 && n_out > 0 {
+            (((e_out / n_out as f64) / (e_in / n_in as f64)).sqrt() as f32).clamp(0.5, 2.0)
+        } else {
+            1.0
+        };
         for y in 0..bh {
             for x in 0..bw {
                 let (gx, gy) = (x0 + x, y0 + y);
                 if in_hole[gy * w + gx] {
                     // Structure from the membrane, texture from the patches.
                     let mut p = out.get(gx, gy);
-                    p[c] = smooth.get(gx, gy)[c] + (crop.get(x, y) - low.get(x, y));
+                    p[c] = smooth.get(gx, gy)[c] + gain * (crop.get(x, y) - low.get(x, y));
                     out.set(gx, gy, p);
                 }
             }

@@ -1,8 +1,9 @@
 //! Hole repair on real skin (issue 3, "Hole repair"): a brow-sized band cut from the
 //! forehead of the public-domain faces in `tests/data`, whose skin is the ground truth.
 //! The default fill takes its structure from a membrane fill and its texture from the
-//! copied patches (`inpaint::Structure::Membrane`); it must beat the patches' own
-//! structure on PSNR and keep the texture of the skin around the hole.
+//! copied patches at the surrounding skin's contrast (`inpaint::Structure::Membrane`); it
+//! must beat the patches' own structure on PSNR and keep the texture of the skin around
+//! the hole within ±25 %.
 //! `cargo run --release --example prep_report` puts these fills beside OpenCV's Telea and
 //! scikit-image's biharmonic fill.
 
@@ -88,13 +89,10 @@ fn membrane_structure_beats_the_patches_own_and_keeps_the_skin_texture() {
             "{stem}: PSNR membrane structure {p_split:.2} dB, exemplar structure {p_ex:.2} dB; \
              detail / ring: {r_split:.2}, exemplar {r_ex:.2} (truth {r_truth:.2})"
         );
-        // Measured (linear light): +1.0 to +1.4 dB, ratios 0.56-0.81 against the patches'
-        // 0.59-0.87.
-        assert!(p_split >= p_ex + 0.8, "{stem}: {p_split:.2} dB vs the patches' structure {p_ex:.2} dB");
-        assert!(
-            r_split >= 0.9 * r_ex && r_split >= 0.5,
-            "{stem}: detail ratio {r_split:.2} (patches {r_ex:.2})"
-        );
+        // Measured (linear light): +0.65 to +1.04 dB, detail ratios 0.84-0.95 (the
+        // patches' own structure: 0.59-0.87; issue 3 asks for ±25 % of the surroundings).
+        assert!(p_split >= p_ex + 0.5, "{stem}: {p_split:.2} dB vs the patches' structure {p_ex:.2} dB");
+        assert!((0.75..1.25).contains(&r_split), "{stem}: detail ratio {r_split:.2} (patches {r_ex:.2})");
     }
 }
 
