@@ -290,43 +290,38 @@ pub fn inpaint_with(img: &Image, hole: &Plane, source: Option<&Plane>, opts: &In
     match opts.structure {
         Structure::Exemplar => out,
         Structure::Membrane { sigma } => {
-            // The structure's boundary data is the source region's rim: pixels of the
-            // margin box outside Φ are unknowns of the membrane too (Neumann-like), so
-            // that, as for the texture, nothing outside Φ reaches the hole.
-            let unknown: Vec<bool> = (0..n)
-                .map(|i| {
-                    let (x, y) = (i % w, i / w);
-                    in_hole[i] || (!src_px[i] && (sx0..=sx1).contains(&x) && (sy0..=sy1).contains(&y))
-                })
-                .collect();
-            membrane_structure(&out, img, &in_hole, &unknown, (hx0, hy0, hx1, hy1), sigma)
+            membrane_structure(&out, img, &in_hole, &src_px, (hx0, hy0, hx1, hy1), sigma)
         }
     }
 }
 
-/// Step 5 of the module docs: inside the hole, the membrane fill of `img` over the
-/// `unknown` pixels (the hole and what is not source around it) plus the detail of the
-/// exemplar fill `filled` above a Gaussian of `sigma` (Bertalmio et al. 2003), its gain
-/// (clamped to [0.5, 2]) matching its mean square to the known source pixels'. The
-/// detail is computed on the hole's box grown by 4σ, which is all the Gaussian reaches.
+/// Step 5 of the module docs: inside the hole, the membrane fill of `img` plus the
+/// detail of the exemplar fill `filled` above a Gaussian of `sigma` (Bertalmio et al.
+/// 2003), its gain (clamped to [0.5, 2]) matching its mean square to the source pixels'.
+/// Both are computed on the hole's box grown by 4σ + 1, which is all the Gaussian
+/// reaches: the membrane's boundary data are the source pixels there (the rest of the
+/// box is unknown, Neumann at its border), so that, as for the texture, nothing outside
+/// the source region reaches the hole.
 fn membrane_structure(
     filled: &Image,
     img: &Image,
     in_hole: &[bool],
-    unknown: &[bool],
+    src_px: &[bool],
     (hx0, hy0, hx1, hy1): (usize, usize, usize, usize),
     sigma: f32,
 ) -> Image {
-    if !(sigma.is_finite() && sigma > 0.0) {
-        return filled.clone();
-    }
     let (w, h) = img.dimensions();
-    let unknown = Plane::from_vec(w, h, unknown.iter().map(|v| *v as u8 as f32).collect()).expect("size");
-    let smooth = membrane_fill(img, &unknown);
     let m = (4.0 * sigma).ceil() as usize + 1;
     let (x0, y0) = (hx0.saturating_sub(m), hy0.saturating_sub(m));
     let (x1, y1) = ((hx1 + m).min(w - 1), (hy1 + m).min(h - 1));
     let (bw, bh) = (x1 - x0 + 1, y1 - y0 + 1);
+    let at = |x: usize, y: usize| (y0 + y) * w + x0 + x;
+    let has_source = (0..bw * bh).any(|i| src_px[at(i % bw, i / bw)]);
+    if !(sigma.is_finite() && sigma > 0.0 && has_source) {
+        return filled.clone();
+    }
+    let unknown = Plane::from_fn(bw, bh, |x, y| (in_hole[at(x, y)] || !src_px[at(x, y)]) as u8 as f32);
+    let smooth = membrane_fill(&Image::from_fn(bw, bh, img.space, |x, y| img.get(x0 + x, y0 + y)), &unknown);
     let mut out = filled.clone();
     for c in 0..3 {
         // A non-finite pixel near the hole (only possible outside it) is read as the
@@ -336,7 +331,7 @@ fn membrane_structure(
             if v.is_finite() {
                 v
             } else {
-                smooth.get(x0 + x, y0 + y)[c]
+                smooth.get(x, y)[c]
             }
         });
         let low = crate::filter::gaussian_plane(&crop, sigma);
@@ -345,11 +340,10 @@ fn membrane_structure(
         let (mut e_in, mut n_in, mut e_out, mut n_out) = (0.0f64, 0usize, 0.0f64, 0usize);
         for y in 0..bh {
             for x in 0..bw {
-                let i = (y0 + y) * w + x0 + x;
                 let d = (crop.get(x, y) - low.get(x, y)) as f64;
-                if in_hole[i] {
+                if in_hole[at(x, y)] {
                     (e_in, n_in) = (e_in + d * d, n_in + 1);
-                } else if unknown.data()[i] == 0.0 {
+                } else if src_px[at(x, y)] {
                     (e_out, n_out) = (e_out + d * d, n_out + 1);
                 }
             }
@@ -361,11 +355,11 @@ fn membrane_structure(
         };
         for y in 0..bh {
             for x in 0..bw {
-                let (gx, gy) = (x0 + x, y0 + y);
-                if in_hole[gy * w + gx] {
+                if in_hole[at(x, y)] {
                     // Structure from the membrane, texture from the patches.
+                    let (gx, gy) = (x0 + x, y0 + y);
                     let mut p = out.get(gx, gy);
-                    p[c] = smooth.get(gx, gy)[c] + gain * (crop.get(x, y) - low.get(x, y));
+                    p[c] = smooth.get(x, y)[c] + gain * (crop.get(x, y) - low.get(x, y));
                     out.set(gx, gy, p);
                 }
             }
