@@ -23,8 +23,12 @@ fn case_json(dir: &Path) -> serde_json::Value {
 
 /// IoU of the pipeline's mask (> SPECULAR_REPORT_THRESHOLD) and the true highlights,
 /// (a) on the planted highlights' support (where the true layer is > 0) and (b) over
-/// the whole face. The truth calls the photos' own shine diffuse, also inside (a):
-/// [`Counts::fp_own_shine`] says how much of (a)'s false positives that is.
+/// the whole face. The truth calls everything of the photo itself diffuse, also inside
+/// (a): [`Counts::fp_without_layer`] says how much of (a)'s false positives the mask
+/// also flags on the photo without the planted layer. That is the photo's own shine,
+/// and also pale skin next to redder skin, where the window-percentile diffuse estimate
+/// takes the redder colour (c02 B: the lip skin under the red nose; `inspect` writes
+/// the estimate as `_local_diffuse`).
 fn iou(face: &Face, truth_layer: &cosmetic::Image) -> (f64, f64) {
     let c = counts(face, truth_layer);
     let r = |i: usize, u: usize| if u == 0 { 1.0 } else { i as f64 / u as f64 };
@@ -39,8 +43,8 @@ struct Counts {
     fp: usize,
     fn_: usize,
     /// Of `fp`, those that the same mask also flags on the photo without the planted
-    /// layer (`image − layer`): the photo's own shine.
-    fp_own_shine: usize,
+    /// layer (`image − layer`): the photo's own shine or pale skin ([`iou`]).
+    fp_without_layer: usize,
     /// Over the whole face: intersection and union.
     tp_all: usize,
     union_all: usize,
@@ -75,7 +79,7 @@ fn counts(face: &Face, truth_layer: &cosmetic::Image) -> Counts {
     )
     .unwrap();
     let own = specular_mask(&base, &no_lips, params.prep.specular.unwrap()).mask;
-    let mut c = Counts { tp: 0, fp: 0, fn_: 0, fp_own_shine: 0, tp_all: 0, union_all: 0 };
+    let mut c = Counts { tp: 0, fp: 0, fn_: 0, fp_without_layer: 0, tp_all: 0, union_all: 0 };
     for (idx, (p, s)) in input.iter().zip(truth_layer.pixels()).enumerate() {
         if region.data()[idx] <= 0.5 {
             continue;
@@ -90,7 +94,7 @@ fn counts(face: &Face, truth_layer: &cosmetic::Image) -> Counts {
             c.fn_ += (truth && !ours) as usize;
             if ours && !truth {
                 c.fp += 1;
-                c.fp_own_shine += (own.data()[idx] > SPECULAR_REPORT_THRESHOLD) as usize;
+                c.fp_without_layer += (own.data()[idx] > SPECULAR_REPORT_THRESHOLD) as usize;
             }
         }
     }
@@ -99,7 +103,8 @@ fn counts(face: &Face, truth_layer: &cosmetic::Image) -> Counts {
 
 /// Issue 3's goal, not met yet: measured IoU near the planted highlights 0.006–0.49
 /// (c06 A 0.006, c02 B 0.034, best c05 B 0.486). Run with `--ignored` as a report; it
-/// prints TP / FP / FN near the spots and how many FPs are the photo's own shine.
+/// prints TP / FP / FN near the spots and how many FPs the mask also flags on the photo
+/// without the planted layer.
 #[test]
 #[ignore = "issue 3 goal (IoU >= 0.7) not met yet: measured 0.006-0.49; run with --ignored as a report"]
 fn specular_mask_matches_the_true_layers() {
@@ -118,8 +123,8 @@ fn specular_mask_matches_the_true_layers() {
             let c = counts(&face, &layer);
             eprintln!(
                 "{name} {img}: specular IoU near the planted highlights {near:.3}, whole face {all:.3} \
-                 (near: TP {} FP {} of which the photo's own shine {}, FN {})",
-                c.tp, c.fp, c.fp_own_shine, c.fn_
+                 (near: TP {} FP {} of which also flagged without the planted layer {}, FN {})",
+                c.tp, c.fp, c.fp_without_layer, c.fn_
             );
             worst = worst.min(near);
         }
