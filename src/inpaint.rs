@@ -25,7 +25,7 @@
 //!
 //! 5. Structure (by default, [`Structure::Membrane`]): the copied patches bring their
 //!    own shading, which need not continue the rim's (on real forehead skin this cost
-//!    1.5–4 dB of PSNR against a smooth fill). The fill is split as in Bertalmio,
+//!    3.1–5.0 dB of PSNR against a membrane fill). The fill is split as in Bertalmio,
 //!    Vese, Sapiro & Osher (IEEE TIP 2003): structure from a smooth PDE fill (the
 //!    membrane fill of the hole), texture from the synthesis — the exemplar fill minus
 //!    its Gaussian of σ = 2 px, scaled per channel so that its mean square matches the
