@@ -165,6 +165,18 @@ fn check_trimap(t: &Plane, img: &Image, label: &str) -> Result<()> {
 }
 
 /// Matting and hole repair (paper §3.1 "Eyes", "Hole Repair").
+/// Where the hole repair replaces the skin under the hair: α > [`HAIR_HOLE_ALPHA`] (1),
+/// elsewhere 0.
+fn hair_hole(m: &Matte) -> Plane {
+    let a = &m.alpha;
+    Plane::from_vec(
+        a.width(),
+        a.height(),
+        a.data().iter().map(|v| if *v > HAIR_HOLE_ALPHA { 1.0 } else { 0.0 }).collect(),
+    )
+    .expect("size")
+}
+
 fn dehair(
     img: &Image,
     lm: &Landmarks,
@@ -187,12 +199,7 @@ fn dehair(
     };
     let matte = crate::timings::stage("hair matting", || crate::matting::matte(img, trimap, method))
         .map_err(|e| Error::pixels(label, format!("brow/lash matting failed: {e}")))?;
-    let hole = Plane::from_vec(
-        w,
-        h,
-        matte.alpha.data().iter().map(|a| if *a > HAIR_HOLE_ALPHA { 1.0 } else { 0.0 }).collect(),
-    )
-    .expect("size");
+    let hole = hair_hole(&matte);
     // Patches come from the face's skin around the holes.
     let source = Plane::from_vec(
         w,
@@ -265,17 +272,19 @@ pub fn prepare_with_masks(
         None => masks_of(img, lm, label)?,
     };
     // Each stage makes a new image; until one does, `img` is read in place.
-    let (mut image, hair, dehaired, skin_under_hair) = if params.hair {
+    let (hair, dehaired, skin_under_hair) = if params.hair {
         let (i, m) = dehair(img, lm, &masks, trimap, params.matting, label)?;
         let mut skin = img.clone();
         for ((s, f), a) in skin.pixels_mut().iter_mut().zip(m.foreground.pixels()).zip(m.alpha.data()) {
             // Compositing equation I = α F + (1 − α) B: the skin's part is I − α F.
             *s = std::array::from_fn(|k| s[k] - a * f[k]);
         }
-        (Cow::Owned(i.clone()), Some(m), Some(i), Some(skin))
+        (Some(m), Some(i), Some(skin))
     } else {
-        (Cow::Borrowed(img), None, None, None)
+        (None, None, None)
     };
+    // The later stages read the repaired image in place (no copy) until one makes its own.
+    let mut image = Cow::Borrowed(dehaired.as_ref().unwrap_or(img));
     // Highlights on skin and lids; lips keep their gloss as part of the look.
     let specular = params.specular.map(|s| {
         let region = Plane::from_vec(
@@ -637,13 +646,7 @@ impl PreparedPair {
         // own: their ratio there is the quotient of two unrelated textures, not make-up.
         for (p, warp) in [(&self.before, warp_a), (&self.after, warp_as)] {
             if let Some(m) = &p.hair {
-                let hole = Plane::from_vec(
-                    m.alpha.width(),
-                    m.alpha.height(),
-                    m.alpha.data().iter().map(|a| if *a > HAIR_HOLE_ALPHA { 1.0 } else { 0.0 }).collect(),
-                )
-                .expect("size");
-                add(warp.apply_plane(&hole));
+                add(warp.apply_plane(&hair_hole(m)));
             }
         }
         holes
