@@ -307,6 +307,13 @@ pub fn prepare_with_masks(
             skin_components_in_box(&image, &masks.skin, FEATURE_SCALE_IOD * lm.iod())
         }) {
             Ok(comps) => {
+                if let crate::skin::Source::Reference { ica_misfit_deg } = comps.directions.source {
+                    notes.push(format!(
+                        "{label}: ICA's skin directions lie {ica_misfit_deg:.0}° from melanin and hemoglobin \
+                         (more than {:.0}°): the reference pigment directions are used",
+                        crate::skin::MAX_MISFIT_DEG
+                    ));
+                }
                 if mode == Features::Remove {
                     // Only the located features (moles, freckles: the spots found as in
                     // A, paper §3.1) are taken out, by filling their spots, and put back
@@ -797,6 +804,24 @@ mod tests {
             assert!(sp.mask.data().iter().all(|m| *m == 0.0), "empty mask, not noise");
             assert!(p.notes.iter().any(|n| n.contains("no highlights")), "{:?}", p.notes);
         }
+    }
+
+    #[test]
+    fn skin_directions_unlike_pigments_fall_back_with_a_note() {
+        // The face's skin has independent directions 90° (summed) from melanin and
+        // hemoglobin: the feature stage runs on the reference directions and says so.
+        let lm = template_landmarks(160.0);
+        let (img, _, _) = crate::skin::tests::unlike_pigments(160);
+        let p = prepare(&img, &lm, &params(0.5), None, Features::Remove, "target image (B)").unwrap();
+        let comps = p.features.as_ref().expect("the stage still runs");
+        assert!(matches!(comps.directions.source, crate::skin::Source::Reference { .. }));
+        assert!(
+            p.notes
+                .iter()
+                .any(|n| n.contains("target image (B)") && n.contains("reference pigment directions")),
+            "{:?}",
+            p.notes
+        );
     }
 
     #[test]

@@ -41,10 +41,26 @@
 //!   Q bands (542/577 nm) in green, little absorption beyond 600 nm (Prahl's
 //!   tabulation); the same vector as the `ica.py` peer's synthetic truth.
 //!
-//! The references only *label* the ICA output; they never constrain it (the two are
-//! ~60° apart in the plane, so labelling is unambiguous for any plausible result).
-//! The peer orders by green density and signs by blue > red; on its data the
-//! rules agree.
+//! The references label the ICA output (the two are ~60° apart in the plane, so
+//! labelling is unambiguous for any plausible result) and choose among its fixed
+//! points (next section); they never move a fixed point. The peer orders by green
+//! density and signs by blue > red; on its data the rules agree.
+//!
+//! # Choosing among ICA's fixed points
+//! On real faces the contrast is flat and FastICA has more than one fixed point: on
+//! c03's A (`shared/data/synthetic`) one at 21° of the whitened plane, 24° (summed
+//! over the two directions) from the references, and one at 76°, 82° from them; the
+//! single fixed start used before reached the first by luck of its basin, and a
+//! start at the contrast's global maximum reached the second, and c03's leak went
+//! from 1.01 to 2.48 ΔE00. So the fixed point is found from 12 starts over
+//! the half circle (on a stride of ≤ 8192 samples), each distinct one is refined on
+//! all samples, and the one nearest the references wins.
+//!
+//! Where even that one is more than [`MAX_MISFIT_DEG`] (60°, 30° per direction on
+//! average) from the references, the two independent directions of this skin are
+//! not melanin and hemoglobin (e.g. de-haired c03 B: 76°; its moles then came out
+//! with negative melanin) and the reference directions are used instead
+//! ([`Source::Reference`]; `prepare` notes it).
 //!
 //! # Restoring the (1,1,1) part (step 3)
 //! The regression is used when it is well conditioned and gives physically
@@ -101,7 +117,25 @@ pub struct SkinDirections {
     pub iterations: usize,
     /// How the (1,1,1) parts were restored (module docs, step 3).
     pub lift: Lift,
+    /// Where the in-plane directions come from (module docs, "Choosing among ICA's
+    /// fixed points").
+    pub source: Source,
 }
+
+/// Where [`SkinDirections`]' in-plane directions come from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Source {
+    /// FastICA's fixed point nearest the references, `misfit_deg` from them (the sum
+    /// of the two directions' angles to their references in the plane ⊥ (1,1,1)).
+    Ica { misfit_deg: f32 },
+    /// Every fixed point was more than [`MAX_MISFIT_DEG`] from the references (the
+    /// nearest `ica_misfit_deg`): the reference directions are used.
+    Reference { ica_misfit_deg: f32 },
+}
+
+/// Largest [`Source::Ica`] misfit accepted (degrees, summed over the two
+/// directions: 30° each on average).
+pub const MAX_MISFIT_DEG: f64 = 60.0;
 
 /// How the pigment directions' (1,1,1) parts were restored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -268,12 +302,20 @@ pub fn skin_components_with(
             [od.dot(u1), od.dot(u2)]
         })
         .collect();
-    let (plane_m, plane_h, iterations) = fastica_plane(&ys, opts)?;
-    let to3 = |a: [f64; 2]| (u1 * a[0] + u2 * a[1]).normalize();
-    let (a0, a1) = (to3(plane_m), to3(plane_h));
     let (rm, rh) =
         (DVec3::from_array(MELANIN_REF).normalize(), DVec3::from_array(HEMOGLOBIN_REF).normalize());
     let (rmp, rhp) = (proj_plane(rm).normalize(), proj_plane(rh).normalize());
+    let in_plane = |v: DVec3| [v.dot(u1), v.dot(u2)];
+    let ica = fastica_plane(&ys, [in_plane(rmp), in_plane(rhp)], opts)?;
+    let iterations = ica.iterations;
+    let to3 = |a: [f64; 2]| (u1 * a[0] + u2 * a[1]).normalize();
+    // A pair this far from every pigment direction is not melanin and hemoglobin
+    // (module docs, "Choosing among ICA's fixed points"): the references stand in.
+    let (a0, a1, source) = if ica.misfit_deg <= MAX_MISFIT_DEG {
+        (to3(ica.first), to3(ica.second), Source::Ica { misfit_deg: ica.misfit_deg as f32 })
+    } else {
+        (rmp, rhp, Source::Reference { ica_misfit_deg: ica.misfit_deg as f32 })
+    };
     // Order: the assignment of largest total |cos| to the references (module docs).
     let (mut am, mut ah) = if a0.dot(rmp).abs() + a1.dot(rhp).abs() >= a1.dot(rmp).abs() + a0.dot(rhp).abs() {
         (a0, a1)
@@ -411,15 +453,17 @@ pub fn skin_components_with(
             hemoglobin_plane: f32v(ph),
             iterations,
             lift,
+            source,
         },
     })
 }
 
-/// FastICA on 2-D data: returns the two mixing directions (plane coordinates) and
-/// the iterations of the first. PCA whitening, then the one-unit fixed point
+/// FastICA on 2-D data: PCA whitening, then the one-unit fixed point
 /// `w⁺ = E[z g(wᵀz)] − E[g'(wᵀz)] w`, `g = tanh` (Hyvärinen 1999, eq. 20, logcosh
-/// contrast); in 2-D the deflated second unit is the perpendicular of the first.
-fn fastica_plane(ys: &[[f64; 2]], opts: &SkinOptions) -> Result<([f64; 2], [f64; 2], usize)> {
+/// contrast) from several starts; in 2-D the deflated second unit is the
+/// perpendicular of the first. Of the fixed points found, the one whose pair lies
+/// nearest `refs` (plane coordinates) is returned.
+fn fastica_plane(ys: &[[f64; 2]], refs: [[f64; 2]; 2], opts: &SkinOptions) -> Result<PlaneIca> {
     let n = ys.len() as f64;
     let mean = ys.iter().fold([0.0, 0.0], |a, y| [a[0] + y[0] / n, a[1] + y[1] / n]);
     let (mut cxx, mut cxy, mut cyy) = (0.0, 0.0, 0.0);
@@ -466,12 +510,67 @@ fn fastica_plane(ys: &[[f64; 2]], opts: &SkinOptions) -> Result<([f64; 2], [f64;
             [(a * e1[0] + b * e1[1]) / s1, (a * e2[0] + b * e2[1]) / s2]
         })
         .collect();
-    // Deterministic start away from the axes.
-    let mut wv = [0.8f64, 0.6];
-    let mut iterations = opts.max_iterations;
+    // Mixing A = E Λ^{1/2} Wᵀ: column i = E Λ^{1/2} w_i (directions in plane coordinates).
+    let col =
+        |wi: [f64; 2]| [e1[0] * s1 * wi[0] + e2[0] * s2 * wi[1], e1[1] * s1 * wi[0] + e2[1] * s2 * wi[1]];
+    let perp = |w: [f64; 2]| [-w[1], w[0]];
+    // The fixed points reached from starts spread over the half circle, found on a
+    // stride of the samples and told apart by angle; each is refined on all samples,
+    // and the pair nearest the references is the answer (module docs, "Choosing among
+    // ICA's fixed points").
+    let stride = zs.len().div_ceil(SEARCH_SAMPLES).max(1);
+    let sub: Vec<[f64; 2]> = zs.iter().step_by(stride).copied().collect();
+    let search = SkinOptions { tolerance: SEARCH_TOLERANCE, ..opts.clone() };
+    let mut found: Vec<[f64; 2]> = Vec::new();
+    for k in 0..STARTS {
+        let theta = ((k as f64 + 0.5) * 180.0 / STARTS as f64).to_radians();
+        let (w, _) = fixed_point(&sub, [theta.cos(), theta.sin()], &search);
+        if !found.iter().any(|f| line_angle(*f, w) < SAME_FIXED_POINT_DEG) {
+            found.push(w);
+        }
+    }
+    let best = found
+        .into_iter()
+        .map(|w| {
+            let (w, it) = fixed_point(&zs, w, opts);
+            (w, it, pair_misfit(col(w), col(perp(w)), refs))
+        })
+        .min_by(|a, b| a.2.total_cmp(&b.2))
+        .expect("STARTS > 0");
+    let (wv, iterations, misfit) = best;
+    Ok(PlaneIca { first: col(wv), second: col(perp(wv)), iterations, misfit_deg: misfit })
+}
+
+/// What [`fastica_plane`] found: the two mixing directions (plane coordinates), the
+/// refinement's iterations and the pair's [`pair_misfit`] to the references.
+struct PlaneIca {
+    first: [f64; 2],
+    second: [f64; 2],
+    iterations: usize,
+    misfit_deg: f64,
+}
+
+/// Starts of [`fastica_plane`]'s search over the half circle (every 15°).
+const STARTS: usize = 12;
+
+/// Samples of [`fastica_plane`]'s search (a stride over the whitened data).
+const SEARCH_SAMPLES: usize = 8192;
+
+/// Convergence of the search's fixed points (they are refined on all samples after).
+const SEARCH_TOLERANCE: f64 = 1e-7;
+
+/// Search results closer than this (degrees, in the whitened plane) are one fixed point.
+const SAME_FIXED_POINT_DEG: f64 = 2.0;
+
+/// The one-unit FastICA fixed point `w⁺ = E[z g(wᵀz)] − E[g'(wᵀz)] w`, `g = tanh`
+/// (Hyvärinen 1999, eq. 20, logcosh contrast) on whitened 2-D samples from `start`:
+/// the unit vector and the iterations it took.
+fn fixed_point(zs: &[[f64; 2]], start: [f64; 2], opts: &SkinOptions) -> ([f64; 2], usize) {
+    let n = zs.len() as f64;
+    let mut wv = start;
     for it in 0..opts.max_iterations {
         let (mut a, mut b, mut gp) = (0.0, 0.0, 0.0);
-        for z in &zs {
+        for z in zs {
             let u = wv[0] * z[0] + wv[1] * z[1];
             let t = u.tanh();
             a += z[0] * t;
@@ -483,21 +582,33 @@ fn fastica_plane(ys: &[[f64; 2]], opts: &SkinOptions) -> Result<([f64; 2], [f64;
         let nw = [a / n - gp / n * wv[0], b / n - gp / n * wv[1]];
         let l = (nw[0] * nw[0] + nw[1] * nw[1]).sqrt();
         if l.is_nan() || l <= 0.0 {
-            break;
+            return (wv, it);
         }
         let nw = [nw[0] / l, nw[1] / l];
         let conv = 1.0 - (nw[0] * wv[0] + nw[1] * wv[1]).abs();
         wv = nw;
         if conv < opts.tolerance {
-            iterations = it + 1;
-            break;
+            return (wv, it + 1);
         }
     }
-    let w2 = [-wv[1], wv[0]];
-    // Mixing A = E Λ^{1/2} Wᵀ: column i = E Λ^{1/2} w_i (directions in plane coordinates).
-    let col =
-        |wi: [f64; 2]| [e1[0] * s1 * wi[0] + e2[0] * s2 * wi[1], e1[1] * s1 * wi[0] + e2[1] * s2 * wi[1]];
-    Ok((col(wv), col(w2), iterations))
+    (wv, opts.max_iterations)
+}
+
+/// Angle (degrees, 0–90) between two lines of the plane: sign-free.
+fn line_angle(a: [f64; 2], b: [f64; 2]) -> f64 {
+    let l = (a[0] * a[0] + a[1] * a[1]).sqrt() * (b[0] * b[0] + b[1] * b[1]).sqrt();
+    if l.is_nan() || l <= 0.0 {
+        return 90.0;
+    }
+    ((a[0] * b[0] + a[1] * b[1]).abs() / l).min(1.0).acos().to_degrees()
+}
+
+/// How far a pair of directions lies from the two references (degrees): the sum of
+/// the two line angles under the better assignment (ICA fixes neither order nor sign).
+fn pair_misfit(c1: [f64; 2], c2: [f64; 2], refs: [[f64; 2]; 2]) -> f64 {
+    let straight = line_angle(c1, refs[0]) + line_angle(c2, refs[1]);
+    let swapped = line_angle(c1, refs[1]) + line_angle(c2, refs[0]);
+    straight.min(swapped)
 }
 
 /// The density change `Δod = md·σ_m + hd·σ_h` of the features at pixel `i`.
@@ -546,7 +657,7 @@ fn scale_by_density(img: &Image, comps: &SkinComponents, k: f32) -> Image {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::colour::ColourSpace;
     use crate::filter::gaussian_plane;
@@ -617,6 +728,8 @@ mod tests {
         // Labels follow the references: blue density above red for both.
         assert!(d.melanin[2] > d.melanin[0] && d.hemoglobin[2] > d.hemoglobin[0]);
         assert_eq!(d.lift, Lift::Regression);
+        // The peer's pigments are Tsumura-like: ICA's own pair is used.
+        assert!(matches!(d.source, Source::Ica { misfit_deg } if misfit_deg < 20.0), "{:?}", d.source);
     }
 
     #[test]
@@ -704,6 +817,103 @@ mod tests {
         // In the plane, ICA still finds the pigments.
         let v = |a: [f32; 3]| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
         assert!(angle_deg(v(c.directions.melanin_plane), proj(mel)) < 3.0);
+    }
+
+    /// Three sparse sources along 0°, 60° and 120° of the plane (more sources than
+    /// dimensions): FastICA has three fixed points, and which one a single start
+    /// reaches depends on where it starts. The references choose: for every reference
+    /// pair the answer is the fixed point nearest it, and turning the references
+    /// visits all three.
+    #[test]
+    fn picks_the_fixed_point_nearest_the_references() {
+        let laplace = |u: f64| if u < 0.5 { (2.0 * u).ln() } else { -(2.0 * (1.0 - u)).ln() };
+        let sparse =
+            |i: usize, s: u32| if uniform(i, 1, s + 10) < 0.05 { laplace(uniform(i, 0, s)) } else { 0.0 };
+        let dir = |deg: f64| {
+            let (s, c) = deg.to_radians().sin_cos();
+            [c, s]
+        };
+        let d = [dir(0.0), dir(60.0), dir(120.0)];
+        let ys: Vec<[f64; 2]> = (0..20_000)
+            .map(|i| {
+                let a = [sparse(i, 1), sparse(i, 2), 0.8 * sparse(i, 3)];
+                [0, 1].map(|k| a[0] * d[0][k] + a[1] * d[1][k] + a[2] * d[2][k])
+            })
+            .collect();
+        let opts = SkinOptions::default();
+        let answers: Vec<(PlaneIca, [[f64; 2]; 2])> = (0..36)
+            .map(|k| {
+                let refs = [dir(5.0 * k as f64), dir(5.0 * k as f64 + 70.0)];
+                (fastica_plane(&ys, refs, &opts).unwrap(), refs)
+            })
+            .collect();
+        let mut distinct: Vec<[f64; 2]> = Vec::new();
+        for (a, _) in &answers {
+            if !distinct.iter().any(|f| line_angle(*f, a.first) < 0.5) {
+                distinct.push(a.first);
+            }
+        }
+        assert_eq!(distinct.len(), 3, "fixed points reached: {distinct:?}");
+        for (a, refs) in &answers {
+            assert!((a.misfit_deg - pair_misfit(a.first, a.second, *refs)).abs() < 1e-9);
+            for (b, _) in &answers {
+                let other = pair_misfit(b.first, b.second, *refs);
+                assert!(
+                    a.misfit_deg <= other + 1e-6,
+                    "refs {refs:?}: chose misfit {} over {other}",
+                    a.misfit_deg
+                );
+            }
+        }
+    }
+
+    /// An n×n skin texture whose two independent density directions are nothing like
+    /// melanin and hemoglobin: in the plane ⊥ (1,1,1), with the references' lines at φ
+    /// and φ ± 60°, lines at φ ± 120° and φ ± 150° (90° summed from the references
+    /// under either assignment). Returns the image and the two directions.
+    pub(crate) fn unlike_pigments(n: usize) -> (Image, DVec3, DVec3) {
+        let (u1, u2) = plane_basis();
+        let angle = |v: DVec3| v.dot(u2).atan2(v.dot(u1));
+        let (phi, psi) = (angle(unit(MELANIN_REF)), angle(unit(HEMOGLOBIN_REF)));
+        let side = (psi - phi).sin().signum();
+        let at = |deg: f64| {
+            let t = phi + side * deg.to_radians();
+            (u1 * t.cos() + u2 * t.sin() + S * 0.8).normalize()
+        };
+        let (p, q) = (at(120.0), at(150.0));
+        let cq = gaussian_plane(&Plane::from_fn(n, n, |x, y| (-0.2 * uniform(x, y, 3).ln()) as f32), 2.0);
+        let img = Image::from_fn(n, n, ColourSpace::LinRec709, |x, y| {
+            let m = -0.15 * (uniform(x, y, 1).ln() + uniform(x, y, 2).ln());
+            let od = p * m + q * cq.get(x, y) as f64 + DVec3::new(0.1, 0.3, 0.4);
+            [(-od.x).exp() as f32, (-od.y).exp() as f32, (-od.z).exp() as f32]
+        });
+        (img, p, q)
+    }
+
+    /// Skin whose two independent directions are nothing like melanin and
+    /// hemoglobin ([`unlike_pigments`]): ICA's pair is as far, and the reference
+    /// directions stand in, with the misfit reported.
+    #[test]
+    fn directions_unlike_pigments_fall_back_to_the_references() {
+        let n = 96;
+        let (img, p, q) = unlike_pigments(n);
+        let c = skin_components(&img, &Plane::filled(n, n, 1.0), 8.0).unwrap();
+        let Source::Reference { ica_misfit_deg } = c.directions.source else {
+            panic!("expected the reference fallback, got {:?}", c.directions.source)
+        };
+        // ICA's own pair lies near the planted one (8° apart here: the second source
+        // is a blurred exponential, weakly non-Gaussian), far from the references.
+        let (rm, rh) = (proj(unit(MELANIN_REF)).normalize(), proj(unit(HEMOGLOBIN_REF)).normalize());
+        let planted = (angle_deg(proj(p), rm) + angle_deg(proj(q), rh))
+            .min(angle_deg(proj(p), rh) + angle_deg(proj(q), rm));
+        assert!(
+            (ica_misfit_deg as f64 - planted).abs() < 15.0,
+            "misfit {ica_misfit_deg} vs planted {planted}"
+        );
+        assert!(planted > MAX_MISFIT_DEG + 20.0, "planted misfit {planted}");
+        let v = |a: [f32; 3]| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
+        assert!(angle_deg(v(c.directions.melanin_plane), rm) < 1e-3);
+        assert!(angle_deg(v(c.directions.hemoglobin_plane), rh) < 1e-3);
     }
 
     #[test]
