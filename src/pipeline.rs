@@ -784,8 +784,7 @@ impl Staged {
                 })
                 + p.features.as_ref().map_or(0, |f| 7 * plane(&f.melanin))
                 + p.hair.as_ref().map_or(0, |h| plane(&h.alpha) + img(&h.foreground) + img(&h.background))
-                + p.dehaired.as_ref().map_or(0, img)
-                + p.skin_under_hair.as_ref().map_or(0, img)
+                + p.hair_composite.as_ref().map_or(0, |c| c.approx_bytes())
                 + p.masks.as_ref().map_or(0, |_| 6 * plane(&m.face))
         });
         img(&self.original)

@@ -100,6 +100,54 @@ impl PrepParams {
     }
 }
 
+/// One pixel under the brows and lashes (α > 0), for the composite of paper §3.4.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HairPixel {
+    /// Row-major pixel index.
+    pub index: usize,
+    /// The de-haired (repaired) value: what the later stages started from;
+    /// [`finish_target`] reads the transfer's change against it.
+    pub repaired: [f32; 3],
+    /// `I − α F`, the light that is not the hair's (the skin seen through it,
+    /// `(1 − α) B` in the compositing equation).
+    pub skin: [f32; 3],
+}
+
+/// The pixels with α > 0 of a matted face ([`HairPixel`]), in index order: a few
+/// percent of the image, where two full images were kept before.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct HairComposite {
+    pub pixels: Vec<HairPixel>,
+}
+
+impl HairComposite {
+    /// From the image, its matte and its repaired (de-haired) copy.
+    fn new(img: &Image, matte: &Matte, repaired: &Image) -> Self {
+        let pixels = matte
+            .alpha
+            .data()
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| **a > 0.0)
+            .map(|(index, &a)| {
+                let (i, f) = (img.pixels()[index], matte.foreground.pixels()[index]);
+                // Compositing equation I = α F + (1 − α) B: the skin's part is I − α F.
+                HairPixel {
+                    index,
+                    repaired: repaired.pixels()[index],
+                    skin: std::array::from_fn(|k| i[k] - a * f[k]),
+                }
+            })
+            .collect();
+        HairComposite { pixels }
+    }
+
+    /// About how many bytes this holds.
+    pub fn approx_bytes(&self) -> usize {
+        self.pixels.len() * std::mem::size_of::<HairPixel>()
+    }
+}
+
 /// User-supplied trimaps (0 background, 1 hair, 0.5 unknown) in each image's frame.
 #[derive(Clone, Debug, Default)]
 pub struct Trimaps {
@@ -117,13 +165,9 @@ pub struct Prepared {
     pub masks: Option<RegionMasks>,
     /// Brows and lashes (α and hair colour F), when matted.
     pub hair: Option<Matte>,
-    /// The image with its brows and lashes replaced by repaired skin, when matted: what
-    /// the later stages started from. [`finish_target`] reads the transfer's change
-    /// against it.
-    pub dehaired: Option<Image>,
-    /// `I − α F`, the light of each pixel that is not the hair's (the skin seen through
-    /// it, `(1 − α) B` in the compositing equation), when matted.
-    pub skin_under_hair: Option<Image>,
+    /// What [`finish_target`] needs to composite the hair back, on the pixels with
+    /// α > 0 only, when matted.
+    pub hair_composite: Option<HairComposite>,
     /// Diffuse/specular split, when specular masking ran.
     pub specular: Option<SpecularSplit>,
     /// Melanin/hemoglobin components, when features were analysed.
@@ -258,8 +302,7 @@ pub fn prepare_with_masks(
             image: img.clone(),
             masks,
             hair: None,
-            dehaired: None,
-            skin_under_hair: None,
+            hair_composite: None,
             specular: None,
             features: None,
             feature_layer: None,
@@ -272,19 +315,13 @@ pub fn prepare_with_masks(
         None => masks_of(img, lm, label)?,
     };
     // Each stage makes a new image; until one does, `img` is read in place.
-    let (hair, dehaired, skin_under_hair) = if params.hair {
-        let (i, m) = dehair(img, lm, &masks, trimap, params.matting, label)?;
-        let mut skin = img.clone();
-        for ((s, f), a) in skin.pixels_mut().iter_mut().zip(m.foreground.pixels()).zip(m.alpha.data()) {
-            // Compositing equation I = α F + (1 − α) B: the skin's part is I − α F.
-            *s = std::array::from_fn(|k| s[k] - a * f[k]);
-        }
-        (Some(m), Some(i), Some(skin))
+    let (hair, hair_composite, mut image) = if params.hair {
+        let (repaired, m) = dehair(img, lm, &masks, trimap, params.matting, label)?;
+        let composite = HairComposite::new(img, &m, &repaired);
+        (Some(m), Some(composite), Cow::Owned(repaired))
     } else {
-        (None, None, None)
+        (None, None, Cow::Borrowed(img))
     };
-    // The later stages read the repaired image in place (no copy) until one makes its own.
-    let mut image = Cow::Borrowed(dehaired.as_ref().unwrap_or(img));
     // Highlights on skin and lids; lips keep their gloss as part of the look.
     let specular = params.specular.map(|s| {
         let region = Plane::from_vec(
@@ -353,8 +390,7 @@ pub fn prepare_with_masks(
         image: image.into_owned(),
         masks: Some(masks),
         hair,
-        dehaired,
-        skin_under_hair,
+        hair_composite,
         specular,
         features,
         feature_layer,
@@ -749,26 +785,25 @@ pub fn finish_target(result: Image, target: &Prepared, params: &PrepParams) -> I
             }
         }
     }
-    if let (Some(m), Some(repaired), Some(skin)) = (&target.hair, &target.dehaired, &target.skin_under_hair) {
-        for (i, p) in out.pixels_mut().iter_mut().enumerate() {
-            let a = m.alpha.data()[i];
-            if a > 0.0 {
-                let (f, s, r) = (m.foreground.pixels()[i], skin.pixels()[i], repaired.pixels()[i]);
-                // Paper §3.4: B's brows and lashes composited back, α F + (1 − α) b*. The
-                // skin under the hair in b* is B's own, (1 − α) B = I − α F, carried
-                // through the transfer's change at the pixel (b* over its repaired input),
-                // not the hole repair's synthesised skin, which would show through at
-                // 1 − α: a transfer that changes nothing gives I back exactly.
-                *p = std::array::from_fn(|k| {
-                    let change = p[k] / r[k];
-                    if r[k] > 0.0 && change.is_finite() {
-                        a * f[k] + s[k] * change
-                    } else {
-                        // No light to take a ratio of: the change as a difference.
-                        a * f[k] + s[k] + (p[k] - r[k])
-                    }
-                });
-            }
+    if let (Some(m), Some(composite)) = (&target.hair, &target.hair_composite) {
+        let pixels = out.pixels_mut();
+        for hp in &composite.pixels {
+            let (i, s, r) = (hp.index, hp.skin, hp.repaired);
+            let (a, f, p) = (m.alpha.data()[i], m.foreground.pixels()[i], &mut pixels[i]);
+            // Paper §3.4: B's brows and lashes composited back, α F + (1 − α) b*. The skin
+            // under the hair in b* is B's own, (1 − α) B = I − α F, carried through the
+            // transfer's change at the pixel (b* over its repaired input), not the hole
+            // repair's synthesised skin, which would show through at 1 − α: a transfer
+            // that changes nothing gives I back exactly.
+            *p = std::array::from_fn(|k| {
+                let change = p[k] / r[k];
+                if r[k] > 0.0 && change.is_finite() {
+                    a * f[k] + s[k] * change
+                } else {
+                    // No light to take a ratio of: the change as a difference.
+                    a * f[k] + s[k] + (p[k] - r[k])
+                }
+            });
         }
     }
     out

@@ -107,12 +107,16 @@ fn an_unchanged_transfer_gives_back_the_hair_and_the_skin_under_it() {
     let params = PrepParams { hair: true, ..PrepParams::default() };
     let prepared = prepare_target(&b.image, &b.landmarks, &params, None, None).unwrap();
     let out = finish_target(prepared.image.clone(), &prepared, &params);
-    let (matte, repaired) = (prepared.hair.as_ref().unwrap(), prepared.dehaired.as_ref().unwrap());
+    let (matte, composite) = (prepared.hair.as_ref().unwrap(), prepared.hair_composite.as_ref().unwrap());
+    // The composite keeps every pixel with α > 0, once, in index order.
+    let hairy: Vec<usize> = (0..matte.alpha.data().len()).filter(|&i| matte.alpha.data()[i] > 0.0).collect();
+    assert_eq!(composite.pixels.iter().map(|p| p.index).collect::<Vec<_>>(), hairy);
     // Mean |difference| to B, relative to B's luminance, where the hair is partly see-through.
     let (mut ours, mut synthesised, mut n) = (0.0f64, 0.0f64, 0usize);
-    for (i, a) in matte.alpha.data().iter().enumerate() {
+    for hp in &composite.pixels {
+        let (i, a) = (hp.index, &matte.alpha.data()[hp.index]);
         if *a > 0.05 && *a < 0.95 {
-            let (o, r, t) = (out.pixels()[i], repaired.pixels()[i], b.image.pixels()[i]);
+            let (o, r, t) = (out.pixels()[i], hp.repaired, b.image.pixels()[i]);
             let (f, l) = (matte.foreground.pixels()[i], cosmetic::colour::luminance(t).max(1e-4) as f64);
             let old: [f32; 3] = std::array::from_fn(|k| a * f[k] + (1.0 - a) * r[k]);
             ours += (0..3).map(|k| (o[k] - t[k]).abs() as f64).sum::<f64>() / (3.0 * l);
