@@ -11,6 +11,8 @@
 #   PROFILE=test benches/landmarks_delta_e.sh  (reuse the test build instead of release)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=../scripts/case-flags.sh
+source scripts/case-flags.sh
 S=${1:-/tmp/cosmetic-landmarks-de}
 PROFILE=${PROFILE:-release}
 cargo build --profile "$PROFILE" --features detect --bin cosmetic
@@ -30,7 +32,7 @@ for d in "$CASES"/c*; do
   n=$(basename "$d")
   flags=()
   if [[ ${PARAMS:-case} == case ]]; then
-    mapfile -t flags < <(jq -r '.params | to_entries[] | "--\(.key | gsub("_"; "-"))\n\(.value)"' "$d/case.json")
+    mapfile -t flags < <(case_flags "$d/case.json")
   fi
   "$C" transfer --before "$d/A.exr" --after "$d/Astar.exr" --target "$d/B.exr" "${flags[@]}" \
     --before-landmarks "$d/A.pts" --target-landmarks "$d/B.pts" -o "$S/$n.given.exr" 2>/dev/null

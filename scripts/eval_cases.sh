@@ -21,6 +21,8 @@ fi
 [ -x "$bin" ] || { echo "no binary at $bin: cargo build --release (or set COSMETIC)" >&2; exit 2; }
 [ -d "$synth" ] || { echo "no synthetic cases found: set SYNTH=DIR" >&2; exit 2; }
 command -v jq >/dev/null || { echo "jq is needed to read case.json" >&2; exit 2; }
+# shellcheck source=case-flags.sh
+source "$here/scripts/case-flags.sh"
 out="${OUT:-$(mktemp -d)}"
 mkdir -p "$out"
 
@@ -30,7 +32,7 @@ for dir in "$synth"/c*/; do
   name="$(basename "$dir")"
   [ -f "$dir/case.json" ] || continue
   # case.json params → transfer flags (amount, texture, lips_cover, keep_features, ...).
-  mapfile -t flags < <(jq -r '.params | to_entries[] | "--\(.key | gsub("_"; "-"))\n\(.value)"' "$dir/case.json")
+  mapfile -t flags < <(case_flags "$dir/case.json")
   "$bin" transfer --before "$dir/A.exr" --after "$dir/Astar.exr" --target "$dir/B.exr" \
     --before-landmarks "$dir/A.pts" --target-landmarks "$dir/B.pts" \
     -o "$out/$name.exr" "${flags[@]}" "$@" >/dev/null 2>"$out/$name.log" \
