@@ -344,7 +344,7 @@ pub fn prepare_with_masks(
             skin_components_in_box(&image, &masks.skin, FEATURE_SCALE_IOD * lm.iod())
         }) {
             Ok(comps) => {
-                if let crate::skin::Source::Reference { ica_misfit_deg } = comps.directions.source {
+                if let crate::skin::DirectionSource::Reference { ica_misfit_deg } = comps.directions.source {
                     notes.push(format!(
                         "{label}: ICA's skin directions lie {ica_misfit_deg:.0}° from melanin and hemoglobin \
                          (more than {:.0}°): the reference pigment directions are used",
@@ -849,7 +849,7 @@ mod tests {
         let (img, _, _) = crate::skin::tests::unlike_pigments(160);
         let p = prepare(&img, &lm, &params(0.5), None, Features::Remove, "target image (B)").unwrap();
         let comps = p.features.as_ref().expect("the stage still runs");
-        assert!(matches!(comps.directions.source, crate::skin::Source::Reference { .. }));
+        assert!(matches!(comps.directions.source, crate::skin::DirectionSource::Reference { .. }));
         assert!(
             p.notes
                 .iter()

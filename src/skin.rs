@@ -13,7 +13,8 @@
 //! 1. project `od` onto the plane ⊥ `(1,1,1)/√3`, removing shading (and exposure);
 //! 2. whiten the 2-D data (PCA) and run FastICA (Hyvärinen 1999, fixed point with
 //!    the logcosh contrast, `g = tanh`, deflation) to get the two pigment
-//!    directions in the plane;
+//!    directions in the plane (from several starts; "Choosing among ICA's fixed
+//!    points" below says which is kept);
 //! 3. the projection removed each pigment's `(1,1,1)` part too; it is restored by
 //!    regressing the shading coordinate's high-pass on the two pigment high-passes
 //!    (valid because shading is independent of pigment, Tsumura's assumption
@@ -60,7 +61,7 @@
 //! average) from the references, the two independent directions of this skin are
 //! not melanin and hemoglobin (e.g. de-haired c03 B: 76°; its moles then came out
 //! with negative melanin) and the reference directions are used instead
-//! ([`Source::Reference`]; `prepare` notes it).
+//! ([`DirectionSource::Reference`]; `prepare` notes it).
 //!
 //! # Restoring the (1,1,1) part (step 3)
 //! The regression is used when it is well conditioned and gives physically
@@ -119,12 +120,12 @@ pub struct SkinDirections {
     pub lift: Lift,
     /// Where the in-plane directions come from (module docs, "Choosing among ICA's
     /// fixed points").
-    pub source: Source,
+    pub source: DirectionSource,
 }
 
 /// Where [`SkinDirections`]' in-plane directions come from.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Source {
+pub enum DirectionSource {
     /// FastICA's fixed point nearest the references, `misfit_deg` from them (the sum
     /// of the two directions' angles to their references in the plane ⊥ (1,1,1)).
     Ica { misfit_deg: f32 },
@@ -133,7 +134,7 @@ pub enum Source {
     Reference { ica_misfit_deg: f32 },
 }
 
-/// Largest [`Source::Ica`] misfit accepted (degrees, summed over the two
+/// Largest [`DirectionSource::Ica`] misfit accepted (degrees, summed over the two
 /// directions: 30° each on average).
 pub const MAX_MISFIT_DEG: f64 = 60.0;
 
@@ -312,9 +313,9 @@ pub fn skin_components_with(
     // A pair this far from every pigment direction is not melanin and hemoglobin
     // (module docs, "Choosing among ICA's fixed points"): the references stand in.
     let (a0, a1, source) = if ica.misfit_deg <= MAX_MISFIT_DEG {
-        (to3(ica.first), to3(ica.second), Source::Ica { misfit_deg: ica.misfit_deg as f32 })
+        (to3(ica.first), to3(ica.second), DirectionSource::Ica { misfit_deg: ica.misfit_deg as f32 })
     } else {
-        (rmp, rhp, Source::Reference { ica_misfit_deg: ica.misfit_deg as f32 })
+        (rmp, rhp, DirectionSource::Reference { ica_misfit_deg: ica.misfit_deg as f32 })
     };
     // Order: the assignment of largest total |cos| to the references (module docs).
     let (mut am, mut ah) = if a0.dot(rmp).abs() + a1.dot(rhp).abs() >= a1.dot(rmp).abs() + a0.dot(rhp).abs() {
@@ -729,7 +730,11 @@ pub(crate) mod tests {
         assert!(d.melanin[2] > d.melanin[0] && d.hemoglobin[2] > d.hemoglobin[0]);
         assert_eq!(d.lift, Lift::Regression);
         // The peer's pigments are Tsumura-like: ICA's own pair is used.
-        assert!(matches!(d.source, Source::Ica { misfit_deg } if misfit_deg < 20.0), "{:?}", d.source);
+        assert!(
+            matches!(d.source, DirectionSource::Ica { misfit_deg } if misfit_deg < 20.0),
+            "{:?}",
+            d.source
+        );
     }
 
     #[test]
@@ -898,7 +903,7 @@ pub(crate) mod tests {
         let n = 96;
         let (img, p, q) = unlike_pigments(n);
         let c = skin_components(&img, &Plane::filled(n, n, 1.0), 8.0).unwrap();
-        let Source::Reference { ica_misfit_deg } = c.directions.source else {
+        let DirectionSource::Reference { ica_misfit_deg } = c.directions.source else {
             panic!("expected the reference fallback, got {:?}", c.directions.source)
         };
         // ICA's own pair lies near the planted one (8° apart here: the second source
