@@ -208,7 +208,6 @@ fn check_trimap(t: &Plane, img: &Image, label: &str) -> Result<()> {
     Ok(())
 }
 
-/// Matting and hole repair (paper §3.1 "Eyes", "Hole Repair").
 /// Where the hole repair replaces the skin under the hair: α > [`HAIR_HOLE_ALPHA`] (1),
 /// elsewhere 0.
 fn hair_hole(m: &Matte) -> Plane {
@@ -221,6 +220,7 @@ fn hair_hole(m: &Matte) -> Plane {
     .expect("size")
 }
 
+/// Matting and hole repair (paper §3.1 "Eyes", "Hole Repair").
 fn dehair(
     img: &Image,
     lm: &Landmarks,
