@@ -1,6 +1,6 @@
 """Mean CIEDE2000 at a synthetic case's spots and in rings around them.
 
-    /root/.venvs/eval/bin/python scripts/spot_rings.py CASE_NAME RESULT.exr
+    ~/.venvs/peers/bin/python scripts/spot_rings.py CASE_NAME RESULT.exr
 
 For each kind of spot in case.json (leak = A's moles on B, bmole, aspec, bspec) prints
 the mean ΔE00 inside the spots (as shared/tools/evaluate.py scores them) and in rings of
@@ -12,17 +12,10 @@ import os
 import sys
 import numpy as np
 
-here = os.path.dirname(os.path.abspath(__file__))
-for d in (os.path.join(here, "..", "..", "shared"), "/work/shared"):
-    if os.path.isdir(os.path.join(d, "tools")):
-        shared = d
-        break
-else:
-    raise SystemExit("no shared/tools found beside the repository")
-sys.path.insert(0, os.path.join(shared, "tools"))
-import colour  # noqa: E402
-import facelib as fl  # noqa: E402
-from evaluate import to_lab  # noqa: E402
+from shared_tools import shared  # puts shared/tools on sys.path
+import colour
+import facelib as fl
+from evaluate import to_lab
 
 name, res = sys.argv[1], sys.argv[2]
 case_dir = os.path.join(shared, "data", "synthetic", name)
