@@ -33,8 +33,9 @@
 //!
 //! # Order and sign of the components (ICA fixes neither)
 //! Each ICA direction is matched to one of two **reference pigment directions**,
-//! projected into the same plane, by the assignment of largest total `|cos|`, and
-//! signed to point the same way as its reference:
+//! projected into the same plane, by the assignment of smaller summed line angle (the
+//! same rule that measures a pair's misfit, next section), and signed to point the
+//! same way as its reference:
 //! * melanin: `∝ (λ_R/λ)^3.46` at the band centres R 610, G 540, B 465 nm, i.e.
 //!   `(1, 1.52, 2.56)` (melanin absorption falls monotonically with wavelength,
 //!   `μ_a ∝ λ^−3.46`, Jacques 1998 "Skin optics"), unit `(0.32, 0.49, 0.81)`;
@@ -307,21 +308,21 @@ pub fn skin_components_with(
         (DVec3::from_array(MELANIN_REF).normalize(), DVec3::from_array(HEMOGLOBIN_REF).normalize());
     let (rmp, rhp) = (proj_plane(rm).normalize(), proj_plane(rh).normalize());
     let in_plane = |v: DVec3| [v.dot(u1), v.dot(u2)];
-    let ica = fastica_plane(&ys, [in_plane(rmp), in_plane(rhp)], opts)?;
+    let refs = [in_plane(rmp), in_plane(rhp)];
+    let ica = fastica_plane(&ys, refs, opts)?;
     let iterations = ica.iterations;
     let to3 = |a: [f64; 2]| (u1 * a[0] + u2 * a[1]).normalize();
     // A pair this far from every pigment direction is not melanin and hemoglobin
     // (module docs, "Choosing among ICA's fixed points"): the references stand in.
-    let (a0, a1, source) = if ica.misfit_deg <= MAX_MISFIT_DEG {
-        (to3(ica.first), to3(ica.second), DirectionSource::Ica { misfit_deg: ica.misfit_deg as f32 })
+    let (mut am, mut ah, source) = if ica.misfit_deg <= MAX_MISFIT_DEG {
+        // Order: the assignment that measured the misfit (module docs).
+        let (m, h) = match assignment(ica.first, ica.second, refs) {
+            (Assignment::Straight, _) => (ica.first, ica.second),
+            (Assignment::Swapped, _) => (ica.second, ica.first),
+        };
+        (to3(m), to3(h), DirectionSource::Ica { misfit_deg: ica.misfit_deg as f32 })
     } else {
         (rmp, rhp, DirectionSource::Reference { ica_misfit_deg: ica.misfit_deg as f32 })
-    };
-    // Order: the assignment of largest total |cos| to the references (module docs).
-    let (mut am, mut ah) = if a0.dot(rmp).abs() + a1.dot(rhp).abs() >= a1.dot(rmp).abs() + a0.dot(rhp).abs() {
-        (a0, a1)
-    } else {
-        (a1, a0)
     };
     // Sign: the same way as the reference.
     if am.dot(rmp) < 0.0 {
@@ -604,12 +605,31 @@ fn line_angle(a: [f64; 2], b: [f64; 2]) -> f64 {
     ((a[0] * b[0] + a[1] * b[1]).abs() / l).min(1.0).acos().to_degrees()
 }
 
-/// How far a pair of directions lies from the two references (degrees): the sum of
-/// the two line angles under the better assignment (ICA fixes neither order nor sign).
-fn pair_misfit(c1: [f64; 2], c2: [f64; 2], refs: [[f64; 2]; 2]) -> f64 {
+/// Which reference each of a pair of directions goes with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Assignment {
+    /// The first direction is melanin's (`refs[0]`), the second hemoglobin's.
+    Straight,
+    /// The first is hemoglobin's, the second melanin's.
+    Swapped,
+}
+
+/// The assignment of a pair of directions to the two references with the smaller sum
+/// of line angles (ICA fixes neither order nor sign), and that sum in degrees.
+fn assignment(c1: [f64; 2], c2: [f64; 2], refs: [[f64; 2]; 2]) -> (Assignment, f64) {
     let straight = line_angle(c1, refs[0]) + line_angle(c2, refs[1]);
     let swapped = line_angle(c1, refs[1]) + line_angle(c2, refs[0]);
-    straight.min(swapped)
+    if swapped < straight {
+        (Assignment::Swapped, swapped)
+    } else {
+        (Assignment::Straight, straight)
+    }
+}
+
+/// How far a pair of directions lies from the two references (degrees): the sum of
+/// the two line angles under the better [`assignment`].
+fn pair_misfit(c1: [f64; 2], c2: [f64; 2], refs: [[f64; 2]; 2]) -> f64 {
+    assignment(c1, c2, refs).1
 }
 
 /// The density change `Δod = md·σ_m + hd·σ_h` of the features at pixel `i`.
@@ -822,6 +842,30 @@ pub(crate) mod tests {
         // In the plane, ICA still finds the pigments.
         let v = |a: [f32; 3]| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
         assert!(angle_deg(v(c.directions.melanin_plane), proj(mel)) < 3.0);
+    }
+
+    /// The order of ICA's pair follows the same rule that measures its misfit: the
+    /// assignment of smaller summed line angle, whatever the pair's signs.
+    #[test]
+    fn a_pair_is_ordered_by_the_assignment_that_measures_its_misfit() {
+        let dir = |deg: f64| {
+            let (s, c) = deg.to_radians().sin_cos();
+            [c, s]
+        };
+        let refs = [dir(0.0), dir(60.0)];
+        for (first, second, want, sum) in [
+            (dir(10.0), dir(55.0), Assignment::Straight, 15.0),
+            (dir(55.0), dir(10.0), Assignment::Swapped, 15.0),
+            // Signs are free: 190° is the line of 10°, −125° the line of 55°.
+            (dir(-125.0), dir(190.0), Assignment::Swapped, 15.0),
+            // Both nearer melanin: the assignment with the smaller sum wins (20° + 50° < 80° + 10°).
+            (dir(-20.0), dir(10.0), Assignment::Straight, 70.0),
+        ] {
+            let (got, misfit) = assignment(first, second, refs);
+            assert_eq!(got, want, "{first:?} {second:?}");
+            assert!((misfit - sum).abs() < 1e-9, "{misfit} vs {sum}");
+            assert_eq!(pair_misfit(first, second, refs), misfit);
+        }
     }
 
     /// Three sparse sources along 0°, 60° and 120° of the plane (more sources than
