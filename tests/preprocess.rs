@@ -48,6 +48,10 @@ struct Counts {
     /// Over the whole face: intersection and union.
     tp_all: usize,
     union_all: usize,
+    /// Median over the true highlight pixels of the local diffuse estimate's brightness
+    /// over the true diffuse's, `ΣD̂ / Σ(I − layer)`: above 1.3 the mask's brightness
+    /// test (`ρ = ΣI/ΣD̂`) cannot pass where a highlight adds a quarter of the light.
+    diffuse_over_truth: f64,
 }
 
 fn counts(face: &Face, truth_layer: &cosmetic::Image) -> Counts {
@@ -79,7 +83,16 @@ fn counts(face: &Face, truth_layer: &cosmetic::Image) -> Counts {
     )
     .unwrap();
     let own = specular_mask(&base, &no_lips, params.prep.specular.unwrap()).mask;
-    let mut c = Counts { tp: 0, fp: 0, fn_: 0, fp_without_layer: 0, tp_all: 0, union_all: 0 };
+    let mut c = Counts {
+        tp: 0,
+        fp: 0,
+        fn_: 0,
+        fp_without_layer: 0,
+        tp_all: 0,
+        union_all: 0,
+        diffuse_over_truth: f64::NAN,
+    };
+    let mut ratios = Vec::new();
     for (idx, (p, s)) in input.iter().zip(truth_layer.pixels()).enumerate() {
         if region.data()[idx] <= 0.5 {
             continue;
@@ -87,6 +100,10 @@ fn counts(face: &Face, truth_layer: &cosmetic::Image) -> Counts {
         let total: f32 = p.iter().sum();
         let truth = total > 0.0 && s.iter().sum::<f32>() / total >= TRUE_SHARE;
         let ours = split.mask.data()[idx] > SPECULAR_REPORT_THRESHOLD;
+        if truth {
+            let d: f32 = split.local_diffuse.pixels()[idx].iter().sum();
+            ratios.push(d as f64 / (total - s.iter().sum::<f32>()) as f64);
+        }
         c.tp_all += (truth && ours) as usize;
         c.union_all += (truth || ours) as usize;
         if s.iter().sum::<f32>() > 0.0 {
@@ -98,13 +115,18 @@ fn counts(face: &Face, truth_layer: &cosmetic::Image) -> Counts {
             }
         }
     }
+    if !ratios.is_empty() {
+        ratios.sort_by(f64::total_cmp);
+        c.diffuse_over_truth = ratios[ratios.len() / 2];
+    }
     c
 }
 
 /// Issue 3's goal, not met yet: measured IoU near the planted highlights 0.006–0.49
 /// (c06 A 0.006, c02 B 0.034, best c05 B 0.486). Run with `--ignored` as a report; it
-/// prints TP / FP / FN near the spots and how many FPs the mask also flags on the photo
-/// without the planted layer.
+/// prints TP / FP / FN near the spots, how many FPs the mask also flags on the photo
+/// without the planted layer, and how much brighter than the true diffuse the local
+/// diffuse estimate is at the true highlights ([`Counts::diffuse_over_truth`]).
 #[test]
 #[ignore = "issue 3 goal (IoU >= 0.7) not met yet: measured 0.006-0.49; run with --ignored as a report"]
 fn specular_mask_matches_the_true_layers() {
@@ -123,8 +145,9 @@ fn specular_mask_matches_the_true_layers() {
             let c = counts(&face, &layer);
             eprintln!(
                 "{name} {img}: specular IoU near the planted highlights {near:.3}, whole face {all:.3} \
-                 (near: TP {} FP {} of which also flagged without the planted layer {}, FN {})",
-                c.tp, c.fp, c.fp_without_layer, c.fn_
+                 (near: TP {} FP {} of which also flagged without the planted layer {}, FN {}; \
+                 local diffuse / true diffuse at the true highlights, median {:.3})",
+                c.tp, c.fp, c.fp_without_layer, c.fn_, c.diffuse_over_truth
             );
             worst = worst.min(near);
         }
@@ -187,7 +210,10 @@ fn run_case_true_split(dir: &Path) -> Vec<(String, f64)> {
 /// `--specular off` and with the true split ([`run_case_true_split`]), per case. Where
 /// even the true split misses issue 3's highlight goal (≤ 1.5 and 3× below
 /// `--specular off`), no mask can meet it: what is left there is the transfer's own
-/// error around the spots (`scripts/spot_rings.py`), not the highlights.
+/// error around the spots (`scripts/spot_rings.py`), not the highlights. The spots sit
+/// on the nose tip, where the cases' truths do not put A's makeup on the same point of
+/// B's face (`scripts/landmark_makeup.py`: c05's blush disk covers B's nose tip, not
+/// A's).
 #[test]
 #[ignore = "report: highlight spots with the defaults, --specular off and the true split"]
 fn highlight_spots_with_the_true_split() {
