@@ -210,10 +210,10 @@ fn run_case_true_split(dir: &Path) -> Vec<(String, f64)> {
 /// `--specular off` and with the true split ([`run_case_true_split`]), per case. Where
 /// even the true split misses issue 3's highlight goal (≤ 1.5 and 3× below
 /// `--specular off`), no mask can meet it: what is left there is the transfer's own
-/// error around the spots (`scripts/spot_rings.py`), not the highlights. The spots sit
-/// on the nose tip, where the cases' truths do not put A's makeup on the same point of
-/// B's face (`scripts/landmark_makeup.py`: c05's blush disk covers B's nose tip, not
-/// A's).
+/// error around the spots (`scripts/spot_rings.py`), not the highlights. Each case has
+/// spots on the nose tip, where the cases' truths do not put A's makeup on the same
+/// point of B's face (`scripts/landmark_makeup.py`: c05's blush disk covers B's nose
+/// tip, not A's).
 #[test]
 #[ignore = "report: highlight spots with the defaults, --specular off and the true split"]
 fn highlight_spots_with_the_true_split() {
