@@ -51,11 +51,9 @@ def main():
     for name in sys.argv[1:]:
         case_dir = os.path.join(shared, "data", "synthetic", name)
         case = fl.load_json(case_dir + "/case.json")
-        b = fl.read_exr(case_dir + "/B.exr")
+        a, b = fl.read_exr(case_dir + "/A.exr"), fl.read_exr(case_dir + "/B.exr")
         truth = fl.read_exr(case_dir + "/truth.exr")
-        sa, sb = layer(case_dir, "spec_A", b.shape), layer(case_dir, "spec_B", b.shape)
-        a = fl.read_exr(case_dir + "/A.exr")
-        sa = sa if sa.shape == a.shape else np.zeros(a.shape)
+        sa, sb = layer(case_dir, "spec_A", a.shape), layer(case_dir, "spec_B", b.shape)
         a, a_star = a - sa, fl.read_exr(case_dir + "/Astar.exr") - sa
         pa, pb = fl.read_pts(case_dir + "/A.pts"), fl.read_pts(case_dir + "/B.pts")
         off_face = (fl.region_masks(a.shape, pa)["face"] == 0) & (a.min(-1) > 1e-3)

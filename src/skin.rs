@@ -316,9 +316,9 @@ pub fn skin_components_with(
     // (module docs, "Choosing among ICA's fixed points"): the references stand in.
     let (mut am, mut ah, source) = if ica.misfit_deg <= MAX_MISFIT_DEG {
         // Order: the assignment that measured the misfit (module docs).
-        let (m, h) = match assignment(ica.first, ica.second, refs) {
-            (Assignment::Straight, _) => (ica.first, ica.second),
-            (Assignment::Swapped, _) => (ica.second, ica.first),
+        let (m, h) = match ica.assignment {
+            Assignment::Straight => (ica.first, ica.second),
+            Assignment::Swapped => (ica.second, ica.first),
         };
         (to3(m), to3(h), DirectionSource::Ica { misfit_deg: ica.misfit_deg as f32 })
     } else {
@@ -535,19 +535,28 @@ fn fastica_plane(ys: &[[f64; 2]], refs: [[f64; 2]; 2], opts: &SkinOptions) -> Re
         .into_iter()
         .map(|w| {
             let (w, it) = fixed_point(&zs, w, opts);
-            (w, it, pair_misfit(col(w), col(perp(w)), refs))
+            let (assigned, misfit) = assignment(col(w), col(perp(w)), refs);
+            (w, it, assigned, misfit)
         })
-        .min_by(|a, b| a.2.total_cmp(&b.2))
+        .min_by(|a, b| a.3.total_cmp(&b.3))
         .expect("STARTS > 0");
-    let (wv, iterations, misfit) = best;
-    Ok(PlaneIca { first: col(wv), second: col(perp(wv)), iterations, misfit_deg: misfit })
+    let (wv, iterations, assigned, misfit) = best;
+    Ok(PlaneIca {
+        first: col(wv),
+        second: col(perp(wv)),
+        assignment: assigned,
+        iterations,
+        misfit_deg: misfit,
+    })
 }
 
-/// What [`fastica_plane`] found: the two mixing directions (plane coordinates), the
-/// refinement's iterations and the pair's [`pair_misfit`] to the references.
+/// What [`fastica_plane`] found: the two mixing directions (plane coordinates), which
+/// reference each goes with and the pair's misfit to them ([`assignment`]), and the
+/// refinement's iterations.
 struct PlaneIca {
     first: [f64; 2],
     second: [f64; 2],
+    assignment: Assignment,
     iterations: usize,
     misfit_deg: f64,
 }
@@ -624,12 +633,6 @@ fn assignment(c1: [f64; 2], c2: [f64; 2], refs: [[f64; 2]; 2]) -> (Assignment, f
     } else {
         (Assignment::Straight, straight)
     }
-}
-
-/// How far a pair of directions lies from the two references (degrees): the sum of
-/// the two line angles under the better [`assignment`].
-fn pair_misfit(c1: [f64; 2], c2: [f64; 2], refs: [[f64; 2]; 2]) -> f64 {
-    assignment(c1, c2, refs).1
 }
 
 /// The density change `Δod = md·σ_m + hd·σ_h` of the features at pixel `i`.
@@ -864,7 +867,6 @@ pub(crate) mod tests {
             let (got, misfit) = assignment(first, second, refs);
             assert_eq!(got, want, "{first:?} {second:?}");
             assert!((misfit - sum).abs() < 1e-9, "{misfit} vs {sum}");
-            assert_eq!(pair_misfit(first, second, refs), misfit);
         }
     }
 
@@ -904,9 +906,9 @@ pub(crate) mod tests {
         }
         assert_eq!(distinct.len(), 3, "fixed points reached: {distinct:?}");
         for (a, refs) in &answers {
-            assert!((a.misfit_deg - pair_misfit(a.first, a.second, *refs)).abs() < 1e-9);
+            assert_eq!((a.assignment, a.misfit_deg), assignment(a.first, a.second, *refs));
             for (b, _) in &answers {
-                let other = pair_misfit(b.first, b.second, *refs);
+                let other = assignment(b.first, b.second, *refs).1;
                 assert!(
                     a.misfit_deg <= other + 1e-6,
                     "refs {refs:?}: chose misfit {} over {other}",

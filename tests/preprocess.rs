@@ -29,8 +29,7 @@ fn case_json(dir: &Path) -> serde_json::Value {
 /// and also pale skin next to redder skin, where the window-percentile diffuse estimate
 /// takes the redder colour (c02 B: the lip skin under the red nose; `inspect` writes
 /// the estimate as `_local_diffuse`).
-fn iou(face: &Face, truth_layer: &cosmetic::Image) -> (f64, f64) {
-    let c = counts(face, truth_layer);
+fn iou(c: &Counts) -> (f64, f64) {
     let r = |i: usize, u: usize| if u == 0 { 1.0 } else { i as f64 / u as f64 };
     (r(c.tp, c.tp + c.fp + c.fn_), r(c.tp_all, c.union_all))
 }
@@ -97,16 +96,16 @@ fn counts(face: &Face, truth_layer: &cosmetic::Image) -> Counts {
         if region.data()[idx] <= 0.5 {
             continue;
         }
-        let total: f32 = p.iter().sum();
-        let truth = total > 0.0 && s.iter().sum::<f32>() / total >= TRUE_SHARE;
+        let (total, layer): (f32, f32) = (p.iter().sum(), s.iter().sum());
+        let truth = total > 0.0 && layer / total >= TRUE_SHARE;
         let ours = split.mask.data()[idx] > SPECULAR_REPORT_THRESHOLD;
         if truth {
             let d: f32 = split.local_diffuse.pixels()[idx].iter().sum();
-            ratios.push(d as f64 / (total - s.iter().sum::<f32>()) as f64);
+            ratios.push(d as f64 / (total - layer) as f64);
         }
         c.tp_all += (truth && ours) as usize;
         c.union_all += (truth || ours) as usize;
-        if s.iter().sum::<f32>() > 0.0 {
+        if layer > 0.0 {
             c.tp += (truth && ours) as usize;
             c.fn_ += (truth && !ours) as usize;
             if ours && !truth {
@@ -141,8 +140,8 @@ fn specular_mask_matches_the_true_layers() {
         for (img, pts, layer) in [("A", "A.pts", "spec_A"), ("B", "B.pts", "spec_B")] {
             let face = load_case_face(&dir, img, pts);
             let layer = load_case_face(&dir, layer, pts).image;
-            let (near, all) = iou(&face, &layer);
             let c = counts(&face, &layer);
+            let (near, all) = iou(&c);
             eprintln!(
                 "{name} {img}: specular IoU near the planted highlights {near:.3}, whole face {all:.3} \
                  (near: TP {} FP {} of which also flagged without the planted layer {}, FN {}; \
